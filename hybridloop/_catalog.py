@@ -1,0 +1,42 @@
+"""Which spec modules register scenario variants; imported once, on first validation.
+
+Each spec module holds only schema (``Field``/``Variant``) and import paths, so loading
+the catalogue never imports Taichi or matplotlib.
+"""
+
+from __future__ import annotations
+
+import importlib
+import importlib.util
+
+from ._schema import SECTIONS, TypedSection
+
+SPEC_MODULES = (
+    "hybridloop._spec_core",
+    "hybridloop._spec_crossbridge",
+    "hybridloop._spec_switched",
+    "hybridloop._spec_data",
+    "hybridloop._spec_flowchart",
+)
+
+_loaded = False
+
+
+def sections() -> dict[str, TypedSection]:
+    """The typed sections with every registered variant."""
+    global _loaded
+    if not _loaded:
+        for name in SPEC_MODULES:
+            if importlib.util.find_spec(name) is not None:
+                importlib.import_module(name).register(SECTIONS)
+        _loaded = True
+    return SECTIONS
+
+
+def resolve(path: str):
+    """Import ``"module:attr.attr"`` and return the object."""
+    module_name, _, attr = path.partition(":")
+    obj = importlib.import_module(module_name)
+    for part in attr.split("."):
+        obj = getattr(obj, part)
+    return obj
