@@ -14,7 +14,7 @@ from numpy.typing import ArrayLike
 
 @dataclass(frozen=True)
 class Moduli:
-    """Ideal force ``f0`` and per-harmonic ``storage``/``loss`` moduli at amplitude ``amplitude``."""
+    """Ideal force ``f0`` and per-harmonic ``storage``/``loss`` moduli at ``amplitude`` ΔL."""
 
     f0: float
     storage: np.ndarray

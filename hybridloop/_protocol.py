@@ -156,7 +156,8 @@ class SpikeTrain(Stimulus):
 
     def spike_times(self, t_start: float, t_stop: float) -> np.ndarray:
         period = TWO_PI / self.omega
-        base = float(wrap_phase(self.first_phase)) / self.omega + self.interval * np.arange(self.count)
+        first = float(wrap_phase(self.first_phase)) / self.omega
+        base = first + self.interval * np.arange(self.count)
         k = np.arange(np.floor(t_start / period) - 1, np.ceil(t_stop / period) + 1)
         times = np.sort((base[None, :] + period * k[:, None]).ravel())
         return times[(times >= t_start) & (times < t_stop)]

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import csv
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -51,10 +50,8 @@ class Trace:
 
     def to_csv(self, path: str | Path) -> None:
         cols = self.columns()
-        with open(path, "w", newline="") as fh:
-            writer = csv.writer(fh)
-            writer.writerow(cols)
-            writer.writerows(zip(*(np.char.mod("%.10g", v) for v in cols.values())))
+        np.savetxt(path, np.column_stack(list(cols.values())), delimiter=",", fmt="%.10g",
+                   header=",".join(cols), comments="")
 
     @classmethod
     def from_csv(cls, path: str | Path) -> Trace:
