@@ -48,7 +48,7 @@ def shade_work(ax, length: ArrayLike, force: ArrayLike, resolution: int = 160,
                          np.linspace(y.min() - pad_y, y.max() + pad_y, resolution))
     w = winding_number(x, y, gx, gy)
     ax.contourf(gx, gy, w, levels=[-1e9, -0.5, 0.5, 1e9],
-                colors=[NEGATIVE, "none", POSITIVE], alpha=alpha)
+                colors=[NEGATIVE, (1.0, 1.0, 1.0, 0.0), POSITIVE], alpha=alpha)
 
 
 def plot_loop(ax, length: ArrayLike, force: ArrayLike, *, shade: bool = False,

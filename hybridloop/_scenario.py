@@ -137,19 +137,21 @@ def validate(raw: dict[str, Any], source: Path | None = None) -> Scenario:
         allowed = ", ".join([*top_fields, *_TYPED, "run"])
         raise ScenarioError(f"unknown key (allowed at the top level: {allowed})", key=unknown[0])
     data = check_table({k: v for k, v in raw.items() if k in top_fields}, top_fields, "")
-    analysis = catalogue["analysis"].validate(raw.get("analysis", {}))
-    needs = catalogue["analysis"].variants[analysis["type"]].needs
+    # Sections that are present are checked first, so the most specific error wins.
     for name in _TYPED:
-        if name == "analysis":
-            continue
-        if name in raw or name in needs:
-            if name not in raw and catalogue[name].default_type is None:
-                raise ScenarioError(f"missing required table [{name}] "
-                                    f"(analysis '{analysis['type']}' needs it)", key=name)
-            data[name] = catalogue[name].validate(raw.get(name, {}))
-    data["analysis"] = analysis
+        if name in raw:
+            data[name] = catalogue[name].validate(raw[name])
+    if "analysis" not in data:
+        data["analysis"] = catalogue["analysis"].validate({})
     data["run"] = _validate_run(raw.get("run", {}), data.get("model"))
     _check_consistency(data)
+    needs = catalogue["analysis"].variants[data["analysis"]["type"]].needs
+    for name in needs:
+        if name not in data:
+            if catalogue[name].default_type is None:
+                raise ScenarioError(f"missing required table [{name}] (analysis "
+                                    f"'{data['analysis']['type']}' needs it)", key=name)
+            data[name] = catalogue[name].validate({})
     for name in _TYPED:
         if name in data:
             variant = catalogue[name].variants[data[name]["type"]]

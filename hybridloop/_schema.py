@@ -144,11 +144,11 @@ def check_table(raw: Mapping[str, Any], fields: Mapping[str, Field], prefix: str
     for key, spec in fields.items():
         if key in raw:
             out[key] = spec.check(raw[key], _join(prefix, key))
+        elif spec.kind == "table":  # a table of defaults may be left out whole
+            out[key] = check_table({}, spec.fields or {}, _join(prefix, key))
         elif spec.required:
             raise ScenarioError(f"missing required key ({spec.expected()})",
                                 key=_join(prefix, key))
-        elif spec.kind == "table":
-            out[key] = check_table({}, spec.fields or {}, _join(prefix, key))
         else:
             out[key] = spec.default
     return out

@@ -101,9 +101,9 @@ ANALYSES = (
         "decompose": Field("bool", True, "also draw state A as line + ellipse + ideal force "
                            "(Fig 2b)"),
     }, "basis loops of states A and B and their instantaneous splice (Fig 2b–c)",
-        factory="hybridloop._workflows:splice_figure", needs=_BASIS),
+        factory="hybridloop._workflows_paper:splice_figure", needs=_BASIS),
     Variant("elements", {}, "each idealized element switched alone, then all together (Fig 2a)",
-            factory="hybridloop._workflows:elements_gallery", needs=_BASIS),
+            factory="hybridloop._workflows_paper:elements_gallery", needs=_BASIS),
     Variant("shape-grid", {
         "x_min": Field("float", -1.0, "smallest w′/w0"), "x_max": Field("float", 1.0,
                                                                           "largest w′/w0"),
@@ -111,7 +111,7 @@ ANALYSES = (
                                                                           "largest w″/w0"),
         "n": Field("int", 5, "loops per axis", lo=2, hi=15),
     }, "grid of normalised spliced loops in the (w′/w0, w″/w0) plane with w_n contours (Fig 3b)",
-        factory="hybridloop._workflows:shape_grid", needs=("stimulus", "length")),
+        factory="hybridloop._workflows_paper:shape_grid", needs=("stimulus", "length")),
     Variant("maxwell-traversal", {
         "stiffness": Field("float", 1.0, "Maxwell spring stiffness", "force/length", **_POS),
         "viscosity": Field("float", 1.0, "Maxwell dashpot coefficient", "force·time/length",
@@ -121,7 +121,7 @@ ANALYSES = (
         "frequencies": Field("int", 7, "frequencies, evenly spread on the Nyquist semicircle",
                              lo=2, hi=15),
     }, "tunable Maxwell body ∥ ideal force generator across frequency (Fig 3c)",
-        factory="hybridloop._workflows:maxwell_traversal", needs=("stimulus", "length")),
+        factory="hybridloop._workflows_paper:maxwell_traversal", needs=("stimulus", "length")),
 )
 
 
