@@ -1,0 +1,49 @@
+"""net_work and pearson_r against closed forms."""
+
+import numpy as np
+import pytest
+
+from hybridloop import net_work, pearson_r, relative_rms_error
+
+
+def test_counter_clockwise_circle_does_positive_work_equal_to_its_area():
+    phi = np.linspace(0, 2 * np.pi, 4000, endpoint=False)
+    # counter-clockwise in the (L, F) plane: L = r cos, F = r sin
+    W = net_work(2.0 * np.cos(phi), 2.0 * np.sin(phi))
+    assert W == pytest.approx(np.pi * 4.0, rel=1e-5)
+    assert net_work(2.0 * np.cos(phi), -2.0 * np.sin(phi)) == pytest.approx(-W)
+
+
+def test_damper_ellipse_absorbs_pi_c_omega_amplitude_squared():
+    phi = np.linspace(0, 2 * np.pi, 1000, endpoint=False)
+    dL, loss = 0.7, 1.3
+    assert net_work(dL * np.sin(phi), dL * loss * np.cos(phi)) == pytest.approx(
+        -np.pi * loss * dL**2, rel=1e-5)
+
+
+def test_closing_segment_is_included():
+    # unit right triangle traversed counter-clockwise: area 1/2, the last edge closes it
+    assert net_work([0.0, 1.0, 0.0], [0.0, 0.0, 1.0]) == pytest.approx(0.5)
+    assert net_work([0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 1.0, 0.0]) == pytest.approx(0.5)
+
+
+def test_pure_spring_does_no_work():
+    phi = np.linspace(0, 2 * np.pi, 333, endpoint=False)
+    assert abs(net_work(np.sin(phi), 3.0 * np.sin(phi) + 1.0)) < 1e-12
+
+
+def test_pearson_r_is_the_standard_coefficient():
+    rng = np.random.default_rng(4)
+    a, b = rng.normal(size=50), rng.normal(size=50)
+    assert pearson_r(a, b) == pytest.approx(np.corrcoef(a, b)[0, 1], abs=1e-12)
+    assert pearson_r(a, 3 * a + 2) == pytest.approx(1.0)
+    assert pearson_r(a, -a) == pytest.approx(-1.0)
+    # the paper's printed formula (no square roots) is not scale-free: ours is
+    assert pearson_r(10 * a, b) == pytest.approx(pearson_r(a, b))
+    with pytest.raises(ValueError, match="constant"):
+        pearson_r(a, np.ones(50))
+
+
+def test_relative_rms_error():
+    ref = np.array([0.0, 1.0, 2.0, 3.0])
+    assert relative_rms_error(ref, ref + 0.3) == pytest.approx(0.1)
