@@ -44,7 +44,10 @@ def build_parser() -> argparse.ArgumentParser:
     val.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
 
     sub.add_parser("list", help="shipped scenarios with their descriptions")
-    sub.add_parser("schema", help="every scenario key with its unit and default (Markdown)")
+    schema = sub.add_parser("schema", help="every scenario key with its unit and default "
+                            "(Markdown)")
+    schema.add_argument("--readme", metavar="FILE",
+                        help="rewrite the reference between the schema markers of FILE")
 
     bench = sub.add_parser("bench", help="measure kernel throughput against NumPy/SciPy")
     targets = bench.add_subparsers(dest="target", required=True)
@@ -77,9 +80,12 @@ def _dispatch(args: argparse.Namespace) -> int:
     if args.command == "list":
         return _list()
     if args.command == "schema":
-        from ._docs import schema_markdown
+        from ._docs import schema_markdown, update_readme
 
-        print(schema_markdown())
+        if args.readme:
+            update_readme(Path(args.readme))
+        else:
+            print(schema_markdown())
         return 0
     if args.command == "bench":
         return importlib.import_module(BENCHMARKS[args.target]).main(args)

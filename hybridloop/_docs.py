@@ -5,6 +5,8 @@ The README's reference is this output; a test checks that every key appears ther
 
 from __future__ import annotations
 
+from pathlib import Path
+
 from ._catalog import sections
 from ._schema import REQUIRED, RUN_FIELDS, TOP_LEVEL, Field
 
@@ -49,3 +51,21 @@ def schema_markdown() -> str:
             if variant.fields:
                 out += ["", head, *_rows(dict(variant.fields), f"{name}.")]
     return "\n".join(out)
+
+
+START, END = "<!-- schema:start -->", "<!-- schema:end -->"
+
+
+def readme_block(text: str) -> str:
+    """The reference currently between the markers of a README text."""
+    if START not in text or END not in text:
+        raise ValueError(f"the README lacks the markers {START} ... {END}")
+    return text.split(START, 1)[1].split(END, 1)[0].strip()
+
+
+def update_readme(path: Path) -> None:
+    text = path.read_text()
+    readme_block(text)  # checks the markers
+    head, rest = text.split(START, 1)
+    tail = rest.split(END, 1)[1]
+    path.write_text(f"{head}{START}\n{schema_markdown()}\n{END}{tail}")
