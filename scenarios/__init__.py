@@ -1,1 +1,4 @@
-"""Shipped scenario files (package data): paper/ reproduces the paper's figures, examples/ are quick."""
+"""Shipped scenario files (package data).
+
+paper/ reproduces the paper's figures; examples/ are quick.
+"""
