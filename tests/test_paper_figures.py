@@ -1,0 +1,76 @@
+"""The Figs 2–3 workflows: what they compute agrees with the closed forms."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from hybridloop import load_scenario, run_scenario, shape_from_moduli
+from hybridloop._materials import ElementState
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def run(name: str, tmp_path: Path, overrides=()) -> dict:
+    scenario = load_scenario(ROOT / "scenarios" / name, list(overrides))
+    folder = run_scenario(scenario, tmp_path / "out")
+    summary = json.loads((folder / "summary.json").read_text())
+    assert all((folder / f).stat().st_size > 10_000 for f in summary["figures"])
+    return summary
+
+
+def test_fig2bc_time_domain_material_matches_the_splice_and_eq9(tmp_path):
+    s = run("paper/fig2bc_sheared_ellipse.toml", tmp_path)
+    (cmp,) = s["comparisons"]
+    assert cmp["pearson_r"] > 0.999
+    shape = s["metrics"]["shape_space"]
+    assert shape["W_n_numeric"] == pytest.approx(shape["W_n_closed_form"], abs=2e-3)
+
+
+def test_fig2a_panels_match_the_closed_form_net_work(tmp_path):
+    s = run("paper/fig2a_elements.toml", tmp_path)
+    assert len(s["comparisons"]) == 4
+    for cmp in s["comparisons"]:
+        if cmp["W_n_closed_form"] is not None:
+            assert cmp["W_numeric_fine"] == pytest.approx(cmp["W_n_closed_form"], abs=2e-3)
+    damper = s["comparisons"][1]
+    # a damper switched between c_A and c_B absorbs c_B·π·ω·ΔL² plus (c_A−c_B)·ω·β·ΔL²
+    beta = shape_from_moduli(1, 0, 0, 0, 0, 0, 1, math.radians(30), math.radians(225))
+    cA, cB = 0.6, 0.15
+    expected = -np.pi * cB - (cA - cB) * beta.coordinates.beta
+    assert damper["W_numeric_fine"] == pytest.approx(expected, abs=2e-3)
+
+
+def test_generic_loops_workflow_reproduces_eq9_for_a_switched_material(tmp_path):
+    s = run("examples/tunable_material_loops.toml", tmp_path, ["run.cycles=2"])
+    scenario = load_scenario(ROOT / "scenarios" / "examples" / "tunable_material_loops.toml")
+    length = scenario.length_protocol()
+    a = ElementState(**scenario["model"]["A"]).basis(length)
+    b = ElementState(**scenario["model"]["B"]).basis(length)
+    closed = shape_from_moduli(a.f0, b.f0, a.storage, b.storage, a.loss, b.loss, a.amplitude,
+                               math.radians(45), math.radians(200)).W_n
+    # the simulated switch lands on the first sample after each junction: O(ω·dt) error
+    assert s["metrics"]["net_work_mean"] == pytest.approx(closed, abs=0.02)
+    assert s["metrics"]["cycles_used"] == 2
+
+
+def test_fig3c_traversal_lies_on_the_nyquist_semicircle_and_keeps_ideal_work(tmp_path):
+    s = run("paper/fig3c_maxwell.toml", tmp_path)
+    points = s["metrics"]["frequencies"]
+    assert len(points) == 7
+    for p in points:
+        assert (p["E_storage"] - 0.5) ** 2 + p["E_loss"] ** 2 == pytest.approx(0.25)
+    w0 = math.sin(math.radians(30)) - math.sin(math.radians(225))
+    assert s["metrics"]["force_scale"] * w0 == pytest.approx(1.5)
+
+
+def test_fig3c_with_the_printed_degenerate_protocol_fails_with_its_cause(tmp_path):
+    from hybridloop import DegenerateProtocolError
+
+    with pytest.raises(DegenerateProtocolError, match="l_a \\+ l_b = 0"):
+        run("paper/fig3c_maxwell.toml", tmp_path, ["stimulus.off=210.0"])
+    assert not (tmp_path / "out").exists()
