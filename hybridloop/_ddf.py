@@ -222,8 +222,9 @@ def _data(lines: _Lines, calibration: dict[str, dict], drop_artefact: bool
                 warnings.warn(f"{lines.file}:{number}: non-numeric cell {cell!r} in unused "
                               f"channel {names[j]} (read as NaN)", UserWarning, stacklevel=4)
                 table[i, j] = np.nan
-    if drop_artefact and table.shape[0] > 1 and not np.any(table[-1]):
-        table = table[:-1]
+    sample = names.index("Sample")
+    if drop_artefact and table.shape[0] > 1 and not np.any(np.delete(table[-1], sample)):
+        table = table[:-1]  # every channel zero: the row DMC appends after the last sample
     out = {"Stim": table[:, names.index("Stim")]}
     for name in (LENGTH_CHANNEL, FORCE_CHANNEL):
         cal = calibration[name]

@@ -141,6 +141,9 @@ class Recording:
             raise ValueError(f"cycle definition must be 'lo' or 'p2p', got {definition!r}")
         from scipy import signal
 
+        if self.time.size < 16:
+            raise DataFileError(f"{self.time.size} samples are too few to split into cycles",
+                                file=self.file)
         b, a = signal.butter(2, 0.05)
         smooth = signal.filtfilt(b, a, self.length)
         runs = int(np.floor(0.25 * self.sample_rate / self.frequency())) - 1
@@ -157,10 +160,16 @@ class Recording:
         # A cycle holds the samples after one split up to and including the next.
         return [(lo + 1, hi + 1) for lo, hi in zip(splits[:-1], splits[1:], strict=False)]
 
-    def analyze(self, definition: str = "lo", keep: tuple[int, int] | None = None
-                ) -> list[CycleResult]:
+    def analyze(self, definition: str = "lo", keep: tuple[int, int] | None = None,
+                contiguous: bool = False) -> list[CycleResult]:
         """Work, net power and stimulus phase of cycles ``keep = (first, last)`` (1-based,
-        inclusive; all cycles if None)."""
+        inclusive; all cycles if None).
+
+        By default a cycle's path starts one sample after the split (workloopR), so the step
+        across the split is in no cycle: for "lo" cycles it lies where the length changes
+        fastest and biases the work by about −F·ΔL·2π/(samples per cycle).
+        ``contiguous=True`` includes that step, so consecutive cycles tile the trace.
+        """
         bounds = self.cycle_bounds(definition)
         lo, hi = keep if keep else (1, len(bounds))
         if lo < 1 or hi > len(bounds) or lo > hi:
@@ -170,9 +179,11 @@ class Recording:
         out = []
         for index in range(lo, hi + 1):
             start, stop = bounds[index - 1]
-            x, F = self.length[start:stop] * mx, self.force[start:stop] * nf
+            first = start - 1 if contiguous else start
+            x, F = self.length[first:stop] * mx, self.force[first:stop] * nf
             work = float(-0.5 * np.sum(np.diff(x) * (F[1:] + F[:-1])))
-            out.append(CycleResult(index, start, stop, work, work * self.sample_rate / x.size,
+            out.append(CycleResult(index, start, stop, work,
+                                   work * self.sample_rate / (stop - start),
                                    self.stimulus_phase(start, stop)))
         return out
 

@@ -19,6 +19,7 @@ Time units are the caller's (the paper's constants are in ms; recordings use s).
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -127,25 +128,28 @@ def superpose(twitch: Twitch, spikes: ArrayLike, t: ArrayLike) -> np.ndarray:
 def offset_shift(twitch: Twitch, spikes: ArrayLike, period: float) -> float:
     """The paper's δ: the root of ``a*(δ) = a*(T + δ)`` for one train, times from its first
     spike, searched between 0 and the train's last spike plus one twitch rise."""
+    rel = np.sort(np.atleast_1d(np.asarray(spikes, dtype=float)))
+    return _offset_shift(twitch, tuple(np.round(rel - rel[0], 15)), float(period))
+
+
+@functools.lru_cache(maxsize=256)
+def _offset_shift(twitch: Twitch, rel: tuple[float, ...], period: float) -> float:
     from scipy.optimize import brentq
 
-    rel = np.sort(np.atleast_1d(np.asarray(spikes, dtype=float)))
-    rel = rel - rel[0]
+    def gap(d):
+        return superpose(twitch, rel, d) - superpose(twitch, rel, period + np.asarray(d))
 
-    def gap(d: float) -> float:
-        return float(superpose(twitch, rel, d) - superpose(twitch, rel, period + d))
-
-    hi = rel[-1] + twitch.peak_time
-    grid = np.linspace(0.0, min(hi, period), 400)
-    vals = np.array([gap(d) for d in grid])
-    change = np.flatnonzero(np.sign(vals[:-1]) != np.sign(vals[1:]))
+    grid = np.linspace(0.0, min(rel[-1] + twitch.peak_time, period), 400)
+    vals = gap(grid)
     if vals[0] == 0.0:
         return 0.0
+    change = np.flatnonzero(np.sign(vals[:-1]) != np.sign(vals[1:]))
     if change.size == 0:
         raise ValueError("no shift δ with a*(δ) = a*(T + δ): the twitch outlasts the period; "
                          "use the exact periodic sum instead")
     i = int(change[0])
-    return float(brentq(gap, grid[i], grid[i + 1], xtol=1e-14 * max(period, 1.0)))
+    return float(brentq(lambda d: float(gap(d)), grid[i], grid[i + 1],
+                        xtol=1e-14 * max(period, 1.0)))
 
 
 def periodic_response(twitch: Twitch, spikes: ArrayLike, period: float, t: ArrayLike,
