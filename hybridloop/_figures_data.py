@@ -108,6 +108,10 @@ def activation_figure(data: loo.LoopSet, full: loo.Fit, twitch_fit=None):
     if twitch_fit:
         ax2 = axes[0, 1]
         t = np.linspace(0.0, 8 * twitch_fit.twitch.peak_time, 400)
+        if twitch_fit.samples is not None:
+            ts, ys = twitch_fit.samples
+            keep = ts <= t[-1]
+            ax2.plot(1e3 * ts[keep], ys[keep], color="0.6", lw=0.8, label="recorded twitch")
         ax2.plot(1e3 * t, twitch_fit.twitch(t), color=PREDICTED,
                  label=f"c·t^k·e^(−t/τ): k = {twitch_fit.twitch.k:.2f}, "
                        f"τ = {1e3 * twitch_fit.twitch.tau:.2f} ms")
@@ -142,12 +146,19 @@ def shape_figure(data: loo.LoopSet, full: loo.Fit, points: list[dict]):
                        label=p["loop"])
     pad = 0.1 * max(np.ptp(xs), np.ptp(ys), 0.5)
     lims = np.array([xs.min() - pad, xs.max() + pad])
-    ax.plot(lims, -1.0 - lims, color="0.5", lw=0.8, ls="--", label="w_n = 0 (x + y = −1)")
-    ax.set_ylim(ys.min() - pad, ys.max() + pad)
+    ylim = (ys.min() - pad, ys.max() + pad)
+    if np.any((-1.0 - lims >= ylim[0]) & (-1.0 - lims <= ylim[1])) or (
+            (-1.0 - lims[0] - ylim[1]) * (-1.0 - lims[1] - ylim[0]) < 0):
+        ax.plot(lims, -1.0 - lims, color="0.5", lw=0.8, ls="--", label="w_n = 0 (x + y = −1)")
+        ax.legend(fontsize=6)
+    else:
+        ax.text(0.02, 0.02, "w_n > 0 for every loop shown (w_n = 0 on x + y = −1)"
+                if np.all(np.array([p["w_net"] for p in placed]) > 0) else
+                "w_n = 0 on x + y = −1 (outside the view)", transform=ax.transAxes, fontsize=6)
+    ax.set_ylim(*ylim)
     ax.set_xlabel("w′/w0 (storage-modulus work / ideal-force work)")
     ax.set_ylabel("w″/w0 (loss-modulus work / ideal-force work)")
     ax.set_title("fit on all loops, first harmonic; φ_A, φ_B where a = ½ max a", fontsize=7)
-    ax.legend(fontsize=6)
     right.set_xlabel("ℓ = sin φ (length / ΔL)")
     right.set_ylabel("f = (F − F_B)/(F_A0 − F_B0)")
     right.set_title(figs.SIGN_NOTE, fontsize=6, loc="left")

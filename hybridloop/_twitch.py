@@ -70,6 +70,7 @@ class TwitchFit:
     amplitude: float
     t_stim: float
     rms: float
+    samples: tuple[np.ndarray, np.ndarray] | None = None  # (time from stimulus, scaled force)
 
 
 def fit_twitch(time: ArrayLike, force: ArrayLike, t_stim: float, *, latency: bool = False,
@@ -110,7 +111,7 @@ def fit_twitch(time: ArrayLike, force: ArrayLike, t_stim: float, *, latency: boo
     lag = float(res.x[3]) if latency else 0.0
     twitch = Twitch(float(h * np.exp(k) / (k * tau) ** k), float(k), float(tau), lag)
     return TwitchFit(twitch, baseline, amplitude, float(t_stim),
-                     float(np.sqrt(np.mean(res.fun**2))))
+                     float(np.sqrt(np.mean(res.fun**2))), (s, y))
 
 
 def fit_recording(recording, *, latency: bool = False) -> TwitchFit:
