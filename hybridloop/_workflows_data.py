@@ -226,23 +226,30 @@ def _relative_peaks(data: loo.LoopSet) -> dict[str, float]:
 
 
 def _write_table(ctx: RunContext, data: loo.LoopSet, folds, full: loo.Fit) -> None:
-    """``tables/loo_folds.csv``: one row per held-out loop with scores and fitted values."""
+    """``tables/loo_folds.csv``: one row per held-out loop with scores and fitted values
+    (delay in s), then the fit on all loops; the last columns are the paper's normalisation
+    by F_max, the force range of the first loop (moduli as ΔL·E/F_max)."""
     names = list(folds[0].fit.params)
+    scale, dl = float(np.ptp(data.loops[0].force)), data.loops[0].amplitude
+    scaled = [n for n in names if n.startswith(("F_", "E_"))]
+
+    def values(params: dict) -> list[str]:
+        return [f"{params[n]:.6g}" for n in names] + [
+            f"{params[n] * (1.0 if n.startswith('F_') else dl) / scale:.5g}" for n in scaled]
+
     (ctx.folder / "tables").mkdir(exist_ok=True)
     with open(ctx.folder / "tables" / "loo_folds.csv", "w", newline="") as fh:
         writer = csv.writer(fh)
         writer.writerow(["loop", "stimulus_phase_deg", "pearson_r", "work_measured_J",
-                         "work_predicted_J", "baseline_mean_r", "baseline_shifted_r",
-                         *names])
+                         "work_predicted_J", "baseline_mean_r", "baseline_shifted_r", *names,
+                         *(f"{n}/F_max" for n in scaled)])
         for f in folds:
             lp = data.loops[f.held_out]
             writer.writerow([lp.name, f"{np.degrees(lp.stimulus_phase):.3f}", f"{f.r:.5f}",
                              f"{f.work_measured:.6e}", f"{f.work_predicted:.6e}",
                              f"{f.baseline['mean']['r']:.5f}",
-                             f"{f.baseline['shifted']['r']:.5f}",
-                             *(f"{f.fit.params[n]:.6g}" for n in names)])
-        writer.writerow(["all loops", "", "", "", "", "", "",
-                         *(f"{full.params[n]:.6g}" for n in names)])
+                             f"{f.baseline['shifted']['r']:.5f}", *values(f.fit.params)])
+        writer.writerow(["all loops", "", "", "", "", "", "", *values(full.params)])
 
 
 def _shape_points(data: loo.LoopSet, full: loo.Fit, options) -> list[dict]:
