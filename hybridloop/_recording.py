@@ -133,7 +133,20 @@ class Recording:
         if k == 0 or spectrum[k] == 0.0:
             raise DataFileError("the length does not oscillate: no cycle frequency",
                                 file=self.file)
-        return k * self.sample_rate / x.size
+        # refine the spectral bin by least squares: the sine fit's residual is smallest at f
+        from scipy.optimize import minimize_scalar
+
+        step = self.sample_rate / x.size
+
+        def residual(f: float) -> float:
+            w = 2 * np.pi * f * self.time
+            design = np.column_stack([np.ones_like(w), np.sin(w), np.cos(w)])
+            coef, *_ = np.linalg.lstsq(design, self.length, rcond=None)
+            return float(np.sum((self.length - design @ coef) ** 2))
+
+        best = minimize_scalar(residual, bounds=((k - 1) * step, (k + 1) * step),
+                               method="bounded", options={"xatol": 1e-6 * step})
+        return float(best.x)
 
     def cycle_bounds(self, definition: str = "lo") -> list[tuple[int, int]]:
         """Sample ranges ``(start, stop)`` (stop exclusive) of complete cycles 1, 2, ..."""
@@ -321,6 +334,9 @@ def read_csv(path: str | Path, *, time_unit: str = "s", length_unit: str = "mm",
         raise DataFileError("fewer than two samples", file=str(path))
     col = {n: table[:, j] for j, n in enumerate(names) if n}
     t = col["time"] * TIME_UNITS[time_unit]
+    if not np.all(np.diff(t) > 0):
+        bad = int(np.flatnonzero(np.diff(t) <= 0)[0]) + 3
+        raise DataFileError("time must increase from row to row", file=str(path), line=bad)
     rate = float((t.size - 1) / (t[-1] - t[0]))
     stim = col.get("stimulus", np.zeros_like(t))
     return Recording(t, col["length"], col["force"], stim, rate,

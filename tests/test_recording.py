@@ -17,7 +17,13 @@ import pytest
 
 from hybridloop import DataFileError
 from hybridloop._ddf import read_ddf
-from hybridloop._recording import Recording, fatigue_drift, find_peaks_runs, run_order
+from hybridloop._recording import (
+    Recording,
+    fatigue_drift,
+    find_peaks_runs,
+    read_recording,
+    run_order,
+)
 
 DATA = Path(__file__).resolve().parent / "data"
 TRIALS = DATA / "wl_duration_trials"
@@ -203,3 +209,21 @@ def test_cli_analyze_table_run_order_and_errors(tmp_path, capsys):
     assert "invalid_exp.ddf:17: unknown stimulus action" in err and "Traceback" not in err
     assert cli(["analyze", str(DATA / "workloop.ddf"), "--keep", "4"]) == 2
     assert "--keep expects FIRST:LAST" in capsys.readouterr().err
+
+
+def test_csv_recording_without_protocol_finds_its_frequency(tmp_path):
+    rec = _sine_recording(120.0)
+    path = tmp_path / "loop.csv"
+    with open(path, "w", newline="") as fh:
+        writer = csv.writer(fh)
+        writer.writerow(["Time", "Position", "Force", "Stim"])
+        writer.writerows(zip(rec.time, rec.length, rec.force, rec.stimulus, strict=True))
+    table = read_recording(path)
+    assert table.cycle_frequency is None
+    assert table.frequency() == pytest.approx(10.0, rel=1e-6)
+    for c in table.analyze("p2p", (2, 8)):
+        assert c.stimulus_phase_deg == pytest.approx(120.0, abs=1.5)
+    bad = tmp_path / "bad.csv"
+    bad.write_text("time,length,force\n0,1,2\n1,1,3\n1,1,3\n")
+    with pytest.raises(DataFileError, match=r"bad\.csv:4: time must increase"):
+        read_recording(bad)
