@@ -34,29 +34,35 @@ def section_time(system: SwitchedSystem, phase: float) -> float:
 
 
 def return_map(system: SwitchedSystem, x, phase: float, *, dt: float,
-               variational: bool = False) -> tuple[np.ndarray, np.ndarray | None, Solution]:
-    """(P(x), ∂P/∂x or None, the cycle's solution) at the section ``phase`` (radians)."""
+               variational: bool = False,
+               mode: str | None = None) -> tuple[np.ndarray, np.ndarray | None, Solution]:
+    """(P(x), ∂P/∂x or None, the cycle's solution) at the section ``phase`` (radians).
+
+    ``mode`` is the mode on the section; by default the one the switching planes leave
+    active there (state guards make it history-dependent: then pass it).
+    """
     t_s = section_time(system, phase)
-    sol = integrate(system, x, t_s, t_s + system.period, dt=dt,
-                    mode=system.mode_before(t_s), variational=variational)
+    mode = mode or system.mode_before(t_s)
+    sol = integrate(system, x, t_s, t_s + system.period, dt=dt, mode=mode,
+                    variational=variational)
     if sol.terminated:
         raise HybridloopError("a terminal guard stopped the cycle: no return map")
-    if sol.mode_final != system.mode_before(t_s):
+    if sol.mode_final != mode:
         raise HybridloopError(f"the cycle ends in mode {sol.mode_final!r}, not the mode at the "
-                              f"section ({system.mode_before(t_s)!r}): no T-periodic return")
+                              f"section ({mode!r}): no T-periodic return")
     return sol.x_final, sol.monodromy, sol
 
 
-def fd_monodromy(system: SwitchedSystem, x, phase: float, *, dt: float,
-                 eps: float = 1e-6) -> np.ndarray:
+def fd_monodromy(system: SwitchedSystem, x, phase: float, *, dt: float, eps: float = 1e-6,
+                 mode: str | None = None) -> np.ndarray:
     """∂P/∂x by central differences of the return map (a check of the variational one)."""
     x = np.asarray(x, dtype=float)
     cols = []
     for i in range(x.size):
         e = np.zeros_like(x)
         e[i] = eps * max(1.0, abs(x[i]))
-        plus = return_map(system, x + e, phase, dt=dt)[0]
-        minus = return_map(system, x - e, phase, dt=dt)[0]
+        plus = return_map(system, x + e, phase, dt=dt, mode=mode)[0]
+        minus = return_map(system, x - e, phase, dt=dt, mode=mode)[0]
         cols.append((plus - minus) / (2 * e[i]))
     return np.array(cols).T
 
@@ -120,19 +126,21 @@ class PoincareResult:
 
 def find_orbit(system: SwitchedSystem, phase: float, x0, *, dt: float, transient: int = 3,
                newton_tol: float = 1e-11, max_newton: int = 20, tolerance: float = 1e-6,
-               max_cycles: int = 200) -> PoincareResult:
+               max_cycles: int = 200, mode: str | None = None) -> PoincareResult:
     """The periodic orbit through the section ``phase`` (radians), starting from ``x0``.
 
     ``transient`` return-map iterations precede Newton; ``tolerance`` (relative) defines
     convergence of the plain iteration from ``x0`` (``cycles_to_converge``), tried for at
     most ``max_cycles`` cycles (None beyond; ``cycles_predicted`` from max|μ| then).
+    ``mode`` is the mode on the section (see ``return_map``).
     """
+    mode = mode or system.mode_before(section_time(system, phase))
     x = np.asarray(x0, dtype=float)
     for _ in range(transient):
-        x = return_map(system, x, phase, dt=dt)[0]
+        x = return_map(system, x, phase, dt=dt, mode=mode)[0]
     steps, residual = 0, np.inf
     for steps in range(1, max_newton + 1):  # noqa: B007 - steps is reported
-        px, M, _ = return_map(system, x, phase, dt=dt, variational=True)
+        px, M, _ = return_map(system, x, phase, dt=dt, variational=True, mode=mode)
         r = px - x
         residual = float(np.linalg.norm(r))
         if residual <= newton_tol * max(1.0, float(np.linalg.norm(x))):
@@ -141,23 +149,24 @@ def find_orbit(system: SwitchedSystem, phase: float, x0, *, dt: float, transient
     else:
         raise HybridloopError(f"Newton's method did not converge in {max_newton} steps "
                               f"(|P(x) − x| = {residual:.3g})")
-    px, M, sol = return_map(system, x, phase, dt=dt, variational=True)
+    px, M, sol = return_map(system, x, phase, dt=dt, variational=True, mode=mode)
     multipliers = np.linalg.eigvals(M) if M.size else np.zeros(0, complex)
     multipliers = multipliers[np.argsort(-np.abs(multipliers), kind="stable")]
-    iterates, distances, converged = _iterate(system, x0, x, phase, dt, tolerance, max_cycles)
+    iterates, distances, converged = _iterate(system, x0, x, phase, dt, tolerance, max_cycles,
+                                              mode)
     predicted = _predicted(distances[0], x, multipliers, tolerance)
-    return PoincareResult(phase, system.period, system.mode_before(section_time(system, phase)),
-                          x, M, multipliers, float(np.linalg.norm(px - x)), steps, iterates,
-                          distances, tolerance, converged, predicted, sol.work)
+    return PoincareResult(phase, system.period, mode, x, M, multipliers,
+                          float(np.linalg.norm(px - x)), steps, iterates, distances,
+                          tolerance, converged, predicted, sol.work)
 
 
-def _iterate(system, x0, x_star, phase, dt, tolerance, max_cycles):
+def _iterate(system, x0, x_star, phase, dt, tolerance, max_cycles, mode):
     scale = tolerance * max(1.0, float(np.linalg.norm(x_star)))
     x = np.asarray(x0, dtype=float)
     iterates, distances = [x], [float(np.linalg.norm(x - x_star))]
     converged = 0 if distances[0] <= scale else None
     while converged is None and len(iterates) <= max_cycles:
-        x = return_map(system, x, phase, dt=dt)[0]
+        x = return_map(system, x, phase, dt=dt, mode=mode)[0]
         iterates.append(x)
         distances.append(float(np.linalg.norm(x - x_star)))
         if distances[-1] <= scale:
