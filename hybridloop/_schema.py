@@ -22,7 +22,8 @@ class _Required:
 
 
 REQUIRED: Any = _Required()
-KINDS = ("float", "int", "str", "bool", "float_list", "int_or_auto", "table", "path")
+KINDS = ("float", "int", "str", "bool", "float_list", "str_list", "int_or_auto", "table",
+         "path")
 
 
 @dataclass(frozen=True)
@@ -54,6 +55,7 @@ class Field:
             return "one of " + ", ".join(repr(c) for c in self.choices)
         noun = {"float": "a finite number", "int": "an integer", "str": "a string",
                 "bool": "true or false", "float_list": "a non-empty list of finite numbers",
+                "str_list": "a non-empty list of strings",
                 "int_or_auto": "an integer or \"auto\"", "table": "a table",
                 "path": "a file path (string)"}[self.kind]
         bounds = []
@@ -115,6 +117,15 @@ class Field:
                 raise ScenarioError(f"expected {self.expected()}, got {_show(x)} at index {i}",
                                     key=key)
         return [float(x) for x in value]
+
+    def _check_str_list(self, value: Any, key: str) -> list[str]:
+        if not isinstance(value, list) or not value:
+            raise self._fail(value, key)
+        for i, item in enumerate(value):
+            if not isinstance(item, str) or not item.strip():
+                raise ScenarioError(f"expected {self.expected()}, got {_show(item)} at index {i}",
+                                    key=key)
+        return list(value)
 
     def _check_table(self, value: Any, key: str) -> dict[str, Any]:
         if not isinstance(value, dict):

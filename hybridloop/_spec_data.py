@@ -8,31 +8,12 @@ them, so a shipped scenario whose fixtures are absent still validates.
 from __future__ import annotations
 
 import re
-from dataclasses import dataclass
-from typing import Any
 
 from ._errors import ScenarioError
 from ._schema import Field, TypedSection, Variant
 
 _POS = {"lo": 0.0, "lo_open": True}
 _KEEP = re.compile(r"^\s*(\d+)\s*:\s*(\d+)\s*$")
-
-
-@dataclass(frozen=True)
-class StrListField(Field):
-    """A non-empty list of strings (the schema has no such kind; this extends ``str``)."""
-
-    def expected(self) -> str:
-        return "a non-empty list of strings"
-
-    def check(self, value: Any, key: str) -> list[str]:
-        if not isinstance(value, list) or not value:
-            raise self._fail(value, key)
-        for i, item in enumerate(value):
-            if not isinstance(item, str) or not item.strip():
-                raise ScenarioError(f"expected a non-empty string at index {i}, got "
-                                    f"{item!r}", key=key)
-        return list(value)
 
 
 ACTIVATION = {
@@ -59,7 +40,7 @@ def _activation_table(doc: str) -> Field:
 
 
 FILES = Variant("files", {
-    "files": StrListField("str", doc="recordings, relative to the scenario file; one loop "
+    "files": Field("str_list", doc="recordings, relative to the scenario file; one loop "
                           "each (the mean of the kept cycles)"),
     "format": Field("str", "auto", "file format; \"auto\" goes by extension (.ddf, else CSV)",
                     choices=("auto", "ddf", "csv")),
