@@ -14,8 +14,9 @@ Kernel compilation is timed separately; the Taichi time is the best of three run
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
-import math
+import sys
 import time
 
 import numpy as np
@@ -57,6 +58,26 @@ def _scipy_work(system, rtol: float) -> float:
 
 
 def main(args: argparse.Namespace) -> int:
+    # Taichi prints its banner on stdout; keep stdout for the result.
+    with contextlib.redirect_stdout(sys.stderr):
+        out, exact_span = _measure(args)
+    if args.json:
+        print(json.dumps(out, indent=2))
+        return 0
+    scaled = (f" (scaled from {out['scipy_points_timed']} points)"
+              if out["scipy_extrapolated"] else "")
+    print(f"switched Maxwell work map, {args.grid}×{args.grid} grid ({out['points']} orbits)\n"
+          f"  taichi batch  {out['taichi_s']:9.3f} s  ({out['steps_per_cycle']} RK4 steps/cycle, "
+          f"max error {out['taichi_max_error']:.2e}; compile {out['compile_s']:.2f} s)\n"
+          f"  scipy loop    {out['scipy_s']:9.3f} s{scaled}  (solve_ivp RK45 rtol {args.rtol:g}, "
+          f"max error {out['scipy_max_error']:.2e})\n"
+          f"  ratio         {out['ratio']:9.1f}×\n"
+          f"  largest difference in net work  {out['max_abs_difference']:.2e} "
+          f"(net work spans {exact_span:.3g})")
+    return 0
+
+
+def _measure(args: argparse.Namespace) -> tuple[dict, float]:
     from ._errors import HybridloopError
     from ._switched_batch import periodic_orbits
     from ._taichi import init_taichi
@@ -106,16 +127,4 @@ def main(args: argparse.Namespace) -> int:
         "compile_s": compile_s, "arch": config.arch, "threads": config.threads,
         "net_work_range": [float(exact.min()), float(exact.max())],
     }
-    if args.json:
-        print(json.dumps(out, indent=2))
-        return 0
-    scaled = f" (scaled from {chosen.size} points)" if out["scipy_extrapolated"] else ""
-    print(f"switched Maxwell work map, {args.grid}×{args.grid} grid ({len(systems)} orbits)\n"
-          f"  taichi batch  {taichi_s:9.3f} s  ({int(steps)} RK4 steps/cycle, max error "
-          f"{out['taichi_max_error']:.2e}; compile {compile_s:.2f} s)\n"
-          f"  scipy loop    {scipy_s:9.3f} s{scaled}  (solve_ivp RK45 rtol {args.rtol:g}, max "
-          f"error {scipy_err:.2e})\n"
-          f"  ratio         {out['ratio']:9.1f}×\n"
-          f"  largest difference in net work  {out['max_abs_difference']:.2e} "
-          f"(work range {math.fsum([exact.max(), -exact.min()]):.3g})")
-    return 0
+    return out, float(exact.max() - exact.min())

@@ -10,6 +10,7 @@ the orbit in its phase space with the switching planes and the return-map iterat
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import math
 import sys
@@ -36,6 +37,18 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def main(args: argparse.Namespace) -> int:
+    # Taichi prints its banner on stdout; keep stdout for the result (one JSON object).
+    with contextlib.redirect_stdout(sys.stderr):
+        out, name = _compute(args)
+    if args.json:
+        json.dump(out, sys.stdout, indent=2)
+        print()
+    else:
+        _print(name, out)
+    return 0
+
+
+def _compute(args: argparse.Namespace) -> tuple[dict, str]:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -66,12 +79,7 @@ def main(args: argparse.Namespace) -> int:
 
         plt.close(fig)
         out["png"] = str(png)
-    if args.json:
-        json.dump(out, sys.stdout, indent=2)
-        print()
-    else:
-        _print(scenario.name, out)
-    return 0
+    return out, scenario.name
 
 
 def _fmt(z: list[float]) -> str:

@@ -165,7 +165,7 @@ def orbit_figure(study: OrbitStudy, title: str):
     _draw_state(fig.add_subplot(2, 2, 3), study)
     _draw_convergence(fig.add_subplot(2, 2, 4), study)
     r = study.result
-    fig.suptitle(f"{title}: spliced periodic orbit, W = {study.loop.net_work:.4g} per cycle; "
+    fig.suptitle(f"{title}: spliced periodic orbit, W = {r.work:.4g} per cycle; "
                  f"max|μ| = {r.max_abs_multiplier:.3g}, slowest τ = "
                  f"{r.slowest_time_constant:.3g} (model time)", fontsize=10)
     figs.footnote(fig)
@@ -214,7 +214,7 @@ def _draw_loops(ax, study: OrbitStudy) -> None:
                        f"{basis.net_work:.3g}")
     lp = study.loop
     figs.plot_loop(ax, lp.length, lp.force, shade=True, color="k", lw=1.5,
-                   label=f"spliced: W = {lp.net_work:.3g}")
+                   label=f"spliced: W = {study.result.work:.3g}")
     for ev, f0, f1 in study.jumps:
         L = float(study.system.length(ev.t))
         ax.plot([L, L], [f0, f1], color="#d62728", lw=1.5)
