@@ -1,13 +1,20 @@
 """hybridloop: predict and explain muscle work loops (Nguyen & Venkadesan, splicing hypothesis)."""
 
+import os as _os
+
+# Taichi prints a banner to stdout on import; keep stdout clean for `--json` output.
+_os.environ.setdefault("ENABLE_TAICHI_HEADER_PRINT", "0")
+
 from ._basis import BasisLoop, EllipticBasis, HarmonicBasis, SampledBasis
 from ._ddf import read_ddf
 from ._errors import DataFileError, DegenerateProtocolError, HybridloopError, ScenarioError
 from ._fourier import Moduli, fourier_moduli
+from ._hill import HillModel, HillState, hill_force
 from ._loo import FitOptions, LoopData, LoopSet
 from ._loo import fit as fit_basis_loops
 from ._loo import leave_one_out as leave_one_out_fit
 from ._model import Model, replica_seed
+from ._poincare import PoincareResult, fd_monodromy, find_orbit, return_map
 from ._protocol import (
     ConstantStimulus,
     IsometricLength,
@@ -31,12 +38,38 @@ from ._shape import (
     shape_from_moduli,
 )
 from ._splice import interpolated_splice, splice
+from ._switched import (
+    AffineJump,
+    FunctionMode,
+    Identity,
+    Impulse,
+    LinearMode,
+    Mode,
+    Projection,
+    StateGuard,
+    Switch,
+    SwitchedSystem,
+    UserJump,
+    pulse_train_system,
+    spike_system,
+    system_for_stimulus,
+)
+from ._switched_batch import periodic_orbits, run_batch
+from ._switched_ref import integrate as integrate_switched
+from ._switched_ref import integrate_scipy, saltation
 from ._trace import Loop, Trace
 from ._twitch import Twitch, TwitchFit, activations, fit_twitch, periodic_response
 from ._version import __version__
+from ._viscoelastic import MaxwellArm, ViscoelasticModel, ViscoelasticState, exact_cycle_work
 from ._work import net_work, pearson_r, relative_rms_error
 
 __all__ = [
+    "AffineJump", "FunctionMode", "HillModel", "HillState", "Identity", "Impulse", "LinearMode",
+    "MaxwellArm", "Mode", "PoincareResult", "Projection", "StateGuard", "Switch",
+    "SwitchedSystem", "UserJump", "ViscoelasticModel", "ViscoelasticState", "exact_cycle_work",
+    "fd_monodromy", "find_orbit", "hill_force", "integrate_scipy", "integrate_switched",
+    "periodic_orbits", "pulse_train_system", "return_map", "run_batch", "saltation",
+    "spike_system", "system_for_stimulus",
     "CycleResult", "FitOptions", "LoopData", "LoopSet", "Recording", "Twitch", "TwitchFit",
     "activations", "fatigue_drift", "fit_basis_loops", "fit_twitch", "leave_one_out_fit",
     "periodic_response", "read_csv", "read_ddf", "read_recording", "run_order",

@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import contextlib
 import os
+import sys
 from dataclasses import dataclass
 
 _STATE: dict[str, object] = {}
@@ -44,7 +46,8 @@ def init_taichi(arch: str | None = None, threads: int | None = None, default_fp:
     }
     if config.threads is not None:
         kwargs["cpu_max_num_threads"] = int(config.threads)
-    ti.init(**kwargs)
+    with contextlib.redirect_stdout(sys.stderr):  # keep stdout clean for --json output
+        ti.init(**kwargs)
     _STATE["config"] = config
     return ti
 
