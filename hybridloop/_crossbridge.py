@@ -44,7 +44,8 @@ class CrossbridgeParams:
     E: float = 1.0
     K: float = 0.2
     distance: str = "lattice"  # "lattice": adjacent neighbour at i = 1; "gaps": at i = 0
-    chain: int = 0  # sites per periodic chain; 0: one ring of all n sites
+    chain: int = 0  # sites per periodic chain; 0: one ring per group
+    groups: int = 1  # independent sub-ensembles, also reported one by one (replicas)
     initial: str = "rest"  # "rest": all detached; "equilibrated": isometric pre-run
     equilibrate: float = 60.0  # duration of that pre-run (model time)
     decimate: int = 1  # keep every k-th sample
@@ -54,7 +55,8 @@ class CrossbridgeParams:
         from .kernels.crossbridge import KernelConfig
 
         return KernelConfig(n=self.n, C=self.C, D=self.D, E=self.E, K=self.K,
-                            chain=self.chain, gaps=self.distance == "gaps", block=BLOCK)
+                            chain=self.chain, gaps=self.distance == "gaps",
+                            groups=self.groups, block=BLOCK)
 
 
 def attach_tables(stimulus: Stimulus, first_step: int, dt: float, steps: int,
@@ -130,16 +132,17 @@ class CrossbridgeRun:
         self.engine.load(flags, anchor)
 
     def equilibrate(self, length: float, eps: float, duration: float,
-                    progress: Progress = QUIET) -> None:
+                    progress: Progress = QUIET) -> Trace:
         """Isometric run at (length, ε) for ``duration`` on a separate random stream; the
-        clock stays at zero."""
+        clock is then reset to zero. Returns the pre-run's trace."""
         from ._crossbridge_numpy import seed_key
 
         self.key = seed_key(self.seed, purpose=1)
-        self.advance(IsometricLength(length), ConstantStimulus(eps), duration,
-                     progress=progress, label="equilibrate")
+        trace = self.advance(IsometricLength(length), ConstantStimulus(eps), duration,
+                             progress=progress, label="equilibrate")
         self.key = seed_key(self.seed)
         self.step_index = 0
+        return trace
 
     def advance(self, length: Length, stimulus: Stimulus, t_stop: float,
                 progress: Progress = QUIET, label: str = "crossbridge") -> Trace:
@@ -150,8 +153,11 @@ class CrossbridgeRun:
         first = self.step_index
         flags, anchor = self.state()
         self.engine.key = self.key
-        count, sa = float(flags.sum()), float(anchor[flags == 1].sum())
-        obs = [np.array([[count, sa]])]
+        attached = (flags == 1).reshape(p.groups, -1)
+        start = np.stack([attached.sum(axis=1),
+                          np.where(attached, anchor.reshape(p.groups, -1), 0.0).sum(axis=1)],
+                         axis=-1)
+        obs = [start[None].astype(float)]
         with progress.task(f"{label} (N = {p.n:,})", total=total) as advance:
             done = 0
             while done < total:
@@ -164,14 +170,25 @@ class CrossbridgeRun:
                 self.step_index += k
                 done += k
                 advance(k)
-        sums = np.concatenate(obs)[::p.decimate]
+        sums = np.concatenate(obs)[::p.decimate]  # (samples, groups, 2)
         t = dt * (first + np.arange(0, total + 1)[::p.decimate])
         lengths = np.asarray(length(t), dtype=float)
-        with np.errstate(invalid="ignore", divide="ignore"):
-            mean_a = np.where(sums[:, 0] > 0, sums[:, 1] / np.maximum(sums[:, 0], 1), np.nan)
-        force = (sums[:, 1] + (lengths + 1.0) * sums[:, 0]) / p.n
-        return Trace(t, lengths, np.asarray(stimulus(t), dtype=float), force,
-                     extra={"attached": sums[:, 0] / p.n, "mean_strain": mean_a + lengths})
+        force, attached, strain = _observables(sums.sum(axis=1), lengths, p.n)
+        extra = {"attached": attached, "mean_strain": strain}
+        if p.groups > 1:  # each group: an independent sub-ensemble of n/groups motors
+            for g in range(p.groups):
+                force_g, attached_g, _ = _observables(sums[:, g], lengths, p.n // p.groups)
+                extra[f"force_g{g}"] = force_g
+                extra[f"attached_g{g}"] = attached_g
+        return Trace(t, lengths, np.asarray(stimulus(t), dtype=float), force, extra=extra)
+
+
+def _observables(sums: np.ndarray, lengths: np.ndarray, n: int):
+    """(tension, attached fraction, mean strain of attached motors) from (Σ s, Σ s·a)."""
+    count, sa = sums[:, 0], sums[:, 1]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        strain = np.where(count > 0, sa / np.maximum(count, 1), np.nan) + lengths
+    return (sa + (lengths + 1.0) * count) / n, count / n, strain
 
 
 def make_engine(params: CrossbridgeParams, *, arch: str | None = None,
@@ -236,7 +253,7 @@ class TaichiEngine:
         for s in range(k):
             kern.step(first_step + s, s, self.parity)
             self.parity = 1 - self.parity
-        return kern.obs.to_numpy()[:k].copy()
+        return kern.obs.to_numpy()[:k].copy()  # (steps, groups, 2)
 
 
 def _pad(values: np.ndarray, rows: int) -> np.ndarray:

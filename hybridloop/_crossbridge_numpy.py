@@ -70,12 +70,15 @@ class NumpyEngine:
 
     def run(self, first_step: int, p_att: np.ndarray, length: np.ndarray,
             rate: np.ndarray) -> np.ndarray:
-        """Steps ``first_step ...`` with per-step tables; returns (Σ s, Σ s·a) after each."""
-        obs = np.empty((length.size, 2))
+        """Steps ``first_step ...`` with per-step tables; (Σ s, Σ s·a) per group after each,
+        shape (steps, groups, 2)."""
+        groups = self.config.groups
+        obs = np.empty((length.size, groups, 2))
         for k in range(length.size):
             self._step(first_step + k, p_att[k], length[k], rate[k])
-            attached = self.flags == 1
-            obs[k] = attached.sum(), self.anchor[attached].sum()
+            attached = (self.flags == 1).reshape(groups, -1)
+            obs[k, :, 0] = attached.sum(axis=1)
+            obs[k, :, 1] = np.where(attached, self.anchor.reshape(groups, -1), 0.0).sum(axis=1)
         return obs
 
     def neighbour_exponent(self, attached: np.ndarray) -> np.ndarray:

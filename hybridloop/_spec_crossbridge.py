@@ -26,7 +26,10 @@ FIELDS = {
                       "(adjacent neighbour at 1), \"gaps\" = empty sites in between (adjacent "
                       "at 0)", choices=("lattice", "gaps")),
     "chain": Field("int", 0, "sites per periodic chain (n must be a multiple); 0: one "
-                   "periodic ring of all n sites", "sites", lo=0),
+                   "periodic ring per group", "sites", lo=0),
+    "groups": Field("int", 1, "independent sub-ensembles of n/groups motors (whole chains), "
+                    "also written one by one (force_g<k>, attached_g<k>): replicas within "
+                    "one run", lo=1, hi=64),
     "initial": Field("str", "rest", "state at t = 0: \"rest\" = all detached, "
                      "\"equilibrated\" = after an isometric pre-run at L(0) and ε(0)",
                      choices=("rest", "equilibrated")),
@@ -43,12 +46,18 @@ RUN_DEFAULTS = {"dt": 0.02}
 
 def check(model: dict, scenario: dict) -> None:
     """Lattice consistency and a stimulus that is a coupling strength (ε >= 0)."""
-    C, n, chain = model["C"], model["n"], model["chain"]
+    C, n, chain, groups = model["C"], model["n"], model["chain"], model["groups"]
     if chain and n % chain:
         raise ScenarioError(f"n = {n} is not a multiple of chain = {chain}", key="model.chain")
-    if (chain or n) < 2 * C + 2:
+    if not chain and n % groups:
+        raise ScenarioError(f"n = {n} does not split into {groups} groups", key="model.groups")
+    if chain and (n // chain) % groups:
+        raise ScenarioError(f"{n // chain} chains do not split into {groups} groups",
+                            key="model.groups")
+    length = chain or n // groups
+    if length < 2 * C + 2:
         raise ScenarioError(f"a periodic chain needs more than 2C + 1 = {2 * C + 1} sites, got "
-                            f"{chain or n}", key="model.chain" if chain else "model.n")
+                            f"{length}", key="model.chain" if chain else "model.n")
     stim = scenario.get("stimulus") or {}
     for key in ("value", "high", "low"):
         if key in stim and stim[key] < 0:

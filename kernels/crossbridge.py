@@ -13,15 +13,26 @@ One call of ``step`` advances every motor from ``t_m`` to ``t_{m+1}``:
    read ``flags[parity]``, write ``flags[1 - parity]``), so no motor sees a neighbour's
    update of the same step and the result does not depend on scheduling;
 3. a detached motor attaches with probability ``p_att[slot, k]``, tabulated by the host
-   for the step (``k = max(0, min(i, C) + min(j, C) - C)``, see ``attach_exponent``);
-   its strain is drawn from N(0, 1/D) by Box-Muller; an attached motor detaches with
-   probability ``1 - exp(-dt g(x))``, ``g(x) = exp(-E (x + 1)) / K``;
+   for the step (``k = max(0, min(i, C) + min(j, C) - C)``: β = ε^{k/C} is the Methods'
+   five cases in one formula); its strain is drawn from N(0, 1/D) by Box-Muller; an
+   attached motor detaches with probability ``1 - exp(-dt g(x))``,
+   ``g(x) = exp(-E (x + 1)) / K``, i.e. ``h = rate_m · exp(-E a)`` with the per-step
+   ``rate_m = (dt/K) exp(-E (1 + L_{m+1}))`` and ``exp(-E a)`` stored at attachment, so
+   the common path needs no transcendental function;
 4. per-segment sums of ``s`` and ``s a`` are reduced in a fixed order, so the tension is
    bitwise independent of the thread count.
 
 Random numbers are counter-based: splitmix64's mixer applied to
-``key + counter * GOLDEN`` with ``counter = ((step * 4 + stream) << 32) | site``.
-The NumPy twin (``hybridloop._crossbridge_numpy``) uses the same streams bit for bit.
+``key + counter * GOLDEN`` with ``counter = ((step * 4 + stream) << 32) | index``. The
+decision stream uses ``index = site >> 1`` and gives sites 2k and 2k+1 the high and low
+32 bits of one hash; the strain stream (Box-Muller, only for attaching motors) uses
+``index = site``. The NumPy twin (``hybridloop._crossbridge_numpy``) uses the same streams
+bit for bit.
+
+Neighbour distances come from two 32-bit windows of old flags that slide with the site
+(nearest neighbour in the top bit, distance = count of leading zeros + 1), so each site
+costs O(1) whatever C. Work is split into segments of ``SEGMENT`` sites that each start
+their windows afresh; the segmentation is fixed, so the partial sums are too.
 """
 
 from dataclasses import dataclass
@@ -47,11 +58,13 @@ class KernelConfig:
     K: float = 0.2
     chain: int = 0  # sites per periodic chain; 0: one ring of all n sites
     gaps: bool = False  # distance convention: True counts empty sites (adjacent = 0)
+    groups: int = 1  # independent sub-ensembles (sets of whole chains) summed separately
     block: int = 256  # steps whose tables and observables are held on the device
 
     @property
     def chain_length(self) -> int:
-        return self.chain or self.n
+        """Sites per chain: ``chain``, else one ring per group."""
+        return self.chain or self.n // self.groups
 
     @property
     def segments_per_chain(self) -> int:
@@ -81,12 +94,15 @@ class CrossbridgeKernel:
 
     ``flags`` is stored per chain with a halo of C sites at each end (copies of the
     sites at the other end of the periodic chain), so the step reads neighbours without
-    wrapping arithmetic; ``refresh_halo`` restores the copies after every write.
+    wrapping arithmetic; the step writes the halo copy of a chain's first and last C sites
+    together with the site.
     """
 
     def __init__(self, config: KernelConfig):
         if config.n % config.chain_length or config.chain_length < 2 * config.C + 2:
             raise ValueError("n must be a multiple of chain, and chains longer than 2C+1")
+        if (config.n // config.chain_length) % config.groups:
+            raise ValueError("the chains must split evenly into the groups")
         if not 1 <= config.C <= 30:
             raise ValueError("C must lie in 1..30 (the neighbour windows are 32-bit words)")
         self.config = config
@@ -100,7 +116,8 @@ class CrossbridgeKernel:
         self.p_att = ti.field(ti.f64, shape=(cfg.block, cfg.C + 1))
         self.length = ti.field(ti.f64, shape=cfg.block)  # L at the end of each step
         self.rate = ti.field(ti.f64, shape=cfg.block)  # (dt/K) exp(-E (1 + L)) per step
-        self.obs = ti.field(ti.f64, shape=(cfg.block, 2))  # Σ s, Σ s·a after each step
+        # Σ s, Σ s·a of each group after each step
+        self.obs = ti.field(ti.f64, shape=(cfg.block, cfg.groups, 2))
         self.key = ti.field(ti.u64, shape=())
 
     @ti.func
@@ -206,10 +223,12 @@ class CrossbridgeKernel:
             self.partial[g, 0] = ti.cast(count, ti.f64)
             self.partial[g, 1] = sa_sum
         for _ in range(1):  # serial: a fixed summation order
-            s_tot = 0.0
-            sa_tot = 0.0
-            for g in range(self.config.segments):
-                s_tot += self.partial[g, 0]
-                sa_tot += self.partial[g, 1]
-            self.obs[slot, 0] = s_tot
-            self.obs[slot, 1] = sa_tot
+            per_group = ti.static(self.config.segments // self.config.groups)
+            for grp in range(self.config.groups):
+                s_tot = 0.0
+                sa_tot = 0.0
+                for g in range(grp * per_group, (grp + 1) * per_group):
+                    s_tot += self.partial[g, 0]
+                    sa_tot += self.partial[g, 1]
+                self.obs[slot, grp, 0] = s_tot
+                self.obs[slot, grp, 1] = sa_tot

@@ -177,3 +177,19 @@ def test_scenario_errors_name_the_key(model, stim, key):
     with pytest.raises(ScenarioError) as err:
         validate(raw)
     assert err.value.key == key
+
+
+def test_groups_are_independent_sub_ensembles():
+    """groups = 4: four rings; their forces average to the total, and the kernel's groups
+    match the NumPy twin's."""
+    params = CrossbridgeParams(n=4000, groups=4)
+    length, stim = SineLength(1.0, 1.0), ConstantStimulus(0.15)
+    tr = CrossbridgeModel(params).simulate(length, stim, t_stop=5.0, dt=0.05, seed=8)
+    twin = CrossbridgeModel(CrossbridgeParams(n=4000, groups=4, engine="numpy")).simulate(
+        length, stim, t_stop=5.0, dt=0.05, seed=8)
+    per_group = np.array([tr.extra[f"force_g{g}"] for g in range(4)])
+    np.testing.assert_allclose(per_group.mean(axis=0), tr.force, rtol=1e-12)
+    for g in range(4):
+        np.testing.assert_allclose(twin.extra[f"force_g{g}"], tr.extra[f"force_g{g}"],
+                                   rtol=1e-12)
+    assert np.ptp(per_group[:, -1]) > 0  # the groups differ: independent randomness
