@@ -226,23 +226,24 @@ class TaichiEngine:
 
         self.config = config
         self.kernel = CrossbridgeKernel(config)
-        self.parity = 0
+        self.buf = 0  # which half of the double-buffered global state is current
         self.key = 0
         self.owner = None
 
     def load(self, flags: np.ndarray, anchor: np.ndarray) -> None:
-        anchor = np.ascontiguousarray(anchor, dtype=np.float64)
-        self.kernel.load_flags(self.parity, np.ascontiguousarray(flags, dtype=np.uint8))
-        self.kernel.anchor.from_numpy(anchor)
-        self.kernel.boltz.from_numpy(np.exp(-self.config.E * anchor))
+        self.kernel.load(self.buf, np.ascontiguousarray(flags, dtype=np.uint8),
+                         np.ascontiguousarray(anchor, dtype=np.float64))
 
     def state(self) -> tuple[np.ndarray, np.ndarray]:
         flags = np.empty(self.config.n, dtype=np.uint8)
-        self.kernel.store_flags(self.parity, flags)
-        return flags, self.kernel.anchor.to_numpy()
+        anchor = np.empty(self.config.n)
+        self.kernel.store(self.buf, flags, anchor)
+        return flags, anchor
 
     def run(self, first_step: int, p_att: np.ndarray, length: np.ndarray,
             rate: np.ndarray) -> np.ndarray:
+        from .kernels.crossbridge import LAUNCH_STEPS
+
         k = length.size
         block = self.config.block
         kern = self.kernel
@@ -250,9 +251,12 @@ class TaichiEngine:
         kern.p_att.from_numpy(_pad(p_att, block))
         kern.length.from_numpy(_pad(length, block))
         kern.rate.from_numpy(_pad(rate, block))
-        for s in range(k):
-            kern.step(first_step + s, s, self.parity)
-            self.parity = 1 - self.parity
+        done = 0
+        while done < k:
+            steps = min(LAUNCH_STEPS, k - done)
+            kern.advance(first_step + done, done, steps, self.buf)
+            self.buf = 1 - self.buf
+            done += steps
         return kern.obs.to_numpy()[:k].copy()  # (steps, groups, 2)
 
 

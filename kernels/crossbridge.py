@@ -1,11 +1,11 @@
-"""Taichi kernel of the Walcott (2014) crossbridge ensemble: one fused, synchronous step.
+"""Taichi kernel of the Walcott (2014) crossbridge ensemble: fused, synchronous steps.
 
 The lattice is ``n`` sites split into periodic chains of ``chain`` sites (one ring of all
 ``n`` sites when ``chain == 0``). Site ``q`` holds one motor, attached (flag 1) or not.
 An attached motor stores its *anchor* ``a = x - L``, so that its strain ``x = a + L(t)``
 follows the imposed length exactly without a per-step write.
 
-One call of ``step`` advances every motor from ``t_m`` to ``t_{m+1}``:
+Each time step advances every motor from ``t_m`` to ``t_{m+1}``:
 
 1. the strain of an attached motor is taken at the end of the step, ``x = a + L_{m+1}``
    (the length change of the step is applied *before* the transitions);
@@ -31,8 +31,19 @@ bit for bit.
 
 Neighbour distances come from two 32-bit windows of old flags that slide with the site
 (nearest neighbour in the top bit, distance = count of leading zeros + 1), so each site
-costs O(1) whatever C. Work is split into segments of ``SEGMENT`` sites that each start
-their windows afresh; the segmentation is fixed, so the partial sums are too.
+costs O(1) whatever C.
+
+One kernel launch (``advance``) performs up to ``launch_steps`` steps without any
+synchronisation between threads, by overlapped tiling: the lattice is cut into domains
+(contiguous pieces of a chain); each domain copies its sites plus ``steps·C`` ghost sites
+on each side (information travels C sites per step) into private scratch, steps the
+shrinking valid region, and writes back only its own sites. Ghost sites are recomputed
+redundantly but identically (same rules, same counter-based random numbers), so the
+result equals the global synchronous update for any domain cut. The global state is
+double-buffered between launches, so no domain reads what another writes. This amortises
+the thread pool's wake-up (about a millisecond per parallel task on this VM class) over
+many steps. The domain cut is fixed by n and the chain layout, never by the thread count,
+so the per-domain partial sums, and hence the tension, are bitwise reproducible.
 """
 
 from dataclasses import dataclass
@@ -43,7 +54,10 @@ GOLDEN = 0x9E3779B97F4A7C15
 MIX1 = 0xBF58476D1CE4E5B9
 MIX2 = 0x94D049BB133111EB
 TWO_M32 = 2.0**-32
-SEGMENT = 64  # sites per parallel work unit (fixed: independent of the thread count)
+LAUNCH_STEPS = 16  # most steps per launch (ghost zone C·LAUNCH_STEPS sites per side)
+DOMAIN_SITES = 8192  # target sites per domain, at most MAX_DOMAINS domains
+MAX_DOMAINS = 64
+CHUNK = 512  # Taichi's CPU scheduler hands out at least 512 loop items per task
 STREAM_DECIDE, STREAM_STRAIN = 0, 1
 
 
@@ -67,12 +81,22 @@ class KernelConfig:
         return self.chain or self.n // self.groups
 
     @property
-    def segments_per_chain(self) -> int:
-        return max(1, -(-self.chain_length // SEGMENT))
+    def chains(self) -> int:
+        return self.n // self.chain_length
 
     @property
-    def segments(self) -> int:
-        return (self.n // self.chain_length) * self.segments_per_chain
+    def domains_per_chain(self) -> int:
+        wanted = min(MAX_DOMAINS, max(1, self.n // DOMAIN_SITES))
+        return max(1, min(self.chain_length // (4 * self.C), round(wanted / self.chains)))
+
+    @property
+    def domains(self) -> int:
+        return self.chains * self.domains_per_chain
+
+    @property
+    def domain_extent(self) -> int:
+        """Scratch sites of one domain: its largest piece plus the two ghost zones."""
+        return -(-self.chain_length // self.domains_per_chain) + 2 * LAUNCH_STEPS * self.C
 
 
 @ti.func
@@ -90,29 +114,31 @@ def counter_hash(key: ti.u64, step: ti.i64, stream: ti.i64, site: ti.i32) -> ti.
 
 @ti.data_oriented
 class CrossbridgeKernel:
-    """State fields and the fused step of one ensemble. Taichi must be initialised first.
+    """State fields and the fused multi-step launch of one ensemble (Taichi initialised first).
 
-    ``flags`` is stored per chain with a halo of C sites at each end (copies of the
-    sites at the other end of the periodic chain), so the step reads neighbours without
-    wrapping arithmetic; the step writes the halo copy of a chain's first and last C sites
-    together with the site.
+    Global state (double-buffered by launch, index ``buf``): ``flags`` (u8), ``anchor``
+    ``a = x - L`` and ``boltz = exp(-E a)`` (f64) of every site. Scratch per domain:
+    ``s_flags`` (two step parities), ``s_anchor``, ``s_boltz``.
     """
 
     def __init__(self, config: KernelConfig):
         if config.n % config.chain_length or config.chain_length < 2 * config.C + 2:
             raise ValueError("n must be a multiple of chain, and chains longer than 2C+1")
-        if (config.n // config.chain_length) % config.groups:
+        if config.chains % config.groups:
             raise ValueError("the chains must split evenly into the groups")
         if not 1 <= config.C <= 30:
             raise ValueError("C must lie in 1..30 (the neighbour windows are 32-bit words)")
-        self.config = config
-        cfg = config
-        self.stride = cfg.chain_length + 2 * cfg.C
-        self.chains = cfg.n // cfg.chain_length
-        self.flags = ti.field(ti.u8, shape=(2, self.chains * self.stride))
-        self.anchor = ti.field(ti.f64, shape=cfg.n)  # a = x - L of attached motors
-        self.boltz = ti.field(ti.f64, shape=cfg.n)  # exp(-E a), so dt·g(x) = rate·boltz
-        self.partial = ti.field(ti.f64, shape=(cfg.segments, 2))
+        if config.block < LAUNCH_STEPS:
+            raise ValueError(f"block must hold at least {LAUNCH_STEPS} steps")
+        self.config = cfg = config
+        d, e = cfg.domains, cfg.domain_extent
+        self.flags = ti.field(ti.u8, shape=(2, cfg.n))
+        self.anchor = ti.field(ti.f64, shape=(2, cfg.n))
+        self.boltz = ti.field(ti.f64, shape=(2, cfg.n))
+        self.s_flags = ti.field(ti.u8, shape=(d, 2, e + 1))  # +1: the window's last look-ahead
+        self.s_anchor = ti.field(ti.f64, shape=(d, e))
+        self.s_boltz = ti.field(ti.f64, shape=(d, e))
+        self.partial = ti.field(ti.f64, shape=(LAUNCH_STEPS, d, 2))
         self.p_att = ti.field(ti.f64, shape=(cfg.block, cfg.C + 1))
         self.length = ti.field(ti.f64, shape=cfg.block)  # L at the end of each step
         self.rate = ti.field(ti.f64, shape=cfg.block)  # (dt/K) exp(-E (1 + L)) per step
@@ -120,115 +146,141 @@ class CrossbridgeKernel:
         self.obs = ti.field(ti.f64, shape=(cfg.block, cfg.groups, 2))
         self.key = ti.field(ti.u64, shape=())
 
-    @ti.func
-    def _padded(self, q: ti.i32) -> ti.i32:
-        """Index in ``flags`` of site ``q``."""
-        m = ti.static(self.config.chain_length)
-        return q + (q // m) * ti.static(2 * self.config.C) + ti.static(self.config.C)
+    @ti.kernel
+    def load(self, buf: ti.i32, flags: ti.types.ndarray(dtype=ti.u8, ndim=1),
+             anchor: ti.types.ndarray(dtype=ti.f64, ndim=1)):
+        for q in range(self.config.n):
+            self.flags[buf, q] = flags[q]
+            self.anchor[buf, q] = anchor[q]
+            self.boltz[buf, q] = ti.exp(-self.config.E * anchor[q])
 
     @ti.kernel
-    def load_flags(self, parity: ti.i32, source: ti.types.ndarray(dtype=ti.u8, ndim=1)):
+    def store(self, buf: ti.i32, flags: ti.types.ndarray(dtype=ti.u8, ndim=1),
+              anchor: ti.types.ndarray(dtype=ti.f64, ndim=1)):
         for q in range(self.config.n):
-            self.flags[parity, self._padded(q)] = source[q]
-        self._halo(parity)
-
-    @ti.kernel
-    def store_flags(self, parity: ti.i32, target: ti.types.ndarray(dtype=ti.u8, ndim=1)):
-        for q in range(self.config.n):
-            target[q] = self.flags[parity, self._padded(q)]
+            flags[q] = self.flags[buf, q]
+            anchor[q] = self.anchor[buf, q]
 
     @ti.func
-    def _halo(self, parity: ti.i32):
-        C = ti.static(self.config.C)
+    def _bounds(self, d: ti.i32):
         m = ti.static(self.config.chain_length)
-        for c, d in ti.ndrange(self.chains, C):
-            base = c * self.stride
-            self.flags[parity, base + d] = self.flags[parity, base + m + d]
-            self.flags[parity, base + C + m + d] = self.flags[parity, base + C + d]
+        dpc = ti.static(self.config.domains_per_chain)
+        chain_lo = (d // dpc) * m
+        k = d % dpc
+        return chain_lo, chain_lo + (k * m) // dpc, chain_lo + ((k + 1) * m) // dpc
+
+    @ti.func
+    def _wrap(self, chain_lo: ti.i32, p: ti.i32) -> ti.i32:
+        """Site of the unwrapped position ``p`` on the periodic chain starting at chain_lo."""
+        m = ti.static(self.config.chain_length)
+        lift = ti.static(m * (LAUNCH_STEPS * self.config.C // m + 2))  # makes p - chain_lo > 0
+        return chain_lo + ti.raw_mod(p - chain_lo + lift, m)
 
     @ti.kernel
-    def step(self, step: ti.i64, slot: ti.i32, parity: ti.i32):
+    def advance(self, first_step: ti.i64, slot0: ti.i32, steps: ti.i32, buf: ti.i32):
         C = ti.static(self.config.C)
         m = ti.static(self.config.chain_length)
-        spc = ti.static(self.config.segments_per_chain)
+        for item in range(self.config.domains * CHUNK):
+            if item % CHUNK == 0:  # one domain per scheduler task
+                d = item // CHUNK
+                chain_lo, lo, hi = self._bounds(d)
+                halo = steps * C
+                q = self._wrap(chain_lo, lo - halo)
+                for i in range(hi - lo + 2 * halo):  # copy in, ghost zones included
+                    self.s_flags[d, 0, i] = self.flags[buf, q]
+                    self.s_anchor[d, i] = self.anchor[buf, q]
+                    self.s_boltz[d, i] = self.boltz[buf, q]
+                    q += 1
+                    if q == chain_lo + m:
+                        q = chain_lo
+                for s in range(steps):
+                    margin = (steps - 1 - s) * C
+                    self._step(d, s, slot0 + s, first_step + s, halo - margin,
+                               halo + hi - lo + margin, halo, halo + hi - lo,
+                               self._wrap(chain_lo, lo - margin), chain_lo)
+                final = steps % 2
+                for i in range(hi - lo):  # copy out the domain's own sites
+                    self.flags[1 - buf, lo + i] = self.s_flags[d, final, halo + i]
+                    self.anchor[1 - buf, lo + i] = self.s_anchor[d, halo + i]
+                    self.boltz[1 - buf, lo + i] = self.s_boltz[d, halo + i]
+        for _ in range(1):  # serial: a fixed summation order
+            per_group = ti.static(self.config.domains // self.config.groups)
+            for s in range(steps):
+                for grp in range(self.config.groups):
+                    s_tot = 0.0
+                    sa_tot = 0.0
+                    for d in range(grp * per_group, (grp + 1) * per_group):
+                        s_tot += self.partial[s, d, 0]
+                        sa_tot += self.partial[s, d, 1]
+                    self.obs[slot0 + s, grp, 0] = s_tot
+                    self.obs[slot0 + s, grp, 1] = sa_tot
+
+    @ti.func
+    def _step(self, d: ti.i32, s: ti.i32, row: ti.i32, step: ti.i64, i0: ti.i32, i1: ti.i32,
+              own0: ti.i32, own1: ti.i32, q0: ti.i32, chain_lo: ti.i32):
+        """Step scratch sites [i0, i1) of domain d (site of i0: q0) from parity s % 2 to the
+        other; sums over the domain's own sites [own0, own1) go to partial[s, d]."""
+        C = ti.static(self.config.C)
+        m = ti.static(self.config.chain_length)
         shift = ti.static(1 if self.config.gaps else 0)
         none = ti.static(self.config.C + 1)
         low_bit = ti.static(32 - self.config.C)  # windows hold C flags in their top bits
         mask = ti.static(((1 << self.config.C) - 1) << (32 - self.config.C))
         neg_E = ti.static(-self.config.E)
         sd = ti.static(1.0 / self.config.D**0.5)
-        for g in range(self.config.segments):
-            # per-step values are read inside the parallel body so they live in registers
-            par = parity
-            row = slot
-            key = self.key[None]
-            length = self.length[row]
-            rate = self.rate[row]
-            chain = g // spc
-            lo = chain * m + (g % spc) * SEGMENT
-            hi = ti.min(lo + SEGMENT, chain * m + m)
-            off = chain * ti.static(2 * self.config.C) + C  # padded index = q + off
-            # Bit windows of old flags, nearest site in the top bit: bit 31-k of `left`
-            # is site q-1-k and bit 31-k of `right` is site q+1+k (k < C), so the
-            # distance to the nearest attached site is clz + 1 (clz(0) = 32: none).
-            left = ti.u32(0)
-            right = ti.u32(0)
-            for d in ti.static(range(C)):
-                fl = ti.cast(self.flags[par, lo + off - 1 - d], ti.u32)
-                fr = ti.cast(self.flags[par, lo + off + 1 + d], ti.u32)
-                left |= fl << ti.u32(31 - d)
-                right |= fr << ti.u32(31 - d)
-            count = 0
-            sa_sum = 0.0
-            z = counter_hash(key, step, STREAM_DECIDE, lo >> 1)
-            for q in range(lo, hi):
-                old = ti.cast(self.flags[par, q + off], ti.i32)
-                i = ti.min(ti.min(ti.cast(ti.math.clz(left), ti.i32) + 1, none) - shift, C)
-                j = ti.min(ti.min(ti.cast(ti.math.clz(right), ti.i32) + 1, none) - shift, C)
-                p_on = self.p_att[row, ti.max(0, i + j - C)]
-                a = self.anchor[q]
-                h = rate * self.boltz[q]  # dt·g(x) with x = a + L at the end of the step
-                # one 64-bit hash serves the sites 2k (high half) and 2k+1 (low half)
-                if q & 1 == 0:
-                    z = counter_hash(key, step, STREAM_DECIDE, q >> 1)
-                half = z >> ti.u64(32) if q & 1 == 0 else z & ti.u64(0xFFFFFFFF)
-                u = ti.cast(half, ti.f64) * TWO_M32
-                flip = u < (h if old == 1 else p_on)
-                # detach exactly with probability 1 - exp(-h), which lies in (h - h²/2, h)
-                if flip and old == 1 and u >= h - 0.5 * h * h:
-                    flip = u < 1.0 - ti.exp(-h)
-                new = old ^ ti.cast(flip, ti.i32)
-                if flip and old == 0:  # attach with strain x ~ N(0, 1/D)
-                    w = counter_hash(key, step, STREAM_STRAIN, q)
-                    u1 = (ti.cast(w & ti.u64(0xFFFFFFFF), ti.f64) + 1.0) * TWO_M32
-                    u2 = ti.cast(w >> ti.u64(32), ti.f64) * TWO_M32
-                    x = sd * ti.sqrt(-2.0 * ti.log(u1)) * ti.cos(6.283185307179586 * u2)
-                    a = x - length
-                    self.anchor[q] = a
-                    self.boltz[q] = ti.exp(neg_E * a)
-                self.flags[1 - par, q + off] = ti.cast(new, ti.u8)
-                # the halo copies of the first and last C sites of the chain
-                r = q - chain * m
-                if r < C:
-                    self.flags[1 - par, q + off + m] = ti.cast(new, ti.u8)
-                if r >= m - C:
-                    self.flags[1 - par, q + off - m] = ti.cast(new, ti.u8)
+        par = s % 2
+        key = self.key[None]
+        length = self.length[row]
+        rate = self.rate[row]
+        # Bit windows of old flags, nearest site in the top bit: bit 31-k of `left` is
+        # site i-1-k and bit 31-k of `right` is site i+1+k (k < C), so the distance to the
+        # nearest attached site is clz + 1 (clz(0) = 32: none within C).
+        left = ti.u32(0)
+        right = ti.u32(0)
+        for k in ti.static(range(C)):
+            left |= ti.cast(self.s_flags[d, par, i0 - 1 - k], ti.u32) << ti.u32(31 - k)
+            right |= ti.cast(self.s_flags[d, par, i0 + 1 + k], ti.u32) << ti.u32(31 - k)
+        count = 0
+        sa_sum = 0.0
+        q = q0
+        pair = q >> 1
+        z = counter_hash(key, step, STREAM_DECIDE, pair)
+        for i in range(i0, i1):
+            old = ti.cast(self.s_flags[d, par, i], ti.i32)
+            li = ti.min(ti.min(ti.cast(ti.math.clz(left), ti.i32) + 1, none) - shift, C)
+            rj = ti.min(ti.min(ti.cast(ti.math.clz(right), ti.i32) + 1, none) - shift, C)
+            p_on = self.p_att[row, ti.max(0, li + rj - C)]
+            a = self.s_anchor[d, i]
+            h = rate * self.s_boltz[d, i]  # dt·g(x) with x = a + L at the end of the step
+            # one 64-bit hash serves the sites 2k (high half) and 2k+1 (low half)
+            if q >> 1 != pair:
+                pair = q >> 1
+                z = counter_hash(key, step, STREAM_DECIDE, pair)
+            half = z >> ti.u64(32) if q & 1 == 0 else z & ti.u64(0xFFFFFFFF)
+            u = ti.cast(half, ti.f64) * TWO_M32
+            flip = u < (h if old == 1 else p_on)
+            # detach exactly with probability 1 - exp(-h), which lies in (h - h²/2, h)
+            if flip and old == 1 and u >= h - 0.5 * h * h:
+                flip = u < 1.0 - ti.exp(-h)
+            new = old ^ ti.cast(flip, ti.i32)
+            if flip and old == 0:  # attach with strain x ~ N(0, 1/D)
+                w = counter_hash(key, step, STREAM_STRAIN, q)
+                u1 = (ti.cast(w & ti.u64(0xFFFFFFFF), ti.f64) + 1.0) * TWO_M32
+                u2 = ti.cast(w >> ti.u64(32), ti.f64) * TWO_M32
+                x = sd * ti.sqrt(-2.0 * ti.log(u1)) * ti.cos(6.283185307179586 * u2)
+                a = x - length
+                self.s_anchor[d, i] = a
+                self.s_boltz[d, i] = ti.exp(neg_E * a)
+            self.s_flags[d, 1 - par, i] = ti.cast(new, ti.u8)
+            if i >= own0 and i < own1:
                 count += new
                 sa_sum += a if new == 1 else 0.0
-                # slide both windows to site q + 1
-                far = ti.cast(self.flags[par, q + off + 1 + C], ti.u32)
-                right = (right << ti.u32(1)) | (far << ti.u32(low_bit))
-                left = ((left >> ti.u32(1)) | (ti.cast(old, ti.u32) << ti.u32(31))) \
-                    & ti.u32(mask)
-            self.partial[g, 0] = ti.cast(count, ti.f64)
-            self.partial[g, 1] = sa_sum
-        for _ in range(1):  # serial: a fixed summation order
-            per_group = ti.static(self.config.segments // self.config.groups)
-            for grp in range(self.config.groups):
-                s_tot = 0.0
-                sa_tot = 0.0
-                for g in range(grp * per_group, (grp + 1) * per_group):
-                    s_tot += self.partial[g, 0]
-                    sa_tot += self.partial[g, 1]
-                self.obs[slot, grp, 0] = s_tot
-                self.obs[slot, grp, 1] = sa_tot
+            # slide both windows to site i + 1
+            far = ti.cast(self.s_flags[d, par, i + 1 + C], ti.u32)
+            right = (right << ti.u32(1)) | (far << ti.u32(low_bit))
+            left = ((left >> ti.u32(1)) | (ti.cast(old, ti.u32) << ti.u32(31))) & ti.u32(mask)
+            q += 1
+            if q == chain_lo + m:
+                q = chain_lo
+        self.partial[s, d, 0] = ti.cast(count, ti.f64)
+        self.partial[s, d, 1] = sa_sum

@@ -193,3 +193,27 @@ def test_groups_are_independent_sub_ensembles():
         np.testing.assert_allclose(twin.extra[f"force_g{g}"], tr.extra[f"force_g{g}"],
                                    rtol=1e-12)
     assert np.ptp(per_group[:, -1]) > 0  # the groups differ: independent randomness
+
+
+@pytest.mark.parametrize("domain_sites", [1500, 40_000])
+def test_domain_cut_does_not_change_the_run(monkeypatch, domain_sites):
+    """Overlapped tiling: 26 or 1 domains per ring, ghost zones recomputed, same result as
+    the NumPy twin bit for bit."""
+    import hybridloop.kernels.crossbridge as kc
+
+    import hybridloop._crossbridge as cb
+
+    monkeypatch.setattr(kc, "DOMAIN_SITES", domain_sites)
+    cb._ENGINES.clear()  # engines are cached by config; the cut is a module constant
+    try:
+        params = CrossbridgeParams(n=40_000, initial="equilibrated", equilibrate=2.0)
+        assert params.kernel_config().domains == (26 if domain_sites == 1500 else 1)
+        length = SineLength(1.0, 2 * math.pi / 5.0)
+        stim = PulseTrain(0.15, LOW, 0.3, 2.5, length.omega)
+        kern = CrossbridgeModel(params).simulate(length, stim, t_stop=3.0, dt=0.05, seed=9)
+        twin = CrossbridgeModel(CrossbridgeParams(**{**params.__dict__, "engine": "numpy"}))
+        ref = twin.simulate(length, stim, t_stop=3.0, dt=0.05, seed=9)
+        np.testing.assert_array_equal(kern.extra["attached"], ref.extra["attached"])
+        np.testing.assert_allclose(kern.force, ref.force, rtol=1e-12)
+    finally:
+        cb._ENGINES.clear()
