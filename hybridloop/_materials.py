@@ -7,6 +7,7 @@ state B and a pulse train between 1 and 0 switches instantaneously (eq. 1).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -71,7 +72,7 @@ class TunableMaterial(Model):
 
     def simulate(self, length: Length, stimulus: Stimulus, *, t_stop: float, dt: float,
                  seed: int = 0, progress: Progress = QUIET) -> Trace:
-        t = np.arange(0.0, t_stop + 0.5 * dt, dt)
+        t = dt * np.arange(math.ceil(t_stop / dt - 1e-9) + 1)  # reaches t_stop
         s = stimulus(t)
         force = s * self.state_force(self.A, length, t) + (1 - s) * self.state_force(
             self.B, length, t)

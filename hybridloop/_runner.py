@@ -75,6 +75,9 @@ def run_scenario(scenario: Scenario, out: str | Path, *, progress: Progress = QU
         raise HybridloopError(f"{out}: the output folder exists (choose another --out, or "
                               "pass --overwrite)")
     out.parent.mkdir(parents=True, exist_ok=True)
+    from ._taichi import prefer
+
+    prefer(arch=scenario["run"]["arch"], threads=threads)
     tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", suffix=".tmp", dir=out.parent))
     try:
         ctx = RunContext(tmp, scenario, progress=progress, threads=threads)
@@ -83,15 +86,39 @@ def run_scenario(scenario: Scenario, out: str | Path, *, progress: Progress = QU
         workflow(scenario, ctx)
         elapsed = time.perf_counter() - started
         (tmp / "scenario.toml").write_text(scenario.to_toml())
-        (tmp / "summary.json").write_text(json.dumps(_summary(ctx, elapsed), indent=2,
-                                                     default=_json_default) + "\n")
-        if out.exists():
-            shutil.rmtree(out)
-        os.replace(tmp, out)
+        (tmp / "summary.json").write_text(_summary_json(ctx, elapsed))
+        _move_into_place(tmp, out)
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
     return out
+
+
+def _move_into_place(tmp: Path, out: Path) -> None:
+    """Rename the finished folder to ``out``; an old ``out`` is set aside until then."""
+    aside = None
+    if out.exists():
+        aside = out.with_name(f".{out.name}.old-{os.getpid()}")
+        os.replace(out, aside)
+    try:
+        os.replace(tmp, out)
+    except BaseException:
+        if aside is not None:
+            os.replace(aside, out)
+        raise
+    if aside is not None:
+        shutil.rmtree(aside, ignore_errors=True)
+
+
+def _summary_json(ctx: RunContext, elapsed: float) -> str:
+    try:
+        text = json.dumps(_summary(ctx, elapsed), indent=2, default=_json_default,
+                          allow_nan=False)
+    except ValueError:
+        bad = [k for k, v in ctx.metrics.items() if isinstance(v, float) and v != v]
+        raise HybridloopError(f"the run produced non-finite results (e.g. metrics {bad}); "
+                              "no run folder was written") from None
+    return text + "\n"
 
 
 def _summary(ctx: RunContext, elapsed: float) -> dict[str, Any]:
@@ -102,7 +129,7 @@ def _summary(ctx: RunContext, elapsed: float) -> dict[str, Any]:
         "scenario": ctx.scenario.name,
         "version": __version__,
         "seed": ctx.scenario.seed,
-        "threads": ctx.threads if ctx.threads else (config.threads if config else None),
+        "threads": (config.threads or os.cpu_count()) if config else None,
         "arch": config.arch if config else None,
         "runs": ctx.runs,
         "comparisons": ctx.comparisons,

@@ -145,6 +145,7 @@ def validate(raw: dict[str, Any], source: Path | None = None) -> Scenario:
         data["analysis"] = catalogue["analysis"].validate({})
     data["run"] = _validate_run(raw.get("run", {}), data.get("model"))
     _check_consistency(data)
+    _run_checks(data, [n for n in _TYPED if n != "analysis" and n in data])
     needs = catalogue["analysis"].variants[data["analysis"]["type"]].needs
     for name in needs:
         if name not in data:
@@ -152,12 +153,16 @@ def validate(raw: dict[str, Any], source: Path | None = None) -> Scenario:
                 raise ScenarioError(f"missing required table [{name}] (analysis "
                                     f"'{data['analysis']['type']}' needs it)", key=name)
             data[name] = catalogue[name].validate({})
-    for name in _TYPED:
-        if name in data:
-            variant = catalogue[name].variants[data[name]["type"]]
-            if variant.check:
-                resolve(variant.check)(data[name], data)
+    _run_checks(data, ["analysis"])
     return Scenario(data, source)
+
+
+def _run_checks(data: dict[str, Any], names: list[str]) -> None:
+    """Cross-field rules of the chosen variants (``Variant.check``)."""
+    for name in names:
+        variant = sections()[name].variants[data[name]["type"]]
+        if variant.check:
+            resolve(variant.check)(data[name], data)
 
 
 def _validate_run(raw: Any, model: dict[str, Any] | None) -> dict[str, Any]:

@@ -9,6 +9,7 @@ from the same objects (``hybridloop schema``).
 from __future__ import annotations
 
 import math
+import re
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
@@ -23,7 +24,8 @@ class _Required:
 
 REQUIRED: Any = _Required()
 KINDS = ("float", "int", "str", "bool", "float_list", "str_list", "int_or_auto", "table",
-         "path")
+         "path", "name")
+_NAME = re.compile(r"[A-Za-z0-9_][A-Za-z0-9._-]*")
 
 
 @dataclass(frozen=True)
@@ -57,7 +59,9 @@ class Field:
                 "bool": "true or false", "float_list": "a non-empty list of finite numbers",
                 "str_list": "a non-empty list of strings",
                 "int_or_auto": "an integer or \"auto\"", "table": "a table",
-                "path": "a file path (string)"}[self.kind]
+                "path": "a file path (string)",
+                "name": "a name of letters, digits, '.', '_' or '-' (not starting with '.' "
+                        "or '-')"}[self.kind]
         bounds = []
         if self.lo is not None:
             bounds.append(f"{'>' if self.lo_open else '>='} {self.lo:g}")
@@ -83,6 +87,9 @@ class Field:
             raise self._fail(value, key)
         if not integer and not math.isfinite(value):
             raise self._fail(value, key)
+        if integer and abs(value) > 2**63 - 1:
+            raise ScenarioError(f"expected {self.expected()} that fits in 64 bits, got an "
+                                f"integer of {len(str(abs(value)))} digits", key=key)
         if not self._in_range(value):
             raise self._fail(value, key)
         return value if integer else float(value)
@@ -102,6 +109,11 @@ class Field:
         return value
 
     _check_path = _check_str
+
+    def _check_name(self, value: Any, key: str) -> str:
+        if not isinstance(value, str) or not _NAME.fullmatch(value):
+            raise self._fail(value, key)
+        return value
 
     def _check_bool(self, value: Any, key: str) -> bool:
         if not isinstance(value, bool):
@@ -224,7 +236,8 @@ SECTIONS: dict[str, TypedSection] = {
 }
 
 TOP_LEVEL: dict[str, Field] = {
-    "name": Field("str", doc="short name; the default run folder is runs/<name>"),
+    "name": Field("name", doc="short name (letters, digits, . _ -); the default run folder is "
+                  "runs/<name>"),
     "description": Field("str", "", doc="one line shown by `hybridloop list`"),
     "seed": Field("int", 0, lo=0, doc="root of every random stream (counter-based)"),
 }

@@ -25,7 +25,7 @@ LENGTHS = (
         "values": Field("float_list", [0.0, 0.0], "lengths at those times", "model length"),
         "omega": Field("float", 0.0, "repeat with period 2π/ω (0: no repetition)",
                        "rad per model time", lo=0.0),
-    }, "piecewise-linear length through samples"),
+    }, "piecewise-linear length through samples", check="hybridloop._spec_core:check_sampled"),
 )
 
 STIMULI = (
@@ -47,7 +47,8 @@ STIMULI = (
     Variant("sampled", {
         "times": Field("float_list", [0.0, 1.0], "sample times", "model time"),
         "values": Field("float_list", [0.0, 0.0], "stimulus at those times", "model stimulus"),
-    }, "piecewise-linear stimulus, repeated every length cycle"),
+    }, "piecewise-linear stimulus, repeated every length cycle",
+        check="hybridloop._spec_core:check_sampled"),
 )
 
 _LINEAR_STATE = {
@@ -83,7 +84,8 @@ MODELS = (
     Variant("linear", _states(_LINEAR_STATE, {"force": 1.0, "storage": 1.0, "loss": 0.5},
                               {"storage": 0.4, "loss": 0.2}),
             "linear viscoelastic states: F = F_0 + ΔL(E′ sin ωt + E″ cos ωt) (eq. 2)",
-            factory="hybridloop._materials:linear_model"),
+            factory="hybridloop._materials:linear_model",
+            check="hybridloop._spec_core:check_linear_model"),
     Variant("elements", _states(_ELEMENT_STATE,
                                 {"stiffness": 1.0, "viscosity": 0.5, "force": 1.0},
                                 {"stiffness": 0.3, "neutral_length": 0.5, "viscosity": 0.1}),
@@ -93,17 +95,18 @@ MODELS = (
 
 _BASIS = ("model", "length", "stimulus")
 ANALYSES = (
-    Variant("loops", {
-        "plot_cycles": Field("int", 1, "how many final cycles to draw", lo=1),
-    }, "simulate the model under the protocol; write traces, loops and net work",
-        factory="hybridloop._workflows:loops", needs=_BASIS),
+    Variant("loops", {}, "simulate the model under the protocol; write traces, loops and net "
+            "work", factory="hybridloop._workflows:loops", needs=_BASIS,
+            check="hybridloop._spec_core:check_loops"),
     Variant("splice", {
         "decompose": Field("bool", True, "also draw state A as line + ellipse + ideal force "
                            "(Fig 2b)"),
     }, "basis loops of states A and B and their instantaneous splice (Fig 2b–c)",
-        factory="hybridloop._workflows_paper:splice_figure", needs=_BASIS),
+        factory="hybridloop._workflows_paper:splice_figure", needs=_BASIS,
+        check="hybridloop._spec_core:check_splice"),
     Variant("elements", {}, "each idealized element switched alone, then all together (Fig 2a)",
-            factory="hybridloop._workflows_paper:elements_gallery", needs=_BASIS),
+            factory="hybridloop._workflows_paper:elements_gallery", needs=_BASIS,
+            check="hybridloop._spec_core:check_splice"),
     Variant("shape-grid", {
         "x_min": Field("float", -1.0, "smallest w′/w0"), "x_max": Field("float", 1.0,
                                                                           "largest w′/w0"),
@@ -111,7 +114,8 @@ ANALYSES = (
                                                                           "largest w″/w0"),
         "n": Field("int", 5, "loops per axis", lo=2, hi=15),
     }, "grid of normalised spliced loops in the (w′/w0, w″/w0) plane with w_n contours (Fig 3b)",
-        factory="hybridloop._workflows_paper:shape_grid", needs=("stimulus", "length")),
+        factory="hybridloop._workflows_paper:shape_grid", needs=("stimulus", "length"),
+        check="hybridloop._spec_core:check_shape_protocol"),
     Variant("maxwell-traversal", {
         "stiffness": Field("float", 1.0, "Maxwell spring stiffness", "force/length", **_POS),
         "viscosity": Field("float", 1.0, "Maxwell dashpot coefficient", "force·time/length",
@@ -121,7 +125,8 @@ ANALYSES = (
         "frequencies": Field("int", 7, "frequencies, evenly spread on the Nyquist semicircle",
                              lo=2, hi=15),
     }, "tunable Maxwell body ∥ ideal force generator across frequency (Fig 3c)",
-        factory="hybridloop._workflows_paper:maxwell_traversal", needs=("stimulus", "length")),
+        factory="hybridloop._workflows_paper:maxwell_traversal", needs=("stimulus", "length"),
+        check="hybridloop._spec_core:check_shape_protocol"),
 )
 
 
@@ -134,3 +139,68 @@ def register(sections: dict[str, TypedSection]) -> None:
         sections["model"].add(variant)
     for variant in ANALYSES:
         sections["analysis"].add(variant)
+
+
+def _error(message: str, key: str):
+    from ._errors import ScenarioError
+
+    return ScenarioError(message, key=key)
+
+
+def check_sampled(section: dict, scenario: dict) -> None:
+    """Sampled lengths and stimuli: equal counts, at least two points, increasing times."""
+    name = "length" if section is scenario.get("length") else "stimulus"
+    if section.get("file"):
+        return  # read (and checked) when the run builds the protocol
+    times, values = section["times"], section["values"]
+    if len(times) != len(values):
+        raise _error(f"{len(values)} values for {len(times)} times", f"{name}.values")
+    if len(times) < 2 or any(b <= a for a, b in zip(times, times[1:], strict=False)):
+        raise _error("expected at least two strictly increasing times", f"{name}.times")
+
+
+def check_loops(section: dict, scenario: dict) -> None:
+    if not scenario["length"]["omega"]:
+        raise _error("the loops analysis cuts the run into length cycles: set omega > 0",
+                     "length.omega")
+
+
+def check_splice(section: dict, scenario: dict) -> None:
+    """Basis loops of linear states need a sinusoid and junctions from a pulse train."""
+    length = scenario["length"]
+    if length["type"] != "sine" or length["amplitude"] <= 0:
+        raise _error(f"analysis '{section['type']}' needs a sine length with amplitude > 0",
+                     "length.type" if length["type"] != "sine" else "length.amplitude")
+    _junctions(scenario, section["type"], coordinates=False)
+
+
+def check_shape_protocol(section: dict, scenario: dict) -> None:
+    """Shape-space analyses need a protocol whose coordinates exist."""
+    if section["type"] == "maxwell-traversal":
+        check_splice(section, scenario)
+    _junctions(scenario, section["type"], coordinates=True)
+
+
+def _junctions(scenario: dict, analysis: str, coordinates: bool) -> None:
+    import math
+
+    from ._errors import DegenerateProtocolError
+    from ._shape import Protocol
+
+    stim = scenario["stimulus"]
+    if stim["type"] != "pulse-train":
+        raise _error(f"analysis '{analysis}' takes its junctions φ_A, φ_B from a pulse-train "
+                     f"stimulus, got type '{stim['type']}'", "stimulus.type")
+    if coordinates:
+        try:
+            Protocol.of(math.radians(stim["on"]), math.radians(stim["off"])).require_coordinates()
+        except DegenerateProtocolError as exc:
+            raise _error(f"degenerate protocol: {exc}", "stimulus.off") from None
+
+
+def check_linear_model(section: dict, scenario: dict) -> None:
+    """States given by moduli are defined for one sinusoid only."""
+    length = scenario.get("length")
+    if length is not None and length["type"] != "sine":
+        raise _error("a linear model's states are moduli at one frequency: it needs "
+                     f"length.type = \"sine\", got \"{length['type']}\"", "length.type")

@@ -142,8 +142,16 @@ def register(sections: dict[str, TypedSection]) -> None:
 _SWITCHED = ("maxwell", "sls", "hill")
 
 
+def _check_length(section: dict, scenario: dict) -> None:
+    length = scenario.get("length")
+    if length and length["type"] not in ("sine", "isometric"):
+        raise ScenarioError(f"model '{section['type']}' is integrated under a sine or isometric "
+                            f"length, got {length['type']!r}", key="length.type")
+
+
 def check_switched(section: dict, scenario: dict) -> None:
     """A viscoelastic model needs a pulse-train or constant stimulus."""
+    _check_length(section, scenario)
     stim = scenario.get("stimulus")
     if stim and stim["type"] not in ("pulse-train", "constant"):
         raise ScenarioError(f"model '{section['type']}' switches at a pulse train's phases; "
@@ -166,6 +174,13 @@ def check_sls(section: dict, scenario: dict) -> None:
 
 
 def check_hill(section: dict, scenario: dict) -> None:
+    _check_length(section, scenario)
+    length = scenario.get("length")
+    if length:
+        shortest = length["offset"] - (length["amplitude"] if length["type"] == "sine" else 0.0)
+        if shortest <= 0:
+            raise ScenarioError(f"the Hill model needs a positive length (in optimal lengths); "
+                                f"offset − amplitude = {shortest:g}", key="length.offset")
     stim = scenario.get("stimulus")
     if not stim:
         return

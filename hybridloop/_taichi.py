@@ -8,6 +8,7 @@ import sys
 from dataclasses import dataclass
 
 _STATE: dict[str, object] = {}
+_PREFERRED: dict[str, object] = {}
 
 
 @dataclass(frozen=True)
@@ -17,24 +18,37 @@ class TaichiConfig:
     default_fp: str = "f64"
 
 
+def prefer(arch: str | None = None, threads: int | None = None) -> None:
+    """Settings for the next initialisation (the CLI's ``--threads``, a scenario's ``run.arch``).
+
+    Nothing is initialised here, so runs that never touch Taichi pay nothing.
+    """
+    if arch is not None:
+        _PREFERRED["arch"] = arch
+    if threads is not None:
+        _PREFERRED["threads"] = threads
+
+
 def init_taichi(arch: str | None = None, threads: int | None = None, default_fp: str = "f64"):
     """Initialise Taichi on first use and return the ``taichi`` module.
 
-    Later calls with the same settings are free. Asking for different settings after
-    initialisation resets Taichi (fields made before become invalid), which only
+    ``None`` means "as now" once initialised, else the preferred setting (``prefer``), else
+    the default (``cpu``, or ``HYBRIDLOOP_ARCH``; all threads). Asking for different settings
+    after initialisation resets Taichi (fields made before become invalid), which only
     tests and benchmarks that compare thread counts need.
-    The arch may also come from ``HYBRIDLOOP_ARCH`` (``cpu``, ``cuda``, ``vulkan``, ``gpu``).
     """
     import taichi as ti
 
+    current: TaichiConfig | None = _STATE.get("config")  # type: ignore[assignment]
     config = TaichiConfig(
-        arch=arch or os.environ.get("HYBRIDLOOP_ARCH", "cpu"),
-        threads=threads,
+        arch=arch or (current.arch if current else None) or _PREFERRED.get("arch")
+        or os.environ.get("HYBRIDLOOP_ARCH", "cpu"),
+        threads=threads or (current.threads if current else _PREFERRED.get("threads")),
         default_fp=default_fp,
     )
-    if _STATE.get("config") == config:
+    if current == config:
         return ti
-    if "config" in _STATE:
+    if current is not None:
         ti.reset()
     kwargs: dict[str, object] = {
         "arch": getattr(ti, config.arch),

@@ -10,6 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from . import _figures as figs
+from ._errors import HybridloopError
 from ._model import replica_seed
 from ._runner import RunContext
 from ._scenario import Scenario
@@ -56,7 +57,12 @@ def steady_cycles(scenario: Scenario, traces: list[Trace]) -> tuple[list[int], i
     """Indices of the cycles kept for loops, and the number of transient cycles dropped."""
     omega = scenario.length_protocol().omega
     available = min(tr.n_cycles(omega) for tr in traces)
-    discard = scenario["run"]["discard"]
+    run = scenario["run"]
+    discard = run["discard"]
+    wanted = run["cycles"] + (0 if discard == "auto" else discard)
+    if available < wanted:
+        raise HybridloopError(f"the model returned {available} whole cycles, {wanted} were "
+                              "asked for (its trace ends early)")
     if discard == "auto":
         from ._steady import transient_cycles
 

@@ -142,8 +142,8 @@ def orbit(scenario: Scenario, ctx: RunContext) -> None:
         spliced = splice(basis_a, basis_b, stim.phi_on, stim.phi_off,
                          n=study.loop.phase.size, offset=study.loop.length.mean())
         ctx.compare("periodic orbit vs instantaneous splice of the basis orbits",
-                    pearson_r(spliced.force, study.loop.force), spliced.net_work,
-                    study.loop.net_work)
+                    pearson_r(study.loop.force, spliced.force), study.loop.net_work,
+                    spliced.net_work)
         for name, lp in study.bases.items():
             ctx.metrics[f"basis_{name}_net_work"] = lp.net_work
     ctx.save_figure("orbit", orbit_figure(study, scenario.name))

@@ -68,9 +68,14 @@ def test_fig3c_traversal_lies_on_the_nyquist_semicircle_and_keeps_ideal_work(tmp
     assert s["metrics"]["force_scale"] * w0 == pytest.approx(1.5)
 
 
-def test_fig3c_with_the_printed_degenerate_protocol_fails_with_its_cause(tmp_path):
-    from hybridloop import DegenerateProtocolError
+def test_fig3c_with_the_printed_degenerate_protocol_is_refused_naming_the_cause():
+    from hybridloop import ScenarioError
 
-    with pytest.raises(DegenerateProtocolError, match="l_a \\+ l_b = 0"):
-        run("paper/fig3c_maxwell.toml", tmp_path, ["stimulus.off=210.0"])
-    assert not (tmp_path / "out").exists()
+    with pytest.raises(ScenarioError, match=r"stimulus.off': degenerate protocol: l_a \+ l_b = 0"):
+        load_scenario(ROOT / "scenarios" / "paper" / "fig3c_maxwell.toml", ["stimulus.off=210.0"])
+
+
+def test_loops_keeps_every_asked_cycle_when_dt_does_not_divide_the_period(tmp_path):
+    s = run("examples/tunable_material_loops.toml", tmp_path,
+            ["run.cycles=3", "run.dt=0.01", "length.omega=1.0"])
+    assert s["metrics"]["cycles_used"] == 3

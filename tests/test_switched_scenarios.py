@@ -85,6 +85,8 @@ def test_the_fig_s1_orbit_is_the_splice_of_the_basis_orbits(tmp_path):
     assert [j["state_after"] for j in m["jumps"]] == [[1.0], [0.5]]
     (cmp,) = summary["comparisons"]
     assert cmp["pearson_r"] == pytest.approx(1.0, abs=1e-12)
+    (orbit_run,) = summary["runs"]
+    assert cmp["net_work_reference"] == orbit_run["net_work"], "the orbit is the reference"
     assert cmp["net_work_predicted"] == pytest.approx(cmp["net_work_reference"], abs=1e-12)
     assert m["basis_A_net_work"] < m["basis_B_net_work"] < 0  # both basis loops dissipate
     assert (folder / "figures" / "orbit.png").stat().st_size > 20000
