@@ -86,7 +86,7 @@ def main(args: argparse.Namespace) -> int:
         entries[i]["run_index"] = rank
         entries[i]["time"] = times[i]
     drift = None
-    if len(entries) >= 2:
+    if len(entries) >= 2 and times[order[-1]] > times[order[0]]:  # drift needs a time span
         drift = fatigue_drift([entries[i]["mean_work"] for i in order],
                               [times[i] for i in order])
         for rank, i in enumerate(order):
@@ -94,8 +94,8 @@ def main(args: argparse.Namespace) -> int:
     if not args.no_figures:
         out = Path(args.out)
         out.mkdir(parents=True, exist_ok=True)
-        for (rec, cycles), entry in zip(results, entries, strict=True):
-            entry["figure"] = str(_figure(rec, cycles, args.cycles, out))
+        for index, ((rec, cycles), entry) in enumerate(zip(results, entries, strict=True)):
+            entry["figure"] = str(_figure(rec, cycles, args.cycles, out, index))
     if args.json:
         print(json.dumps(entries, indent=2))
     else:
@@ -147,7 +147,7 @@ def _print_table(entries: list[dict], order: list[str], drift: dict | None) -> N
               "(a fatigue measure when the first and last trials repeat one protocol)")
 
 
-def _figure(rec, cycles, definition: str, out: Path) -> Path:
+def _figure(rec, cycles, definition: str, out: Path, index: int) -> Path:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -166,7 +166,7 @@ def _figure(rec, cycles, definition: str, out: Path) -> Path:
     figs.label_loop_axes(ax, rec.units["length"], rec.units["force"])
     ax.legend(fontsize=6, title=f"{rec.name} ({definition}, G = {rec.gear_ratio:g})",
               title_fontsize=6)
-    path = out / f"{Path(rec.name).stem}.png"
+    path = out / f"{index:02d}_{Path(rec.name).stem}.png"  # the index keeps equal stems apart
     fig.savefig(path, dpi=130, bbox_inches="tight")
     plt.close(fig)
     return path

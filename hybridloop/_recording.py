@@ -272,11 +272,11 @@ def fatigue_drift(mean_work: list[float], times: list[float]) -> dict:
     ``time_correct``). Needs at least two trials.
     """
     if len(mean_work) < 2 or len(mean_work) != len(times):
-        raise ValueError("need one time per trial and at least two trials")
+        raise DataFileError("fatigue drift needs one time per trial and at least two trials")
     w, t = np.asarray(mean_work, float), np.asarray(times, float)
     span = t[-1] - t[0]
     if span <= 0:
-        raise ValueError("the last trial must come after the first")
+        raise DataFileError("fatigue drift needs the last trial to come after the first")
     rate = (w[-1] - w[0]) / span
     return {"change": float(w[-1] - w[0]), "rate_per_s": float(rate),
             "relative_change": float((w[-1] - w[0]) / w[0]) if w[0] else float("nan"),
@@ -319,14 +319,16 @@ def read_csv(path: str | Path, *, time_unit: str = "s", length_unit: str = "mm",
         raise DataFileError(f"header lacks column(s) {', '.join(missing)} (found "
                             f"{', '.join(h.strip() for h in rows[0])}); expected "
                             "time,length,force[,stimulus]", file=str(path), line=1)
-    table = np.empty((len(rows) - 1, len(names)))
-    for i, row in enumerate(rows[1:], start=2):
+    numbered = [(i, row) for i, row in enumerate(rows[1:], start=2)
+                if any(cell.strip() for cell in row)]  # blank lines (a trailing one) are skipped
+    table = np.empty((len(numbered), len(names)))
+    for k, (i, row) in enumerate(numbered):
         if len(row) != len(names):
             raise DataFileError(f"expected {len(names)} cells, got {len(row)}",
                                 file=str(path), line=i)
         for j, cell in enumerate(row):
             try:
-                table[i - 2, j] = float(cell)
+                table[k, j] = float(cell)
             except ValueError:
                 raise DataFileError(f"column '{rows[0][j].strip()}': expected a number, got "
                                     f"{cell!r}", file=str(path), line=i) from None

@@ -322,16 +322,19 @@ def integrate_scipy(system: SwitchedSystem, x0, t0: float, t1: float, *, rtol: f
             sol = solve_ivp(lambda s, y, m=mode: flow.deriv(m, s, y), (t, t_ev), z,
                             method=method, rtol=rtol, atol=atol, events=evs or None)
             z, t = sol.y[:, -1].copy(), float(sol.t[-1])
+            found = []
             for g, te, ye in zip(guards, sol.t_events or [], sol.y_events or [], strict=False):
                 for tk, yk in zip(te, ye, strict=True):
                     kind = "guard" if g.resets else "section"
-                    events.append(Event(float(tk), g.name, kind, mode, g.target or mode,
-                                        yk[:n].copy(), yk[:n].copy(), g(tk, yk[:n])))
-            if sol.status == 1:  # a resetting guard fired
-                g = next(g for g, te in zip(guards, sol.t_events, strict=True) if g.resets
-                         and te.size and np.isclose(te[-1], t))
+                    found.append((g, Event(float(tk), g.name, kind, mode, g.target or mode,
+                                           yk[:n].copy(), yk[:n].copy(), g(tk, yk[:n]))))
+            found.sort(key=lambda item: item[1].t)  # guards report one by one: order by time
+            events.extend(event for _, event in found)
+            if sol.status == 1:  # a resetting guard fired: the last resetting event, at t
+                g, reset = next((g, ev) for g, ev in reversed(found)
+                                if g.resets and np.isclose(ev.t, t))
                 z[:n] = (g.jump or IDENTITY)(t, z[:n])
-                events[-1].x_plus = z[:n].copy()
+                reset.x_plus = z[:n].copy()
                 mode = g.target or mode
                 if g.terminal:
                     return Solution(t, z[:n].copy(), mode, float(z[n]), events, terminated=True)

@@ -180,7 +180,7 @@ def leave_one_out(scenario: Scenario, ctx: RunContext) -> None:
     ctx.save_figure("loo_loops", loops_figure(data, folds, options))
     ctx.save_figure("loo_scores", scores_figure(data, folds))
     ctx.save_figure("activation", activation_figure(data, full, meta.get("twitch_fit")))
-    if shape:
+    if any("x" in point for point in shape):  # some loops may have no coordinates
         ctx.save_figure("shape_space", shape_figure(data, full, shape))
 
 

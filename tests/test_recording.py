@@ -191,7 +191,29 @@ def test_cli_analyze_json_and_figures(tmp_path, capsys):
         _printed(c["work"], ref)
         assert c["net_power"] == pytest.approx(c["work"] * 28, rel=0.01)
         assert 0.0 <= c["stimulus_phase_deg"] < 10.0
-    assert (out / "workloop.png").stat().st_size > 10_000
+    assert (out / "00_workloop.png").stat().st_size > 10_000
+    assert Path(entry["figure"]) == out / "00_workloop.png"
+
+
+def test_cli_analyze_same_file_twice_gives_two_figures_and_no_drift(tmp_path, capsys):
+    from hybridloop._cli import cli
+
+    path = str(DATA / "workloop.ddf")
+    assert cli(["analyze", path, path, "--json", "--out", str(tmp_path)]) == 0
+    entries = json.loads(capsys.readouterr().out)
+    assert len({e["figure"] for e in entries}) == 2
+    assert all("time_corrected_mean_work" not in e for e in entries)
+
+
+def test_csv_with_a_trailing_blank_line_is_read(tmp_path):
+    from hybridloop import read_recording
+
+    t = np.arange(200) / 1000.0
+    rows = [f"{a:.4f},{np.sin(2 * np.pi * 10 * a):.6f},{np.cos(2 * np.pi * 10 * a):.6f}"
+            for a in t]
+    path = tmp_path / "loop.csv"
+    path.write_text("time,length,force\n" + "\n".join(rows) + "\n\n")
+    assert read_recording(path).time.size == 200
 
 
 def test_cli_analyze_table_run_order_and_errors(tmp_path, capsys):
