@@ -49,6 +49,12 @@ class EllipticBasis(BasisLoop):
         phi = np.asarray(phase, dtype=float)
         return self.f0 + self.amplitude * (self.storage * np.sin(phi) + self.loss * np.cos(phi))
 
+    def moduli(self, harmonics: int = 1, n: int = 512) -> Moduli:
+        """Exact: the first harmonic only."""
+        zeros = np.zeros(harmonics - 1)
+        return Moduli(self.f0, np.r_[self.storage, zeros], np.r_[self.loss, zeros],
+                      self.amplitude)
+
     def parts(self, phase: ArrayLike) -> tuple[np.ndarray, np.ndarray, float]:
         """(elastic line, viscous ellipse, ideal force): the decomposition of Fig 2b."""
         phi = np.asarray(phase, dtype=float)

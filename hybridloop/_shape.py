@@ -16,6 +16,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ._errors import DegenerateProtocolError
+from ._fourier import Moduli
 from ._protocol import in_window, window_bounds
 from ._trace import Loop
 
@@ -183,18 +184,24 @@ def harmonic_shape(de_storage: ArrayLike, de_loss: ArrayLike, phi_a: float,
     if des.shape != del_.shape:
         raise ValueError("de_storage and de_loss need one value per harmonic each")
     alpha, beta = harmonic_factors(phi_a, phi_b, des.size)
-    w0 = float(np.sin(phi_a) - np.sin(phi_b))
+    w0 = Protocol.of(phi_a, phi_b).w0
     w_s, w_l = -des * alpha, -del_ * beta
     return HarmonicShape(alpha, beta, w0, w_s, w_l, float(w0 + w_s.sum() + w_l.sum()))
 
 
-def harmonic_loop(de_storage: ArrayLike, de_loss: ArrayLike, phi_a: float, phi_b: float,
-                  n: int = 256) -> Loop:
-    """Nondimensional loop with harmonics: f = 1 + Σ(Δe′_k sin kφ + Δe″_k cos kφ) in the window."""
-    des = np.atleast_1d(np.asarray(de_storage, dtype=float))
-    del_ = np.atleast_1d(np.asarray(de_loss, dtype=float))
-    phi = 2 * np.pi * np.arange(n) / n
-    kp = np.multiply.outer(phi, np.arange(1, des.size + 1))
-    on = in_window(phi, phi_a, phi_b)
-    f = np.where(on, 1.0 + np.sin(kp) @ des + np.cos(kp) @ del_, 0.0)
-    return Loop(phi, np.sin(phi), f, {"activation": on.astype(float)})
+def splice_net_work(moduli_a: Moduli, moduli_b: Moduli, phi_a: float, phi_b: float) -> float:
+    """Net work of the instantaneous splice of two basis loops given by their moduli.
+
+    ``W = ΔL ΔF_0 w_0 − ΔL² Σ_k (ΔE′_k α_k + ΔE″_k β_k) − π ΔL² E″_B,1``: eq. 9 with Methods
+    A multiplied out, so it stays finite where the shape coordinates do not exist
+    (F_A0 = F_B0, ℓ_A = ±ℓ_B). Both moduli must share ΔL and their number of harmonics.
+    """
+    if moduli_a.harmonics != moduli_b.harmonics or moduli_a.amplitude != moduli_b.amplitude:
+        raise ValueError("the two basis loops need the same amplitude and harmonics")
+    dL = moduli_a.amplitude
+    alpha, beta = harmonic_factors(phi_a, phi_b, moduli_a.harmonics)
+    d_storage = moduli_a.storage - moduli_b.storage
+    d_loss = moduli_a.loss - moduli_b.loss
+    return float(dL * (moduli_a.f0 - moduli_b.f0) * Protocol.of(phi_a, phi_b).w0
+                 - dL**2 * np.sum(d_storage * alpha + d_loss * beta)
+                 - np.pi * dL**2 * moduli_b.loss[0])

@@ -15,7 +15,13 @@ from . import _figures as figs
 from ._materials import ElementState, TunableMaterial, maxwell_moduli, nyquist_frequencies
 from ._runner import RunContext
 from ._scenario import Scenario
-from ._shape import from_coordinates, shape_coordinates, shape_from_moduli
+from ._shape import (
+    Protocol,
+    from_coordinates,
+    shape_coordinates,
+    shape_from_moduli,
+    splice_net_work,
+)
 from ._splice import splice
 from ._work import net_work, pearson_r
 
@@ -74,15 +80,16 @@ def splice_figure(scenario: Scenario, ctx: RunContext) -> None:
 
 
 def _record_closed_form(ctx: RunContext, basis_a, basis_b, phi_a, phi_b, numeric: float) -> None:
+    record = {"W_n_closed_form": splice_net_work(basis_a.moduli(), basis_b.moduli(), phi_a,
+                                                 phi_b), "W_n_numeric": numeric}
     try:
-        shape = shape_from_moduli(basis_a.f0, basis_b.f0, basis_a.storage, basis_b.storage,
-                                  basis_a.loss, basis_b.loss, basis_a.amplitude, phi_a, phi_b)
-    except ValueError as exc:  # degenerate protocol: report why instead of a number
-        ctx.metrics["shape_space"] = {"degenerate": str(exc)}
-        return
-    c = shape.coordinates
-    ctx.metrics["shape_space"] = {"x": c.x, "y": c.y, "w_net": c.w_net, "W_n_closed_form":
-                                  shape.W_n, "W_n_numeric": numeric}
+        c = shape_from_moduli(basis_a.f0, basis_b.f0, basis_a.storage, basis_b.storage,
+                              basis_a.loss, basis_b.loss, basis_a.amplitude, phi_a,
+                              phi_b).coordinates
+        record.update({"x": c.x, "y": c.y, "w_net": c.w_net})
+    except ValueError as exc:  # degenerate protocol: say why there are no coordinates
+        record["coordinates"] = str(exc)
+    ctx.metrics["shape_space"] = record
 
 
 def _draw_decomposition(ax, basis, offset: float) -> None:
@@ -131,9 +138,7 @@ def elements_gallery(scenario: Scenario, ctx: RunContext) -> None:
         spliced = splice(basis_a, basis_b, phi_a, phi_b, n=n, offset=length.offset)
         simulated = _simulated_cycle(ctx, f"panel{k}", material, scenario)
         fine = splice(basis_a, basis_b, phi_a, phi_b, n=FINE)
-        closed = shape_from_moduli(basis_a.f0, basis_b.f0, basis_a.storage, basis_b.storage,
-                                   basis_a.loss, basis_b.loss, basis_a.amplitude, phi_a,
-                                   phi_b).W_n if basis_a.f0 != basis_b.f0 else None
+        closed = splice_net_work(basis_a.moduli(), basis_b.moduli(), phi_a, phi_b)
         ctx.compare(title, _safe_r(simulated.force, spliced.force), simulated.net_work,
                     spliced.net_work, W_n_closed_form=closed,
                     W_numeric_fine=net_work(fine.length, fine.force))
@@ -201,7 +206,7 @@ def maxwell_traversal(scenario: Scenario, ctx: RunContext) -> None:
     phi_a, phi_b = _phases(scenario)
     omegas = nyquist_frequencies(an["frequencies"], an["stiffness"], an["viscosity"])
     e_s, e_l = maxwell_moduli(omegas, an["stiffness"], an["viscosity"])
-    w0 = float(np.sin(phi_a) - np.sin(phi_b))
+    w0 = Protocol.of(phi_a, phi_b).w0  # validation ensured w0 != 0
     force_scale = an["ideal_work"] / (length.amplitude * w0)
     points = [shape_coordinates(length.amplitude * s / force_scale,
                                 length.amplitude * lo / force_scale, phi_a, phi_b)

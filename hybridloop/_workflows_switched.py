@@ -22,12 +22,11 @@ import numpy as np
 from . import _figures as figs
 from ._basis import SampledBasis
 from ._errors import ScenarioError
-from ._fourier import Moduli
 from ._poincare import PoincareResult, find_orbit, section_time
 from ._protocol import TWO_PI, ConstantStimulus, PulseTrain, SineLength
 from ._runner import RunContext
 from ._scenario import Scenario
-from ._shape import harmonic_factors
+from ._shape import splice_net_work
 from ._splice import splice
 from ._switched import SwitchedSystem
 from ._switched_ref import Event, integrate
@@ -273,20 +272,6 @@ def _draw_convergence(ax, study: OrbitStudy) -> None:
 # ------------------------------------------------------------------ work maps
 
 
-def predicted_work(ma: Moduli, mb: Moduli, phi_a: float, phi_b: float) -> float:
-    """Instantaneous-splice net work from the basis loops' moduli (eq. 9 and Methods A).
-
-    ``W = ΔL ΔF_0 w_0 − ΔL² Σ_k (ΔE′_k α_k + ΔE″_k β_k) − π ΔL² E″_B,1``: eq. 9 multiplied
-    out, so it stays finite when F_A0 = F_B0 (where the shape coordinates do not exist).
-    """
-    dL = ma.amplitude
-    alpha, beta = harmonic_factors(phi_a, phi_b, ma.harmonics)
-    w0 = math.sin(phi_a) - math.sin(phi_b)
-    return float(dL * (ma.f0 - mb.f0) * w0
-                 - dL**2 * np.sum((ma.storage - mb.storage) * alpha + (ma.loss - mb.loss) * beta)
-                 - math.pi * dL**2 * mb.loss[0])
-
-
 def work_map(scenario: Scenario, ctx: RunContext) -> None:
     """The ``work-map`` analysis: one batch for the grid and the sweep; CSVs, metrics, a figure."""
     from ._switched_batch import periodic_orbits
@@ -314,11 +299,11 @@ def work_map(scenario: Scenario, ctx: RunContext) -> None:
     batch_s = time.perf_counter() - started
     K = an["harmonics"]
     ma, mb = (b.moduli(K) for b in _level_bases(model, length, stim))
-    pred = np.array([predicted_work(ma, mb, a, b) for a, b in zip(pa, pb, strict=True)])
+    pred = np.array([splice_net_work(ma, mb, a, b) for a, b in zip(pa, pb, strict=True)])
     sweep_pred = []
     for sl in sweep_lengths:
         ma_w, mb_w = (b.moduli(K) for b in _level_bases(model, sl, stim))
-        sweep_pred.append(predicted_work(ma_w, mb_w, stim.phi_on, stim.phi_off))
+        sweep_pred.append(splice_net_work(ma_w, mb_w, stim.phi_on, stim.phi_off))
     grid_sim = np.full((n, n), np.nan)
     grid_pred = np.full((n, n), np.nan)
     idx = np.flatnonzero(off_diag)

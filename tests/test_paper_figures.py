@@ -35,8 +35,7 @@ def test_fig2a_panels_match_the_closed_form_net_work(tmp_path):
     s = run("paper/fig2a_elements.toml", tmp_path)
     assert len(s["comparisons"]) == 4
     for cmp in s["comparisons"]:
-        if cmp["W_n_closed_form"] is not None:
-            assert cmp["W_numeric_fine"] == pytest.approx(cmp["W_n_closed_form"], abs=2e-3)
+        assert cmp["W_numeric_fine"] == pytest.approx(cmp["W_n_closed_form"], abs=2e-3)
     damper = s["comparisons"][1]
     # a damper switched between c_A and c_B absorbs c_B·π·ω·ΔL² plus (c_A−c_B)·ω·β·ΔL²
     beta = shape_from_moduli(1, 0, 0, 0, 0, 0, 1, math.radians(30), math.radians(225))

@@ -129,3 +129,17 @@ def test_harmonic_factors_match_quadrature():
                                                   4.0)[0])
         assert beta[k - 1] == pytest.approx(quad(lambda p: np.cos(k * p) * np.cos(p), 0.4,
                                                  4.0)[0])
+
+
+def test_splice_net_work_is_eq9_and_stays_finite_where_coordinates_do_not_exist():
+    from hybridloop._fourier import Moduli
+    from hybridloop._shape import splice_net_work
+
+    ma, mb = Moduli(1.3, [0.7], [0.4], 0.8), Moduli(0.2, [0.3], [0.1], 0.8)
+    for phi_a, phi_b in [(0.5, 4.0), (5.5, 1.0)]:
+        assert splice_net_work(ma, mb, phi_a, phi_b) == pytest.approx(
+            shape_from_moduli(1.3, 0.2, 0.7, 0.3, 0.4, 0.1, 0.8, phi_a, phi_b).W_n)
+    # the printed Methods B protocol: no coordinates, but the work is the integrated loop's
+    phi_a, phi_b = np.pi / 6, 7 * np.pi / 6
+    L, F = closed_path(phi_a, phi_b, lambda p: ma.force(p), lambda p: mb.force(p))
+    assert splice_net_work(ma, mb, phi_a, phi_b) == pytest.approx(net_work(0.8 * L, F), abs=1e-6)
