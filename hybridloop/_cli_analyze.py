@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import re
 import sys
 import warnings
 from pathlib import Path
@@ -49,19 +48,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         "and drift; default: the files' modification times")
 
 
-def parse_keep(text: str) -> tuple[int, int] | None:
-    if not text:
-        return None
-    match = re.fullmatch(r"\s*(\d+)\s*:\s*(\d+)\s*", text)
-    if not match or not 1 <= int(match.group(1)) <= int(match.group(2)):
-        raise HybridloopError(f"--keep expects FIRST:LAST with 1 <= FIRST <= LAST, got {text!r}")
-    return int(match.group(1)), int(match.group(2))
-
-
 def main(args: argparse.Namespace) -> int:
     from ._recording import fatigue_drift, read_recording
+    from ._spec_data import parse_keep
 
-    keep = parse_keep(args.keep)
+    keep = parse_keep(args.keep, key="--keep")
     if not args.gear_ratio > 0:
         raise HybridloopError(f"--gear-ratio must be > 0, got {args.gear_ratio:g}")
     results = []

@@ -17,10 +17,9 @@ import sys
 from pathlib import Path
 
 from ._errors import ScenarioError
+from ._spec_switched import _SWITCHED
 
 HELP = "periodic orbit of a switched model at a Poincaré section: fixed point, multipliers"
-
-_SWITCHED = ("maxwell", "sls", "hill")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:

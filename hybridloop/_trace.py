@@ -120,7 +120,7 @@ class Loop:
 
     @classmethod
     def mean(cls, loops: list[Loop]) -> tuple[Loop, Loop]:
-        """The mean loop and the loop of standard errors of the mean (force and extras)."""
+        """The mean loop (force, length and extras) and the standard errors of the mean force."""
         if not loops:
             raise ValueError("no loops to average")
         stack = np.stack([lp.force for lp in loops])

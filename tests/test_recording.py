@@ -230,7 +230,7 @@ def test_cli_analyze_table_run_order_and_errors(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "invalid_exp.ddf:17: unknown stimulus action" in err and "Traceback" not in err
     assert cli(["analyze", str(DATA / "workloop.ddf"), "--keep", "4"]) == 2
-    assert "--keep expects FIRST:LAST" in capsys.readouterr().err
+    assert "key '--keep': expected \"first:last\"" in capsys.readouterr().err
 
 
 def test_csv_recording_without_protocol_finds_its_frequency(tmp_path):

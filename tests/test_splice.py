@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from hybridloop._basis import EllipticBasis
-from hybridloop._splice import interpolated_splice, phase_grid, splice
+from hybridloop._splice import interpolated_splice, splice
 
 A = EllipticBasis(1.0, 1.0, 0.5)
 B = EllipticBasis(0.0, 0.4, 0.2)
@@ -34,13 +34,12 @@ def test_interpolated_splice_with_the_indicator_is_the_instantaneous_splice():
     np.testing.assert_allclose(smooth.force, sharp.force)
 
 
-def test_interpolated_splice_is_linear_in_the_activation():
-    a = 0.5 * (1 + np.sin(phase_grid(128)))
-    loop = interpolated_splice(A, B, a)
-    phi = phase_grid(128)
-    np.testing.assert_allclose(loop.force, a * A.force(phi) + (1 - a) * B.force(phi))
-    assert interpolated_splice(A, B, np.ones(64)).net_work == pytest.approx(
-        -np.pi * A.loss, rel=1e-2)
+def test_constant_activation_mixes_the_work_of_the_two_bases():
+    # W(a F_A + (1 − a) F_B) = −π ΔL² (a E″_A + (1 − a) E″_B): the ideal forces and storage
+    # moduli do no work over a whole cycle
+    for a in (0.0, 0.3, 1.0):
+        loop = interpolated_splice(A, B, np.full(2048, a))
+        assert loop.net_work == pytest.approx(-np.pi * (a * A.loss + (1 - a) * B.loss), rel=1e-5)
 
 
 def test_bases_of_different_amplitude_are_refused():
