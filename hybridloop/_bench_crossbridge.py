@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import resource
 import time
 
@@ -94,6 +95,7 @@ def measure(n: int, steps: int, numpy_steps: int, repeat: int, threads: int | No
         "attached_fraction": float(flags.mean()),
         "first_call_s": compile_s,
         "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
+        "load_average_1min": os.getloadavg()[0],  # other processes share the cores
     }
 
 
@@ -115,5 +117,6 @@ def main(args: argparse.Namespace) -> int:
     print(f"  numpy  : {result['numpy_motor_steps_per_s'] / 1e6:8.1f} M motor-steps/s "
           f"({result['numpy_steps']} steps)")
     print(f"  ratio  : {result['ratio']:8.1f}×   attached fraction "
-          f"{result['attached_fraction']:.3f}   peak RSS {result['peak_rss_mb']:.0f} MB")
+          f"{result['attached_fraction']:.3f}   peak RSS {result['peak_rss_mb']:.0f} MB   "
+          f"load average {result['load_average_1min']:.2f}")
     return 0

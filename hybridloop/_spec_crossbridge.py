@@ -39,8 +39,10 @@ FIELDS = {
                     "(same rules and random streams, slower)", choices=("taichi", "numpy")),
 }
 
-# dt = 0.02: the attached fraction at ε = e^-5 is +19 % above its dt → 0 limit (+47 % at
-# 0.05, see tests/test_crossbridge_convergence.py and the issue note); ε ≥ 0.15 within 1 %.
+# dt = 0.02: the isometric tension at ε = e^-5 is ~+19 % above its dt → 0 limit (0.140 vs
+# ≈ 0.118; +47 % at dt = 0.05), at ε = 0.15 within ~1 % (tests/test_crossbridge_convergence.py
+# checks the first order; the numbers are in the README). The flow chart's comparisons
+# (r, work ratios) agree between dt = 0.02 and 0.01 within their error bars.
 RUN_DEFAULTS = {"dt": 0.02}
 
 

@@ -88,7 +88,8 @@ def test_monte_carlo_matches_expected_scheme_at_three_steps():
 @pytest.mark.slow
 def test_weakly_activated_loop_converges_at_first_order():
     """ε = e^−5 from an equilibrated state: the force falls by ~half as much at each halving
-    of dt (about +50 % above the dt → 0 limit at dt = 0.1, +17 % at 0.02)."""
+    of dt (measured at N = 100,000: 0.286, 0.209, 0.176, 0.160 for dt = 0.1 … 0.0125, i.e.
+    about +100 % above the extrapolated dt → 0 limit 0.144 at dt = 0.1 and +17 % at 0.02)."""
     results = [monte_carlo(math.exp(-5), dt, n=50_000, replicas=3, initial="equilibrated")
                for dt in (0.1, 0.05, 0.025)]
     (f1, s1), (f2, s2), (f3, s3) = results
