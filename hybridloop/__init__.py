@@ -6,6 +6,7 @@ import os as _os
 _os.environ.setdefault("ENABLE_TAICHI_HEADER_PRINT", "0")
 
 from ._basis import BasisLoop, EllipticBasis, HarmonicBasis, SampledBasis
+from ._crossbridge import CrossbridgeModel, CrossbridgeParams, CrossbridgeRun
 from ._ddf import read_ddf
 from ._errors import DataFileError, DegenerateProtocolError, HybridloopError, ScenarioError
 from ._fourier import Moduli, fourier_moduli
@@ -38,6 +39,7 @@ from ._shape import (
     shape_from_moduli,
 )
 from ._splice import interpolated_splice, splice
+from ._steady import SteadyState, detect_steady, transient_cycles
 from ._switched import (
     AffineJump,
     FunctionMode,
@@ -64,6 +66,8 @@ from ._viscoelastic import MaxwellArm, ViscoelasticModel, ViscoelasticState, exa
 from ._work import net_work, pearson_r, relative_rms_error
 
 __all__ = [
+    "CrossbridgeModel", "CrossbridgeParams", "CrossbridgeRun", "SteadyState", "detect_steady",
+    "transient_cycles",
     "AffineJump", "FunctionMode", "HillModel", "HillState", "Identity", "Impulse", "LinearMode",
     "MaxwellArm", "Mode", "PoincareResult", "Projection", "StateGuard", "Switch",
     "SwitchedSystem", "UserJump", "ViscoelasticModel", "ViscoelasticState", "exact_cycle_work",

@@ -27,11 +27,16 @@ def winding_number(length: ArrayLike, force: ArrayLike, px: np.ndarray,
     """Winding number of the closed polygon (length, force) around each point (px, py)."""
     x = np.asarray(length, dtype=float)
     y = np.asarray(force, dtype=float)
-    dx0 = x[None, :] - px.ravel()[:, None]
-    dy0 = y[None, :] - py.ravel()[:, None]
-    dx1, dy1 = np.roll(dx0, -1, axis=1), np.roll(dy0, -1, axis=1)
-    angle = np.arctan2(dx0 * dy1 - dy0 * dx1, dx0 * dx1 + dy0 * dy1)
-    return (angle.sum(axis=1) / (2 * np.pi)).reshape(px.shape)
+    qx, qy = px.ravel(), py.ravel()
+    out = np.empty(qx.size)
+    chunk = max(1, 2**20 // max(x.size, 1))  # ~8 MB per temporary array
+    for lo in range(0, qx.size, chunk):
+        dx0 = x[None, :] - qx[lo:lo + chunk, None]
+        dy0 = y[None, :] - qy[lo:lo + chunk, None]
+        dx1, dy1 = np.roll(dx0, -1, axis=1), np.roll(dy0, -1, axis=1)
+        angle = np.arctan2(dx0 * dy1 - dy0 * dx1, dx0 * dx1 + dy0 * dy1)
+        out[lo:lo + chunk] = angle.sum(axis=1) / (2 * np.pi)
+    return out.reshape(px.shape)
 
 
 def shade_work(ax, length: ArrayLike, force: ArrayLike, resolution: int = 160,

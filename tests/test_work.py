@@ -47,3 +47,17 @@ def test_pearson_r_is_the_standard_coefficient():
 def test_relative_rms_error():
     ref = np.array([0.0, 1.0, 2.0, 3.0])
     assert relative_rms_error(ref, ref + 0.3) == pytest.approx(0.1)
+
+
+def test_winding_number_shades_self_intersecting_loops_by_sign():
+    from hybridloop._figures import winding_number
+
+    # a figure eight: right lobe counter-clockwise (+1), left lobe clockwise (−1)
+    phi = np.linspace(0, 2 * np.pi, 2000, endpoint=False)
+    L, F = np.sin(phi), np.sin(phi) * np.cos(phi)
+    px = np.array([0.5, -0.5, 0.0, 2.0])
+    py = np.array([0.1, 0.1, 0.9, 0.0])
+    w = np.round(winding_number(L, F, px, py))
+    lobe_right = np.sign(net_work(L[phi < np.pi], F[phi < np.pi]))
+    assert lobe_right != 0
+    np.testing.assert_array_equal(w, [lobe_right, -lobe_right, 0, 0])
