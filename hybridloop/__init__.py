@@ -1,9 +1,17 @@
 """hybridloop: predict and explain muscle work loops (Nguyen & Venkadesan, splicing hypothesis)."""
 
 import os as _os
+from pathlib import Path as _Path
 
 # Taichi prints a banner to stdout on import; keep stdout clean for `--json` output.
 _os.environ.setdefault("ENABLE_TAICHI_HEADER_PRINT", "0")
+
+# Imported from a source checkout (e.g. `python -m hybridloop` in the repository root):
+# find the subpackages that installation maps from top-level folders (kernels/ is
+# hybridloop.kernels, scenarios/ is hybridloop.scenarios) beside this folder.
+_ROOT = _Path(__file__).resolve().parent.parent
+if (_ROOT / "pyproject.toml").is_file() and (_ROOT / "kernels" / "__init__.py").is_file():
+    __path__.append(str(_ROOT))  # noqa: F821 (the package's own __path__)
 
 from ._basis import BasisLoop, EllipticBasis, HarmonicBasis, SampledBasis
 from ._crossbridge import CrossbridgeModel, CrossbridgeParams, CrossbridgeRun

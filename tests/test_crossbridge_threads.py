@@ -32,14 +32,16 @@ SCRIPT = textwrap.dedent("""
 """)
 
 
-def _run(threads: int) -> dict:
+def _run(threads: int, cwd) -> dict:
+    # cwd outside the source tree: `python -c` puts the working directory first on sys.path,
+    # and the source tree's hybridloop/ lacks hybridloop.kernels (installed from kernels/)
     out = subprocess.run([sys.executable, "-c", SCRIPT, str(threads)], capture_output=True,
-                         text=True, check=True, timeout=300)
+                         text=True, check=True, timeout=300, cwd=cwd)
     return json.loads(out.stdout.strip().splitlines()[-1])
 
 
-def test_one_and_two_threads_agree():
-    one, two = _run(1), _run(2)
+def test_one_and_two_threads_agree(tmp_path):
+    one, two = _run(1, tmp_path), _run(2, tmp_path)
     assert one["flags"] == two["flags"]
     assert len(one["flags"]) > 10_000  # an activated lattice was compared
     np.testing.assert_allclose(two["force"], one["force"], rtol=1e-9, atol=0)
