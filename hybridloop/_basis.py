@@ -13,9 +13,8 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ._fourier import Moduli, fourier_moduli
+from ._protocol import TWO_PI
 from ._trace import Loop
-
-TWO_PI = 2.0 * np.pi
 
 
 class BasisLoop(abc.ABC):

@@ -237,9 +237,8 @@ class HillModel(Model):
 def hill_model(scenario) -> HillModel:
     """Factory of ``[model] type = "hill"``."""
     m = scenario["model"]
-    arch = scenario["run"]["arch"]
     return HillModel(HillState(m["A"]["activation"], m["A"]["tau"]),
                      HillState(m["B"]["activation"], m["B"]["tau"]), dynamics=m["dynamics"],
                      jump=m["jump"], twitch_stages=m["twitch_stages"],
                      twitch_tau=m["twitch_tau"], twitch_c=m["twitch_c"],
-                     arch=None if arch == "cpu" else arch)
+                     arch=scenario.taichi_arch)

@@ -61,6 +61,12 @@ class Scenario:
             set_dotted(raw, key, value)
         return validate(raw, source=self.source)
 
+    @property
+    def taichi_arch(self) -> str | None:
+        """``run.arch`` for ``init_taichi``: None for the default CPU backend."""
+        arch = self.data["run"]["arch"]
+        return None if arch == "cpu" else arch
+
     def length_protocol(self) -> proto.Length:
         return build_length(self.data["length"], self.base_dir)
 

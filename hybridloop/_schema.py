@@ -25,6 +25,9 @@ class _Required:
 REQUIRED: Any = _Required()
 KINDS = ("float", "int", "str", "bool", "float_list", "str_list", "int_or_auto", "table",
          "path", "name")
+# Common bounds, spread into Field(...): a positive number; a phase in degrees.
+POSITIVE = {"lo": 0.0, "lo_open": True}
+DEGREES = {"unit": "degrees", "lo": 0.0, "hi": 360.0, "hi_open": True}
 _NAME = re.compile(r"[A-Za-z0-9_][A-Za-z0-9._-]*")
 
 

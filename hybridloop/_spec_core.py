@@ -2,10 +2,9 @@
 
 from __future__ import annotations
 
+from ._schema import DEGREES as _DEG
+from ._schema import POSITIVE as _POS
 from ._schema import Field, TypedSection, Variant
-
-_POS = {"lo": 0.0, "lo_open": True}
-_DEG = {"unit": "degrees", "lo": 0.0, "hi": 360.0, "hi_open": True}
 
 LENGTHS = (
     Variant("sine", {

@@ -8,9 +8,8 @@ stimulus of this model is the coupling strength ε itself (no pCa conversion).
 from __future__ import annotations
 
 from ._errors import ScenarioError
+from ._schema import POSITIVE as _POS
 from ._schema import Field, TypedSection, Variant
-
-_POS = {"lo": 0.0, "lo_open": True}
 
 FIELDS = {
     "n": Field("int", 500_000, "number of crossbridges N (lattice sites)", "", lo=1),

@@ -10,9 +10,9 @@ from __future__ import annotations
 import re
 
 from ._errors import ScenarioError
+from ._schema import POSITIVE as _POS
 from ._schema import Field, TypedSection, Variant
 
-_POS = {"lo": 0.0, "lo_open": True}
 _KEEP = re.compile(r"^\s*(\d+)\s*:\s*(\d+)\s*$")
 
 

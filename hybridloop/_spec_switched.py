@@ -9,11 +9,11 @@ factories are import paths resolved when a run needs them.
 from __future__ import annotations
 
 from ._errors import ScenarioError
+from ._schema import DEGREES as _DEG
+from ._schema import POSITIVE as _POS
 from ._schema import Field, TypedSection, Variant
 
-_POS = {"lo": 0.0, "lo_open": True}
 _NONNEG = {"lo": 0.0}
-_DEG = {"unit": "degrees", "lo": 0.0, "hi": 360.0, "hi_open": True}
 _JUMP = Field("str", "identity", "state change at a switching plane: \"identity\" keeps the "
               "internal state (physical), \"projection\" puts it on the target state's periodic "
               "orbit (the paper's instantaneous splice)", choices=("identity", "projection"))

@@ -6,10 +6,8 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ._basis import BasisLoop
-from ._protocol import in_window
+from ._protocol import TWO_PI, in_window
 from ._trace import Loop
-
-TWO_PI = 2.0 * np.pi
 
 
 def phase_grid(n: int) -> np.ndarray:

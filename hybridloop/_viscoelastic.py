@@ -216,17 +216,13 @@ def exact_cycle_work(model: ViscoelasticModel, length: SineLength, stimulus: Pul
     return work
 
 
-def _arch(scenario) -> str | None:
-    arch = scenario["run"]["arch"]
-    return None if arch == "cpu" else arch
-
 
 def maxwell_model(scenario) -> ViscoelasticModel:
     """Factory of ``[model] type = "maxwell"``."""
     m = scenario["model"]
     states = [maxwell_state(m[w]["force"], m[w]["stiffness"], m[w]["viscosity"],
                             m[w]["neutral_length"]) for w in ("A", "B")]
-    return ViscoelasticModel(*states, jump=m["jump"], arch=_arch(scenario))
+    return ViscoelasticModel(*states, jump=m["jump"], arch=scenario.taichi_arch)
 
 
 def sls_model(scenario) -> ViscoelasticModel:
@@ -236,4 +232,4 @@ def sls_model(scenario) -> ViscoelasticModel:
                                 tuple(MaxwellArm(k, c) for k, c in zip(
                                     m[w]["arm_stiffness"], m[w]["arm_viscosity"], strict=True)),
                                 m[w]["neutral_length"]) for w in ("A", "B")]
-    return ViscoelasticModel(*states, jump=m["jump"], arch=_arch(scenario))
+    return ViscoelasticModel(*states, jump=m["jump"], arch=scenario.taichi_arch)

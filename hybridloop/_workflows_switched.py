@@ -293,7 +293,7 @@ def work_map(scenario: Scenario, ctx: RunContext) -> None:
     started = time.perf_counter()
     try:
         _, works = periodic_orbits(systems, 0.0, steps_per_cycle=an["steps_per_cycle"],
-                                   arch=_arch(scenario), threads=ctx.threads)
+                                   arch=scenario.taichi_arch, threads=ctx.threads)
     except ValueError as exc:
         raise ScenarioError(str(exc), key="model") from None
     batch_s = time.perf_counter() - started
@@ -342,9 +342,6 @@ def _level_bases(model, length, stim):
     return model.bases(length)
 
 
-def _arch(scenario: Scenario) -> str | None:
-    arch = scenario["run"]["arch"]
-    return None if arch == "cpu" else arch
 
 
 def _write_csvs(ctx, pa, pb, sim, pred, omegas, sweep_sim, sweep_pred) -> None:
