@@ -126,6 +126,12 @@ class Recording:
         """Cycle frequency (Hz): from the protocol, else the strongest length harmonic."""
         if self.cycle_frequency:
             return float(self.cycle_frequency)
+        cached = self.__dict__.get("_estimated_frequency")
+        if cached is None:  # the estimate costs an FFT and a 1-D minimisation: do it once
+            cached = self.__dict__["_estimated_frequency"] = self._estimate_frequency()
+        return cached
+
+    def _estimate_frequency(self) -> float:
         x = self.length - self.length.mean()
         spectrum = np.abs(np.fft.rfft(x))
         spectrum[0] = 0.0

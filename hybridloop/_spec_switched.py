@@ -149,9 +149,22 @@ def _check_length(section: dict, scenario: dict) -> None:
                             f"length, got {length['type']!r}", key="length.type")
 
 
+def _check_levels(section: dict, scenario: dict) -> None:
+    """Stimulus levels mix the states as B + s(A − B): keep s in [0, 1] (no extrapolation,
+    which could make a viscosity or time constant negative)."""
+    stim = scenario.get("stimulus") or {}
+    for key in ("value", "high", "low"):
+        level = stim.get(key)
+        if level is not None and not 0.0 <= level <= 1.0:
+            raise ScenarioError(f"model '{section['type']}' mixes its states as B + s(A − B): "
+                                f"expected a level in [0, 1], got {level:g}",
+                                key=f"stimulus.{key}")
+
+
 def check_switched(section: dict, scenario: dict) -> None:
     """A viscoelastic model needs a pulse-train or constant stimulus."""
     _check_length(section, scenario)
+    _check_levels(section, scenario)
     stim = scenario.get("stimulus")
     if stim and stim["type"] not in ("pulse-train", "constant"):
         raise ScenarioError(f"model '{section['type']}' switches at a pulse train's phases; "
@@ -175,6 +188,7 @@ def check_sls(section: dict, scenario: dict) -> None:
 
 def check_hill(section: dict, scenario: dict) -> None:
     _check_length(section, scenario)
+    _check_levels(section, scenario)
     length = scenario.get("length")
     if length:
         shortest = length["offset"] - (length["amplitude"] if length["type"] == "sine" else 0.0)
