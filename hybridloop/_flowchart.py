@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import math
 import time
+import zlib
 from dataclasses import dataclass
 
 import numpy as np
@@ -27,6 +28,7 @@ import numpy as np
 from . import _figures as figs
 from ._basis import HarmonicBasis, SampledBasis
 from ._crossbridge import CrossbridgeRun
+from ._crossbridge_numpy import seed_key
 from ._fourier import fourier_moduli
 from ._model import replica_seed
 from ._protocol import ConstantStimulus, IsometricLength, PulseTrain, SineLength
@@ -127,13 +129,16 @@ def _measure(ctx: RunContext, model, setup: Setup, spec: dict, states, length, s
     for seed in setup.seeds:
         run = CrossbridgeRun(model.params, seed, setup.dt, arch=model.arch)
         run.load(*states[seed][start_eps])
+        # each protocol is a separate experiment: its own random stream, not a shared one
+        run.key = seed_key(seed, purpose=2 + zlib.crc32(f"{period:.12g}:{label}".encode()))
         pieces = []
         with ctx.progress.task(f"T = {period:g}: {label}", total=spec["max_cycles"]) as adv:
             for cycle in range(1, spec["max_cycles"] + 1):
                 pieces.append(run.advance(length, stimulus, cycle * period))
                 adv(1)
                 trace = _join(pieces)
-                steady = detect_steady(trace, omega, min_tail=spec["steady_cycles"])
+                # force only: the attached fraction is not measurable in an experiment
+                steady = detect_steady(trace, omega, ("force",), min_tail=spec["steady_cycles"])
                 if steady.reached and cycle >= steady.transient + spec["steady_cycles"]:
                     break
         if not steady.reached:

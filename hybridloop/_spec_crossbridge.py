@@ -70,6 +70,19 @@ def check(model: dict, scenario: dict) -> None:
     if stim.get("type") == "spikes":
         raise ScenarioError("the crossbridge model takes ε (constant, pulse-train or sampled), "
                             "not spikes", key="stimulus.type")
+    _check_length_range(model, scenario.get("length") or {})
+
+
+def _check_length_range(model: dict, length: dict) -> None:
+    """The kernel stores exp(−E·a) per motor (a = x − L): keep E·(|L| + 1) far from the
+    overflow of exp (≈ 709), else detachment rates become inf·0 = NaN."""
+    reach = abs(length.get("offset", 0.0)) + abs(length.get("amplitude", 0.0))
+    if length.get("type") == "sampled" and length.get("values"):
+        reach = max(abs(v) for v in length["values"])
+    if model["E"] * (reach + 1.0 + 10.0 / model["D"] ** 0.5) > 600.0:
+        raise ScenarioError(f"lengths up to |L| = {reach:g} power strokes with E = "
+                            f"{model['E']:g} overflow exp(−E(x + 1)); keep E·(|L| + 1) < 600",
+                            key="length.offset")
 
 
 MODEL = Variant(

@@ -39,6 +39,19 @@ def check(analysis: dict, scenario: dict) -> None:
     if scenario["length"]["amplitude"] <= 0:
         raise ScenarioError("the basis loops need a sinusoid of amplitude > 0",
                             key="length.amplitude")
+    stim, dt = scenario["stimulus"], scenario["run"]["dt"]
+    if stim["high"] <= 0 or stim["high"] == stim["low"]:
+        raise ScenarioError(f"basis loops A and B need two coupling strengths with high > 0 "
+                            f"and high != low, got high = {stim['high']:g}, low = "
+                            f"{stim['low']:g}", key="stimulus.high")
+    if scenario["model"]["equilibrate"] <= 0:
+        raise ScenarioError("the flow chart starts every protocol from an equilibrated "
+                            "isometric state: set model.equilibrate > 0",
+                            key="model.equilibrate")
+    shortest = min(analysis["periods"])
+    if shortest < 16 * dt:
+        raise ScenarioError(f"period {shortest:g} is shorter than 16 time steps (dt = {dt:g}): "
+                            "a cycle must be resolved", key="analysis.periods")
     small = analysis["small_amplitude"]
     if small >= scenario["length"]["amplitude"]:
         raise ScenarioError(f"small_amplitude = {small:g} must lie below length.amplitude = "

@@ -54,13 +54,13 @@ def cycle_noise(trace: Trace, omega: float, observable: str, first_cycle: int,
     Each cycle is read at ``n_phase`` phases (snapped to sample times of the first cycle,
     so that a period that is a whole number of steps needs no interpolation) and compared
     with the mean of its two neighbour cycles at the same phase: ``y_c − (y_{c−1} +
-    y_{c+1})/2`` has variance 1.5 σ² and is blind to a linear drift. With only two cycles
-    the deviation from their mean is used. ``nan`` with fewer than two cycles.
+    y_{c+1})/2`` has variance 1.5 σ² and is blind to a linear drift. ``nan`` with fewer
+    than three cycles: two cycles cannot tell noise from drift.
     """
     values = trace.columns()[observable]
     good = np.isfinite(values)
     cycles = np.arange(first_cycle, trace.n_cycles(omega))
-    if cycles.size < 2:
+    if cycles.size < 3:
         return float("nan")
     period = 2 * np.pi / omega
     dt = float(np.median(np.diff(trace.t))) if trace.t.size > 1 else period
@@ -69,8 +69,6 @@ def cycle_noise(trace: Trace, omega: float, observable: str, first_cycle: int,
     t0 = trace.t[0] + np.ceil((start - trace.t[0]) / dt - 1e-9) * dt - start
     rows = np.array([np.interp(t0 + offsets + c * period, trace.t[good], values[good])
                      for c in cycles])
-    if cycles.size == 2:
-        return float(np.sqrt(np.sum((rows - rows.mean(axis=0)) ** 2) / offsets.size))
     second = rows[1:-1] - 0.5 * (rows[:-2] + rows[2:])
     return float(np.sqrt(np.mean(second**2) / 1.5))
 
@@ -89,7 +87,9 @@ def steady_index(y: np.ndarray, sigma: float | None = None, z: float = 4.0,
     tail = y[n // 2:]
     m = tail.size
     if sigma is None or not np.isfinite(sigma):
-        sigma = float(np.std(np.diff(tail), ddof=1) / np.sqrt(2)) if m > 2 else 0.0
+        if m <= 2:  # too few cycles to estimate the noise: not steady yet
+            return n, False, float("nan")
+        sigma = float(np.std(np.diff(tail), ddof=1) / np.sqrt(2))
     floor = rtol * float(np.max(np.abs(y))) if np.any(y) else rtol
     band = max(z * sigma * np.sqrt(1 + 1 / m), floor)
     outside = np.flatnonzero(np.abs(y - tail.mean()) > band)

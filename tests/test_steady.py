@@ -70,3 +70,12 @@ def test_crossbridge_activation_from_rest_is_a_transient():
     assert st.reached and 1 <= st.transient <= 4
     late = st.samples["attached"][st.transient:]
     assert abs(late.mean() - st.samples["attached"][0]) > 0.2  # from rest (0) to active
+
+
+@pytest.mark.parametrize("cycles", [4, 5])
+def test_a_drift_over_few_cycles_is_not_mistaken_for_noise(cycles):
+    # 0.05 per cycle against σ = 0.001: with two cycles in the noise window the drift used
+    # to be read as noise and the run declared steady at cycle 4
+    st = detect_steady(_trace(cycles, sigma=0.001, drift=0.05), OMEGA, ("force",), min_tail=2)
+    assert not st.reached
+    assert np.isnan(cycle_noise(_trace(4, sigma=0.001), OMEGA, "force", first_cycle=2))
