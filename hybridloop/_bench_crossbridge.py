@@ -89,7 +89,7 @@ def measure(n: int, steps: int, numpy_steps: int, repeat: int, threads: int | No
         "n": n,
         "steps": steps,
         "numpy_steps": numpy_steps,
-        "threads": config.threads if config and config.threads else threads,
+        "threads": (config.threads if config and config.threads else threads) or os.cpu_count(),
         "arch": config.arch if config else arch,
         "dt": dt,
         "attached_fraction": float(flags.mean()),

@@ -16,6 +16,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import json
+import os
 import sys
 import time
 
@@ -124,7 +125,8 @@ def _measure(args: argparse.Namespace) -> tuple[dict, float]:
         "scipy_max_error": scipy_err, "steps_per_cycle": int(steps), "rtol": args.rtol,
         "atol": args.rtol * 1e-2, "scipy_points_timed": int(chosen.size),
         "scipy_extrapolated": bool(chosen.size < len(systems)),
-        "compile_s": compile_s, "arch": config.arch, "threads": config.threads,
+        "compile_s": compile_s, "arch": config.arch,
+        "threads": config.threads or os.cpu_count(),
         "net_work_range": [float(exact.min()), float(exact.max())],
     }
     return out, float(exact.max() - exact.min())

@@ -52,3 +52,20 @@ def test_kernel_agrees_with_reference_loop():
     assert np.all(np.abs(z) < 4), z
     # the comparison has power: the loop's force varies by many standard errors over a cycle
     assert np.ptp(kern.mean(axis=0)[0]) > 10 * se_ref[0].max()
+
+
+def test_attachment_strains_have_variance_one_over_d():
+    """One step from rest, isometric at L = 0: every attached motor has just attached, so
+    its strain is a fresh draw from N(0, 1/D); a wrong D (e.g. 70) is 20 SE away."""
+    from hybridloop._crossbridge import CrossbridgeRun
+    from hybridloop._protocol import ConstantStimulus, IsometricLength
+
+    for D in (100.0, 40.0):
+        run = CrossbridgeRun(CrossbridgeParams(n=20_000, D=D), seed=5, dt=0.5)
+        run.advance(IsometricLength(0.0), ConstantStimulus(1.0), 0.5)
+        flags, anchor = run.state()
+        x = anchor[flags == 1]
+        assert x.size > 5000  # p = 1 − e^{−0.5} of the motors
+        se = (1 / D) * math.sqrt(2 / x.size)
+        assert abs(np.var(x) - 1 / D) < 4 * se
+        assert abs(np.mean(x)) < 4 * math.sqrt(1 / D / x.size)

@@ -20,7 +20,7 @@ SCRIPT = textwrap.dedent("""
     init_taichi(threads=int(sys.argv[1]))
     from hybridloop._crossbridge import CrossbridgeModel, CrossbridgeParams
     from hybridloop._protocol import PulseTrain, SineLength
-    # 100,000 motors = 1,563 segments: several parallel tasks, so both threads take part
+    # 100,000 motors: several domains, so both threads take part
     model = CrossbridgeModel(CrossbridgeParams(n=100_000))
     length = SineLength(1.0, 2 * math.pi / 4.0)
     stim = PulseTrain(0.15, math.exp(-5), 0.5, 3.0, length.omega)
