@@ -57,7 +57,7 @@ def test_predicted_loop_reconstructs_the_slow_work_loop(summary):
     """Claim (holds at T = 60): F = a F_A + (1 − a) F_B reproduces shape and net work."""
     p = _period(summary, 60.0)["predicted"]
     assert p["r"] - 4 * p["r_sem"] > 0.98
-    assert abs(p["work_ratio"] - 1) < 4 * p["work_ratio_sem"] + 0.1
+    assert abs(p["work_ratio"] - 1) < 4 * p["work_ratio_sem"]
     assert p["rms_relative"] < 0.08
 
 
@@ -77,7 +77,7 @@ def test_small_amplitude_basis_loops_predict_nearly_as_well(summary):
     small, large = f["predicted_small"], f["predicted"]
     assert small["r"] > 0.98
     assert abs(small["r"] - large["r"]) < 4 * math.hypot(small["r_sem"], large["r_sem"]) + 0.01
-    assert abs(small["work_ratio"] - 1) < 4 * small["work_ratio_sem"] + 0.25
+    assert abs(small["work_ratio"] - 1) < 4 * small["work_ratio_sem"]
 
 
 def test_fast_work_loop_is_not_reconstructed(summary):
