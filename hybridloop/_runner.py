@@ -122,7 +122,7 @@ def _summary_json(ctx: RunContext, elapsed: float) -> str:
 
 
 def _summary(ctx: RunContext, elapsed: float) -> dict[str, Any]:
-    from ._taichi import taichi_config
+    from ._taichi import taichi_backend, taichi_config
 
     config = taichi_config()
     return {
@@ -131,6 +131,7 @@ def _summary(ctx: RunContext, elapsed: float) -> dict[str, Any]:
         "seed": ctx.scenario.seed,
         "threads": (config.threads or os.cpu_count()) if config else None,
         "arch": config.arch if config else None,
+        "backend": taichi_backend(),  # what ran: "cpu" if a requested GPU was absent
         "runs": ctx.runs,
         "comparisons": ctx.comparisons,
         "figures": ctx.figures,

@@ -63,7 +63,19 @@ def init_taichi(arch: str | None = None, threads: int | None = None, default_fp:
     with contextlib.redirect_stdout(sys.stderr):  # keep stdout clean for --json output
         ti.init(**kwargs)
     _STATE["config"] = config
+    _STATE["backend"] = _backend_name(ti)
     return ti
+
+
+def _backend_name(ti) -> str:
+    """The backend Taichi really runs on ("cpu" when it fell back from an absent GPU)."""
+    actual = str(ti.lang.impl.current_cfg().arch).rsplit(".", 1)[-1]
+    return "cpu" if actual in ("x64", "arm64") else actual
+
+
+def taichi_backend() -> str | None:
+    """The backend in use after initialisation (may differ from the requested arch)."""
+    return _STATE.get("backend")  # type: ignore[return-value]
 
 
 def taichi_config() -> TaichiConfig | None:
