@@ -1,7 +1,8 @@
 """Which spec modules register scenario variants; imported once, on first validation.
 
 Each spec module holds only schema (``Field``/``Variant``) and import paths, so loading
-the catalogue never imports Taichi or matplotlib.
+the catalogue never imports Taichi or matplotlib. It declares ``VARIANTS``: section name →
+the variants it adds there.
 """
 
 from __future__ import annotations
@@ -28,7 +29,9 @@ def sections() -> dict[str, TypedSection]:
     if not _loaded:
         for name in SPEC_MODULES:
             if importlib.util.find_spec(name) is not None:
-                importlib.import_module(name).register(SECTIONS)
+                for section, variants in importlib.import_module(name).VARIANTS.items():
+                    for variant in variants:
+                        SECTIONS[section].add(variant)
         _loaded = True
     return SECTIONS
 

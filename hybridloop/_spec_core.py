@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from ._schema import DEGREES as _DEG
 from ._schema import POSITIVE as _POS
-from ._schema import Field, TypedSection, Variant
+from ._schema import Field, Variant
 
 LENGTHS = (
     Variant("sine", {
@@ -129,15 +129,8 @@ ANALYSES = (
 )
 
 
-def register(sections: dict[str, TypedSection]) -> None:
-    for variant in LENGTHS:
-        sections["length"].add(variant)
-    for variant in STIMULI:
-        sections["stimulus"].add(variant)
-    for variant in MODELS:
-        sections["model"].add(variant)
-    for variant in ANALYSES:
-        sections["analysis"].add(variant)
+VARIANTS = {"length": LENGTHS, "stimulus": STIMULI, "model": MODELS,
+            "analysis": ANALYSES}
 
 
 def _error(message: str, key: str):

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from ._errors import ScenarioError
 from ._schema import POSITIVE as _POS
-from ._schema import Field, TypedSection, Variant
+from ._schema import Field, Variant
 
 FIELDS = {
     "n": Field("int", 500_000, "number of crossbridges N (lattice sites)", "", lo=1),
@@ -95,5 +95,4 @@ MODEL = Variant(
 )
 
 
-def register(sections: dict[str, TypedSection]) -> None:
-    sections["model"].add(MODEL)
+VARIANTS = {"model": (MODEL,)}

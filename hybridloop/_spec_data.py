@@ -11,7 +11,7 @@ import re
 
 from ._errors import ScenarioError
 from ._schema import POSITIVE as _POS
-from ._schema import Field, TypedSection, Variant
+from ._schema import Field, Variant
 
 _KEEP = re.compile(r"^\s*(\d+)\s*:\s*(\d+)\s*$")
 
@@ -147,7 +147,4 @@ def _frequency(data: dict) -> float:
     return data.get("frequency") or 0.0
 
 
-def register(sections: dict[str, TypedSection]) -> None:
-    sections["data"].add(FILES)
-    sections["data"].add(SYNTHETIC)
-    sections["analysis"].add(LEAVE_ONE_OUT)
+VARIANTS = {"data": (FILES, SYNTHETIC), "analysis": (LEAVE_ONE_OUT,)}

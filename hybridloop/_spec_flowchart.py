@@ -9,7 +9,7 @@ and offset (its ``omega`` is replaced by each of ``periods``).
 from __future__ import annotations
 
 from ._errors import ScenarioError
-from ._schema import Field, TypedSection, Variant
+from ._schema import Field, Variant
 
 FIELDS = {
     "periods": Field("float_list", [10.0, 40.0, 100.0], "length-cycle periods 2π/ω, one "
@@ -70,5 +70,4 @@ ANALYSIS = Variant(
 )
 
 
-def register(sections: dict[str, TypedSection]) -> None:
-    sections["analysis"].add(ANALYSIS)
+VARIANTS = {"analysis": (ANALYSIS,)}

@@ -11,7 +11,7 @@ from __future__ import annotations
 from ._errors import ScenarioError
 from ._schema import DEGREES as _DEG
 from ._schema import POSITIVE as _POS
-from ._schema import Field, TypedSection, Variant
+from ._schema import Field, Variant
 
 _NONNEG = {"lo": 0.0}
 _JUMP = Field("str", "identity", "state change at a switching plane: \"identity\" keeps the "
@@ -130,11 +130,7 @@ ANALYSES = (
 )
 
 
-def register(sections: dict[str, TypedSection]) -> None:
-    for variant in MODELS:
-        sections["model"].add(variant)
-    for variant in ANALYSES:
-        sections["analysis"].add(variant)
+VARIANTS = {"model": MODELS, "analysis": ANALYSES}
 
 
 # ------------------------------------------------------------------ cross-field checks
