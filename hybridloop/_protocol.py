@@ -27,6 +27,16 @@ def in_window(phi: ArrayLike, phi_a: float, phi_b: float) -> np.ndarray:
     return (p >= a) & (p < b) if a <= b else (p >= a) | (p < b)
 
 
+def phase_crossings(phase: float, omega: float, t_start: float, t_stop: float) -> np.ndarray:
+    """Times in [t_start, t_stop) where ωt ≡ phase (mod 2π), sorted (switching planes)."""
+    p = float(wrap_phase(phase))
+    k0 = np.ceil((omega * t_start - p) / TWO_PI - 1e-12)
+    k1 = np.floor((omega * t_stop - p) / TWO_PI + 1e-12)
+    times = (p + TWO_PI * np.arange(k0, k1 + 1)) / omega
+    tol = 1e-12 * max(1.0, abs(t_stop))
+    return times[(times >= t_start - tol) & (times < t_stop - tol)]
+
+
 def window_bounds(phi_a: float, phi_b: float) -> tuple[float, float]:
     """(start, stop) of the window with ``start`` in [0, 2π) and ``start < stop < start + 2π``."""
     a, b = float(wrap_phase(phi_a)), float(wrap_phase(phi_b))
@@ -134,14 +144,9 @@ class PulseTrain(Stimulus):
         return np.where(on, self.high, self.low)
 
     def switch_times(self, t_start: float, t_stop: float) -> np.ndarray:
-        times = []
-        for phi in (self.phi_on, self.phi_off):
-            p = float(wrap_phase(phi))
-            k0 = np.ceil((self.omega * t_start - p) / TWO_PI)
-            k1 = np.floor((self.omega * t_stop - p) / TWO_PI)
-            times.extend((p + TWO_PI * np.arange(k0, k1 + 1)) / self.omega)
-        times = np.sort(np.asarray(times))
-        return times[(times > t_start) & (times < t_stop)]
+        times = np.sort(np.concatenate([phase_crossings(phi, self.omega, t_start, t_stop)
+                                        for phi in (self.phi_on, self.phi_off)]))
+        return times[times > t_start]  # open interval: a switch at t_start has happened
 
 
 @dataclass(frozen=True)

@@ -35,6 +35,7 @@ from ._protocol import (
     SineLength,
     SpikeTrain,
     Stimulus,
+    phase_crossings,
 )
 
 _FD = 1e-7
@@ -324,12 +325,7 @@ class Switch:
 
     def times(self, t_start: float, t_stop: float) -> np.ndarray:
         """Crossing times in [t_start, t_stop)."""
-        p = float(np.mod(self.phase, TWO_PI))
-        k0 = math.ceil((self.omega * t_start - p) / TWO_PI - 1e-12)
-        k1 = math.floor((self.omega * t_stop - p) / TWO_PI + 1e-12)
-        times = (p + TWO_PI * np.arange(k0, k1 + 1)) / self.omega
-        tol = 1e-12 * max(1.0, abs(t_stop))
-        return times[(times >= t_start - tol) & (times < t_stop - tol)]
+        return phase_crossings(self.phase, self.omega, t_start, t_stop)
 
     def __call__(self, t: float, y: np.ndarray) -> float:
         return float(np.mod(self.omega * t - self.phase + np.pi, TWO_PI) - np.pi)
