@@ -21,7 +21,7 @@ import numpy as np
 
 from . import _figures as figs
 from ._basis import SampledBasis
-from ._errors import ScenarioError
+from ._errors import HybridloopError
 from ._poincare import PoincareResult, find_orbit, section_time
 from ._protocol import TWO_PI, ConstantStimulus, PulseTrain, SineLength
 from ._runner import RunContext
@@ -294,8 +294,8 @@ def work_map(scenario: Scenario, ctx: RunContext) -> None:
     try:
         _, works = periodic_orbits(systems, 0.0, steps_per_cycle=an["steps_per_cycle"],
                                    arch=scenario.taichi_arch, threads=ctx.threads)
-    except ValueError as exc:
-        raise ScenarioError(str(exc), key="model") from None
+    except np.linalg.LinAlgError as exc:  # a singular return map (multiplier exactly 1)
+        raise HybridloopError(f"work map: a periodic orbit could not be solved ({exc})") from None
     batch_s = time.perf_counter() - started
     K = an["harmonics"]
     ma, mb = (b.moduli(K) for b in _level_bases(model, length, stim))
