@@ -68,10 +68,19 @@ class Scenario:
         return None if arch == "cpu" else arch
 
     def length_protocol(self) -> proto.Length:
-        return build_length(self.data["length"], self.base_dir)
+        """The imposed length (built once: a sampled length reads its file here)."""
+        return self._memo("length", lambda: build_length(self.data["length"], self.base_dir))
 
     def stimulus_protocol(self) -> proto.Stimulus:
-        return build_stimulus(self.data["stimulus"], self.length_protocol().omega)
+        return self._memo("stimulus", lambda: build_stimulus(self.data["stimulus"],
+                                                             self.length_protocol().omega))
+
+    def _memo(self, name: str, build):
+        # protocols are immutable and the scenario is frozen: build each once
+        cache = self.__dict__.setdefault("_protocols", {})
+        if name not in cache:
+            cache[name] = build()
+        return cache[name]
 
     def model(self):
         """The model object named by ``[model] type`` (imported on demand)."""
