@@ -80,7 +80,7 @@ def test_instant_activation_gives_exactly_the_splice_of_the_basis_loops():
     stim = PulseTrain(1.0, 0.0, PHI_A, PHI_B, FIG_S1.omega)
     trace = model.simulate(FIG_S1, stim, t_stop=2 * FIG_S1.period, dt=FIG_S1.period / 400)
     cycle = trace.window(FIG_S1.period, 2 * FIG_S1.period + 1e-9)
-    a = np.where(cycle.extra["mode_A"] > 0.5, 1.0, 0.5)
+    a = np.where(stim(cycle.t) > 0.5, 1.0, 0.5)  # the state the protocol asks for
     expected = hill_force(a, cycle.length, FIG_S1.velocity(cycle.t))
     assert np.abs(cycle.force - expected).max() < 1e-12
     basis_a, basis_b = model.bases(FIG_S1, n=2**15)
