@@ -18,8 +18,6 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.integrate import solve_ivp
-from scipy.optimize import brentq, minimize_scalar
 
 from ._errors import HybridloopError
 from ._switched import IDENTITY, StateGuard, Switch, SwitchedSystem, inputs, steps_for
@@ -201,6 +199,8 @@ class _Run:
     @staticmethod
     def _dip(g_dense, lo, hi, g_mid):
         """Two brackets if the extremum between lo and hi crosses zero (a double crossing)."""
+        from scipy.optimize import minimize_scalar  # lazy: keeps `import hybridloop` light
+
         sign = np.sign(g_mid)
         res = minimize_scalar(lambda th: sign * g_dense(th), bounds=(lo, hi), method="bounded",
                               options={"xatol": 1e-10})
@@ -210,6 +210,8 @@ class _Run:
 
     def _polish(self, guard, h, g_dense, lo, hi):
         """Root on the RK4 sub-step (residual ≈ round-off); else the Hermite root."""
+        from scipy.optimize import brentq
+
         z0, t0 = self.z, self.t
 
         def g_true(theta):
@@ -310,6 +312,8 @@ def integrate_scipy(system: SwitchedSystem, x0, t0: float, t1: float, *, rtol: f
     Resetting guards are made terminal for solve_ivp, the jump is applied and the
     integration restarts; section guards are recorded from ``t_events``.
     """
+    from scipy.integrate import solve_ivp  # 0.3 s to import: only the scipy path pays it
+
     n = system.dim
     flow = _Flow(system, variational=False)
     z = np.concatenate([np.asarray(x0, dtype=float), [0.0]])
