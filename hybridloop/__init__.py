@@ -13,18 +13,9 @@ _ROOT = _Path(__file__).resolve().parent.parent
 if (_ROOT / "pyproject.toml").is_file() and (_ROOT / "kernels" / "__init__.py").is_file():
     __path__.append(str(_ROOT))  # noqa: F821 (the package's own __path__)
 
-from ._basis import BasisLoop, EllipticBasis, HarmonicBasis, SampledBasis
-from ._crossbridge import CrossbridgeModel, CrossbridgeParams, CrossbridgeRun
-from ._ddf import read_ddf
-from ._errors import DataFileError, DegenerateProtocolError, HybridloopError, ScenarioError
-from ._fourier import Moduli, fourier_moduli
-from ._hill import HillModel, HillState, hill_force
-from ._loo import FitOptions, LoopData, LoopSet
-from ._loo import fit as fit_basis_loops
-from ._loo import leave_one_out as leave_one_out_fit
-from ._model import Model, replica_seed
-from ._poincare import PoincareResult, fd_monodromy, find_orbit, return_map
-from ._protocol import (
+from ._version import __version__
+from .core.errors import DataFileError, DegenerateProtocolError, HybridloopError, ScenarioError
+from .core.protocol import (
     ConstantStimulus,
     IsometricLength,
     PulseTrain,
@@ -34,10 +25,24 @@ from ._protocol import (
     SpikeTrain,
     in_window,
 )
-from ._recording import CycleResult, Recording, fatigue_drift, read_csv, read_recording, run_order
-from ._runner import RunContext, run_scenario
-from ._scenario import Scenario, load_scenario
-from ._shape import (
+from .core.trace import Loop, Trace
+from .core.work import net_work, pearson_r, relative_rms_error
+from .data.ddf import read_ddf
+from .data.loo import FitOptions, LoopData, LoopSet
+from .data.loo import fit as fit_basis_loops
+from .data.loo import leave_one_out as leave_one_out_fit
+from .data.recording import (
+    CycleResult,
+    Recording,
+    fatigue_drift,
+    read_csv,
+    read_recording,
+    run_order,
+)
+from .data.twitch import Twitch, TwitchFit, activations, fit_twitch, periodic_response
+from .loops.basis import BasisLoop, EllipticBasis, HarmonicBasis, SampledBasis
+from .loops.fourier import Moduli, fourier_moduli
+from .loops.shape import (
     ShapeCoordinates,
     from_coordinates,
     harmonic_shape,
@@ -46,9 +51,18 @@ from ._shape import (
     shape_coordinates,
     shape_from_moduli,
 )
-from ._splice import interpolated_splice, splice
-from ._steady import SteadyState, detect_steady, transient_cycles
-from ._switched import (
+from .loops.splice import interpolated_splice, splice
+from .loops.steady import SteadyState, detect_steady, transient_cycles
+from .models.base import Model, replica_seed
+from .models.crossbridge import CrossbridgeModel, CrossbridgeParams, CrossbridgeRun
+from .models.hill import HillModel, HillState, hill_force
+from .models.viscoelastic import MaxwellArm, ViscoelasticModel, ViscoelasticState, exact_cycle_work
+from .scenario.load import Scenario, load_scenario
+from .switched.batch import periodic_orbits, run_batch
+from .switched.integrate import integrate as integrate_switched
+from .switched.integrate import integrate_scipy, saltation
+from .switched.poincare import PoincareResult, fd_monodromy, find_orbit, return_map
+from .switched.system import (
     AffineJump,
     FunctionMode,
     Identity,
@@ -64,14 +78,7 @@ from ._switched import (
     spike_system,
     system_for_stimulus,
 )
-from ._switched_batch import periodic_orbits, run_batch
-from ._switched_ref import integrate as integrate_switched
-from ._switched_ref import integrate_scipy, saltation
-from ._trace import Loop, Trace
-from ._twitch import Twitch, TwitchFit, activations, fit_twitch, periodic_response
-from ._version import __version__
-from ._viscoelastic import MaxwellArm, ViscoelasticModel, ViscoelasticState, exact_cycle_work
-from ._work import net_work, pearson_r, relative_rms_error
+from .workflows.runner import RunContext, run_scenario
 
 __all__ = [
     "CrossbridgeModel", "CrossbridgeParams", "CrossbridgeRun", "SteadyState", "detect_steady",

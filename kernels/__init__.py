@@ -2,5 +2,5 @@
 
 Kernels hold state in fields on ``@ti.data_oriented`` classes built from frozen configs;
 orchestration stays in Python. Nothing here calls ``ti.init``: use
-``hybridloop._taichi.init_taichi`` first.
+``hybridloop.core.runtime.init_taichi`` first.
 """

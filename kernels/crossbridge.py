@@ -26,7 +26,7 @@ Random numbers are counter-based: splitmix64's mixer applied to
 ``key + counter * GOLDEN`` with ``counter = ((step * 4 + stream) << 32) | index``. The
 decision stream uses ``index = site >> 1`` and gives sites 2k and 2k+1 the high and low
 32 bits of one hash; the strain stream (Box-Muller, only for attaching motors) uses
-``index = site``. The NumPy twin (``hybridloop._crossbridge_numpy``) uses the same streams
+``index = site``. The NumPy twin (``hybridloop.models.crossbridge_numpy``) uses the same streams
 bit for bit.
 
 Neighbour distances come from two 32-bit windows of old flags that slide with the site

@@ -11,7 +11,7 @@ as an extra RK4 component. Optionally the force and state are sampled at
 ``t_start + k·sample_dt`` by partial RK4 steps from the step start (a sample at a switching
 time is taken after the jump).
 
-The Python side (``hybridloop._switched_batch``) builds the tables; nothing here calls
+The Python side (``hybridloop.switched.batch``) builds the tables; nothing here calls
 ``ti.init``. (No ``from __future__ import annotations``: Taichi reads the annotations.)
 """
 
@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import taichi as ti
 
-from hybridloop._hill import HILL
+from hybridloop.models.hill import HILL
 
 N_IN = 3
 
@@ -86,7 +86,7 @@ class SwitchedBatch:
 
     @ti.func
     def _hill(self, a, L, v):
-        # Methods E with the corrected B(a, l) and F_P2(l); mirrors hybridloop._hill.
+        # Methods E with the corrected B(a, l) and F_P2(l); mirrors hybridloop.models.hill.
         nf = HILL["nf0"] + HILL["nf1"] * (1.0 / L - 1.0)
         ap = ti.max(a, 0.0)
         rec = 1.0 - ti.exp(-ti.pow(ap / (HILL["b_scale"] * nf), nf))

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from hybridloop._cli import cli
+from hybridloop.cli.main import cli
 
 ROOT = Path(__file__).resolve().parents[1]
 FIG3B = ROOT / "scenarios" / "paper" / "fig3b_shape_space.toml"

@@ -8,11 +8,11 @@ import numpy as np
 import pytest
 from scipy import integrate
 
-from hybridloop._crossbridge import CrossbridgeModel, CrossbridgeParams, attach_tables
-from hybridloop._crossbridge_numpy import beta_cases
-from hybridloop._errors import ScenarioError
-from hybridloop._protocol import ConstantStimulus, IsometricLength, PulseTrain, SineLength
-from hybridloop._scenario import validate
+from hybridloop.core.errors import ScenarioError
+from hybridloop.core.protocol import ConstantStimulus, IsometricLength, PulseTrain, SineLength
+from hybridloop.models.crossbridge import CrossbridgeModel, CrossbridgeParams, attach_tables
+from hybridloop.models.crossbridge_numpy import beta_cases
+from hybridloop.scenario.load import validate
 
 LOW = math.exp(-5.0)
 
@@ -201,7 +201,7 @@ def test_domain_cut_does_not_change_the_run(monkeypatch, domain_sites):
     the NumPy twin bit for bit."""
     import hybridloop.kernels.crossbridge as kc
 
-    import hybridloop._crossbridge as cb
+    import hybridloop.models.crossbridge as cb
 
     monkeypatch.setattr(kc, "DOMAIN_SITES", domain_sites)
     cb._ENGINES.clear()  # engines are cached by config; the cut is a module constant

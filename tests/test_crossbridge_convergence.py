@@ -20,8 +20,8 @@ import math
 import numpy as np
 import pytest
 
-from hybridloop._crossbridge import CrossbridgeModel, CrossbridgeParams
-from hybridloop._protocol import ConstantStimulus, SineLength
+from hybridloop.core.protocol import ConstantStimulus, SineLength
+from hybridloop.models.crossbridge import CrossbridgeModel, CrossbridgeParams
 
 PERIOD = 10.0
 LENGTH = SineLength(1.0, 2 * math.pi / PERIOD)

@@ -13,9 +13,9 @@ import math
 
 import numpy as np
 
-from hybridloop._crossbridge import CrossbridgeModel, CrossbridgeParams
-from hybridloop._crossbridge_numpy import reference_simulate
-from hybridloop._protocol import PulseTrain, SineLength
+from hybridloop.core.protocol import PulseTrain, SineLength
+from hybridloop.models.crossbridge import CrossbridgeModel, CrossbridgeParams
+from hybridloop.models.crossbridge_numpy import reference_simulate
 
 PERIOD, DT, RING = 10.0, 0.1, 200
 LENGTH = SineLength(1.0, 2 * math.pi / PERIOD)
@@ -57,8 +57,8 @@ def test_kernel_agrees_with_reference_loop():
 def test_attachment_strains_have_variance_one_over_d():
     """One step from rest, isometric at L = 0: every attached motor has just attached, so
     its strain is a fresh draw from N(0, 1/D); a wrong D (e.g. 70) is 20 SE away."""
-    from hybridloop._crossbridge import CrossbridgeRun
-    from hybridloop._protocol import ConstantStimulus, IsometricLength
+    from hybridloop.core.protocol import ConstantStimulus, IsometricLength
+    from hybridloop.models.crossbridge import CrossbridgeRun
 
     for D in (100.0, 40.0):
         run = CrossbridgeRun(CrossbridgeParams(n=20_000, D=D), seed=5, dt=0.5)

@@ -16,10 +16,10 @@ import numpy as np
 SCRIPT = textwrap.dedent("""
     import json, math, sys
     import numpy as np
-    from hybridloop._taichi import init_taichi
+    from hybridloop.core.runtime import init_taichi
     init_taichi(threads=int(sys.argv[1]))
-    from hybridloop._crossbridge import CrossbridgeModel, CrossbridgeParams
-    from hybridloop._protocol import PulseTrain, SineLength
+    from hybridloop.models.crossbridge import CrossbridgeModel, CrossbridgeParams
+    from hybridloop.core.protocol import PulseTrain, SineLength
     # 100,000 motors: several domains, so both threads take part
     model = CrossbridgeModel(CrossbridgeParams(n=100_000))
     length = SineLength(1.0, 2 * math.pi / 4.0)

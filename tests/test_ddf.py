@@ -13,8 +13,8 @@ import numpy as np
 import pytest
 
 from hybridloop import DataFileError
-from hybridloop._ddf import read_ddf
-from hybridloop._recording import read_csv, read_recording
+from hybridloop.data.ddf import read_ddf
+from hybridloop.data.recording import read_csv, read_recording
 
 DATA = Path(__file__).resolve().parent / "data"
 

@@ -12,9 +12,9 @@ import math
 
 import pytest
 
-from hybridloop._errors import ScenarioError
-from hybridloop._runner import run_scenario
-from hybridloop._scenario import validate
+from hybridloop.core.errors import ScenarioError
+from hybridloop.scenario.load import validate
+from hybridloop.workflows.runner import run_scenario
 
 
 def _raw(**analysis):
@@ -93,7 +93,7 @@ def test_fast_work_loop_is_not_reconstructed(summary):
 def test_activation_rises_at_phi_a_and_decays_after_phi_b(tmp_path):
     import numpy as np
 
-    from hybridloop._trace import Trace
+    from hybridloop.core.trace import Trace
 
     raw = _raw(periods=[60.0], small_amplitude=0.0)
     folder = run_scenario(validate(raw), tmp_path / "run")

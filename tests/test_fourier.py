@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from hybridloop._basis import EllipticBasis, HarmonicBasis, SampledBasis
-from hybridloop._fourier import Moduli, fourier_moduli
+from hybridloop.loops.basis import EllipticBasis, HarmonicBasis, SampledBasis
+from hybridloop.loops.fourier import Moduli, fourier_moduli
 
 
 def test_recovers_known_moduli_on_a_uniform_grid():

@@ -5,7 +5,9 @@ import math
 import numpy as np
 import pytest
 
-from hybridloop._hill import (
+from hybridloop.core.protocol import IsometricLength, PulseTrain, SineLength, SpikeTrain
+from hybridloop.loops.splice import splice
+from hybridloop.models.hill import (
     HillModel,
     HillState,
     force_length,
@@ -16,10 +18,8 @@ from hybridloop._hill import (
     twitch,
     unit_peak_c,
 )
-from hybridloop._poincare import find_orbit
-from hybridloop._protocol import IsometricLength, PulseTrain, SineLength, SpikeTrain
-from hybridloop._splice import splice
-from hybridloop._switched_batch import periodic_orbits
+from hybridloop.switched.batch import periodic_orbits
+from hybridloop.switched.poincare import find_orbit
 
 FIG_S1 = SineLength(0.15, 1.5 * np.pi, 1.0)  # l(t) = 1 + 0.15 sin(3πt/2)
 PHI_A, PHI_B = math.asin(0.5), math.asin(0.4) + math.pi

@@ -10,10 +10,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from hybridloop import _loo as loo
 from hybridloop import load_scenario, run_scenario
-from hybridloop._twitch import Twitch, activations
-from hybridloop._workflows_data import build_loopset, options_from
+from hybridloop.data import loo
+from hybridloop.data.twitch import Twitch, activations
+from hybridloop.workflows.data import build_loopset, options_from
 
 ROOT = Path(__file__).resolve().parents[1]
 SYNTHETIC = ROOT / "scenarios" / "paper" / "fig5_sculpin_synthetic.toml"

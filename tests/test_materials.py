@@ -4,14 +4,14 @@ import numpy as np
 import pytest
 
 from hybridloop import ConstantStimulus, PulseTrain, SineLength
-from hybridloop._materials import (
+from hybridloop.loops.splice import splice
+from hybridloop.models.materials import (
     ElementState,
     LinearState,
     TunableMaterial,
     maxwell_moduli,
     nyquist_frequencies,
 )
-from hybridloop._splice import splice
 
 
 def test_element_basis_moduli():

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from hybridloop import load_scenario, run_scenario, shape_from_moduli
-from hybridloop._materials import ElementState
+from hybridloop.models.materials import ElementState
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -7,10 +7,12 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from hybridloop._cli import cli
-from hybridloop._poincare import fd_monodromy, find_orbit, return_map
-from hybridloop._protocol import PulseTrain, SineLength
-from hybridloop._switched import (
+from hybridloop.cli.main import cli
+from hybridloop.core.protocol import PulseTrain, SineLength
+from hybridloop.models.viscoelastic import MaxwellArm, ViscoelasticModel, ViscoelasticState
+from hybridloop.switched.integrate import saltation
+from hybridloop.switched.poincare import fd_monodromy, find_orbit, return_map
+from hybridloop.switched.system import (
     FunctionMode,
     StateGuard,
     Switch,
@@ -18,8 +20,6 @@ from hybridloop._switched import (
     UserJump,
     pulse_train_system,
 )
-from hybridloop._switched_ref import saltation
-from hybridloop._viscoelastic import MaxwellArm, ViscoelasticModel, ViscoelasticState
 
 LENGTH = SineLength(1.0, 1.0, 0.0)
 SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from hybridloop import PulseTrain
-from hybridloop._protocol import phase_crossings
+from hybridloop.core.protocol import phase_crossings
 
 
 def test_phase_crossings_are_the_solutions_of_omega_t_equal_phase_mod_2pi():

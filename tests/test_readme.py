@@ -6,7 +6,7 @@ import re
 from pathlib import Path
 
 import hybridloop
-from hybridloop._docs import readme_block, schema_markdown
+from hybridloop.scenario.reference import readme_block, schema_markdown
 
 README = (Path(__file__).resolve().parents[1] / "README.md").read_text()
 

@@ -16,8 +16,8 @@ import numpy as np
 import pytest
 
 from hybridloop import DataFileError
-from hybridloop._ddf import read_ddf
-from hybridloop._recording import (
+from hybridloop.data.ddf import read_ddf
+from hybridloop.data.recording import (
     Recording,
     fatigue_drift,
     find_peaks_runs,
@@ -175,7 +175,7 @@ def test_fatigue_drift_closed_form():
 
 
 def test_cli_analyze_json_and_figures(tmp_path, capsys):
-    from hybridloop._cli import cli
+    from hybridloop.cli.main import cli
 
     out = tmp_path / "figs"
     code = cli(["analyze", str(DATA / "workloop.ddf"), "--cycles", "p2p", "--keep", "3:5",
@@ -196,7 +196,7 @@ def test_cli_analyze_json_and_figures(tmp_path, capsys):
 
 
 def test_cli_analyze_same_file_twice_gives_two_figures_and_no_drift(tmp_path, capsys):
-    from hybridloop._cli import cli
+    from hybridloop.cli.main import cli
 
     path = str(DATA / "workloop.ddf")
     assert cli(["analyze", path, path, "--json", "--out", str(tmp_path)]) == 0
@@ -217,7 +217,7 @@ def test_csv_with_a_trailing_blank_line_is_read(tmp_path):
 
 
 def test_cli_analyze_table_run_order_and_errors(tmp_path, capsys):
-    from hybridloop._cli import cli
+    from hybridloop.cli.main import cli
 
     files = [str(TRIALS / n) for n in ("04_4pulse.ddf", "01_4pulse.ddf", "02_2pulse.ddf")]
     code = cli(["analyze", *files, "--cycles", "p2p", "--keep", "2:4", "--no-figures",

@@ -7,8 +7,8 @@ from pathlib import Path
 import pytest
 
 from hybridloop import ScenarioError, load_scenario
-from hybridloop._scenario import parse_override
-from hybridloop._shipped import scenario_root, shipped_scenarios
+from hybridloop.scenario.load import parse_override
+from hybridloop.scenario.shipped import scenario_root, shipped_scenarios
 
 ROOT = Path(__file__).resolve().parents[1]
 INVALID = sorted((ROOT / "tests" / "scenarios" / "invalid").glob("*.toml"))

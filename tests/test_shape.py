@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 
 from hybridloop import DegenerateProtocolError, net_work
-from hybridloop._protocol import window_bounds
-from hybridloop._shape import (
+from hybridloop.core.protocol import window_bounds
+from hybridloop.loops.shape import (
     from_coordinates,
     harmonic_factors,
     harmonic_shape,
@@ -132,8 +132,8 @@ def test_harmonic_factors_match_quadrature():
 
 
 def test_splice_net_work_is_eq9_and_stays_finite_where_coordinates_do_not_exist():
-    from hybridloop._fourier import Moduli
-    from hybridloop._shape import splice_net_work
+    from hybridloop.loops.fourier import Moduli
+    from hybridloop.loops.shape import splice_net_work
 
     ma, mb = Moduli(1.3, [0.7], [0.4], 0.8), Moduli(0.2, [0.3], [0.1], 0.8)
     for phi_a, phi_b in [(0.5, 4.0), (5.5, 1.0)]:

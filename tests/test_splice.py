@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from hybridloop._basis import EllipticBasis
-from hybridloop._splice import interpolated_splice, splice
+from hybridloop.loops.basis import EllipticBasis
+from hybridloop.loops.splice import interpolated_splice, splice
 
 A = EllipticBasis(1.0, 1.0, 0.5)
 B = EllipticBasis(0.0, 0.4, 0.2)

@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from hybridloop._steady import cycle_noise, detect_steady, transient_cycles
-from hybridloop._trace import Trace
+from hybridloop.core.trace import Trace
+from hybridloop.loops.steady import cycle_noise, detect_steady, transient_cycles
 
 OMEGA = 2 * math.pi  # period 1
 
@@ -60,8 +60,8 @@ def test_too_few_cycles_after_the_transient():
 
 def test_crossbridge_activation_from_rest_is_a_transient():
     """From rest at ε = 0.15 the lattice activates over a few time units (period 4 here)."""
-    from hybridloop._crossbridge import CrossbridgeModel, CrossbridgeParams
-    from hybridloop._protocol import ConstantStimulus, SineLength
+    from hybridloop.core.protocol import ConstantStimulus, SineLength
+    from hybridloop.models.crossbridge import CrossbridgeModel, CrossbridgeParams
 
     length = SineLength(1.0, 2 * math.pi / 4.0)
     tr = CrossbridgeModel(CrossbridgeParams(n=20_000)).simulate(

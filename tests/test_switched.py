@@ -6,9 +6,11 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from hybridloop._errors import HybridloopError
-from hybridloop._protocol import PulseTrain, SineLength
-from hybridloop._switched import (
+from hybridloop.core.errors import HybridloopError
+from hybridloop.core.protocol import PulseTrain, SineLength
+from hybridloop.models.viscoelastic import ViscoelasticModel, exact_cycle_work, maxwell_state
+from hybridloop.switched.integrate import integrate, integrate_scipy
+from hybridloop.switched.system import (
     FunctionMode,
     LinearMode,
     Projection,
@@ -19,8 +21,6 @@ from hybridloop._switched import (
     constant_system,
     pulse_train_system,
 )
-from hybridloop._switched_ref import integrate, integrate_scipy
-from hybridloop._viscoelastic import ViscoelasticModel, exact_cycle_work, maxwell_state
 
 LENGTH = SineLength(1.0, 1.0, 0.0)
 

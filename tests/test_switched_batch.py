@@ -5,20 +5,20 @@ import math
 import numpy as np
 import pytest
 
-from hybridloop._errors import HybridloopError
-from hybridloop._hill import HillModel, HillState
-from hybridloop._protocol import PulseTrain, SineLength
-from hybridloop._shape import shape_from_moduli
-from hybridloop._switched import StateGuard, SwitchedSystem, UserJump, pulse_train_system
-from hybridloop._switched_batch import periodic_orbits, run_batch
-from hybridloop._switched_ref import integrate
-from hybridloop._viscoelastic import (
+from hybridloop.core.errors import HybridloopError
+from hybridloop.core.protocol import PulseTrain, SineLength
+from hybridloop.loops.shape import shape_from_moduli
+from hybridloop.models.hill import HillModel, HillState
+from hybridloop.models.viscoelastic import (
     MaxwellArm,
     ViscoelasticModel,
     ViscoelasticState,
     exact_cycle_work,
     maxwell_state,
 )
+from hybridloop.switched.batch import periodic_orbits, run_batch
+from hybridloop.switched.integrate import integrate
+from hybridloop.switched.system import StateGuard, SwitchedSystem, UserJump, pulse_train_system
 
 LENGTH = SineLength(1.0, 1.0, 0.0)
 
@@ -82,7 +82,7 @@ def test_periodic_orbits_reach_the_exact_work_of_the_maxwell_body():
 
 
 def _eq9(a, b, dL, phi_a, phi_b):
-    """Eq. 9 of the paper written out (independent of hybridloop._shape)."""
+    """Eq. 9 of the paper written out (independent of hybridloop.loops.shape)."""
     (fa, sa, la), (fb, sb, lb) = a, b
     span = (phi_b - phi_a) % (2 * np.pi)
     beta = 0.5 * span + 0.25 * (np.sin(2 * (phi_a + span)) - np.sin(2 * phi_a))

@@ -7,10 +7,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from hybridloop._cli import cli
-from hybridloop._errors import ScenarioError
-from hybridloop._runner import run_scenario
-from hybridloop._scenario import load_scenario
+from hybridloop.cli.main import cli
+from hybridloop.core.errors import ScenarioError
+from hybridloop.scenario.load import load_scenario
+from hybridloop.workflows.runner import run_scenario
 
 SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
 FIG_S1 = SCENARIOS / "paper" / "figS1_hill_orbit.toml"

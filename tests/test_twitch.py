@@ -8,8 +8,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from hybridloop._ddf import read_ddf
-from hybridloop._twitch import (
+from hybridloop.data.ddf import read_ddf
+from hybridloop.data.twitch import (
     Twitch,
     activations,
     fit_recording,

@@ -5,21 +5,21 @@ import math
 import numpy as np
 import pytest
 
-from hybridloop._fourier import fourier_moduli
-from hybridloop._materials import maxwell_moduli
-from hybridloop._poincare import find_orbit
-from hybridloop._protocol import ConstantStimulus, PulseTrain, SineLength
-from hybridloop._runner import run_scenario
-from hybridloop._scenario import load_scenario
-from hybridloop._switched_batch import periodic_orbits
-from hybridloop._switched_ref import integrate
-from hybridloop._viscoelastic import (
+from hybridloop.core.protocol import ConstantStimulus, PulseTrain, SineLength
+from hybridloop.loops.fourier import fourier_moduli
+from hybridloop.models.materials import maxwell_moduli
+from hybridloop.models.viscoelastic import (
     MaxwellArm,
     ViscoelasticModel,
     ViscoelasticState,
     exact_cycle_work,
     maxwell_state,
 )
+from hybridloop.scenario.load import load_scenario
+from hybridloop.switched.batch import periodic_orbits
+from hybridloop.switched.integrate import integrate
+from hybridloop.switched.poincare import find_orbit
+from hybridloop.workflows.runner import run_scenario
 
 
 def test_maxwell_moduli_are_the_methods_b_expressions():

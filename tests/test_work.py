@@ -50,7 +50,7 @@ def test_relative_rms_error():
 
 
 def test_winding_number_shades_self_intersecting_loops_by_sign():
-    from hybridloop._figures import winding_number
+    from hybridloop.figures.axes import winding_number
 
     # a figure eight: right lobe counter-clockwise (+1), left lobe clockwise (−1)
     phi = np.linspace(0, 2 * np.pi, 2000, endpoint=False)

@@ -32,6 +32,16 @@ def shipped() -> list[str]:
     return [line.split()[0] for line in out.splitlines() if line.strip()]
 
 
+def _without_timing(value):
+    """Drop wall-clock entries (``timing`` and any key that counts seconds), at any depth."""
+    if isinstance(value, dict):
+        return {k: _without_timing(v) for k, v in value.items()
+                if k not in VOLATILE and "second" not in k}
+    if isinstance(value, list):
+        return [_without_timing(v) for v in value]
+    return value
+
+
 def record(dest: Path) -> None:
     dest.mkdir(parents=True, exist_ok=True)
     for name in shipped():
@@ -44,8 +54,7 @@ def record(dest: Path) -> None:
         keep = dest / "keep" / name.replace("/", "__")
         keep.mkdir(parents=True, exist_ok=True)
         summary = json.loads((run_dir / "summary.json").read_text())
-        for key in VOLATILE:
-            summary.pop(key, None)
+        summary = _without_timing(summary)
         (keep / "summary.json").write_text(json.dumps(summary, indent=1, sort_keys=True))
         for csv in sorted(run_dir.rglob("*.csv")):
             target = keep / csv.relative_to(run_dir)

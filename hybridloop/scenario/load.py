@@ -1,0 +1,274 @@
+"""Scenario files: strict loading, ``--set`` overrides, the resolved scenario and its protocols."""
+
+from __future__ import annotations
+
+import copy
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..core import protocol as proto
+from ..core.errors import ScenarioError
+from .catalog import resolve, sections
+from .schema import RUN_FIELDS, TOP_LEVEL, check_table
+
+try:
+    import tomllib
+except ModuleNotFoundError:  # Python 3.10
+    import tomli as tomllib  # type: ignore[no-redef]
+
+_TYPED = ("model", "length", "stimulus", "analysis", "data")
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A validated scenario: every default filled in (``data``), and where it came from."""
+
+    data: dict[str, Any]
+    source: Path | None = None
+
+    @property
+    def name(self) -> str:
+        return self.data["name"]
+
+    @property
+    def seed(self) -> int:
+        return self.data["seed"]
+
+    @property
+    def base_dir(self) -> Path:
+        """Folder that relative paths in the scenario are taken from."""
+        return self.source.parent if self.source else Path.cwd()
+
+    def __getitem__(self, section: str) -> dict[str, Any]:
+        return self.data[section]
+
+    def get(self, dotted: str, default: Any = None) -> Any:
+        node: Any = self.data
+        for part in dotted.split("."):
+            if not isinstance(node, dict) or part not in node:
+                return default
+            node = node[part]
+        return node
+
+    def replace(self, **overrides: Any) -> Scenario:
+        """A new validated scenario with dotted-key overrides (``{"model.n": 1000}``)."""
+        raw = copy.deepcopy(self.data)
+        for key, value in overrides.items():
+            set_dotted(raw, key, value)
+        return validate(raw, source=self.source)
+
+    @property
+    def taichi_arch(self) -> str | None:
+        """``run.arch`` for ``init_taichi``: None for the default CPU backend."""
+        arch = self.data["run"]["arch"]
+        return None if arch == "cpu" else arch
+
+    def length_protocol(self) -> proto.Length:
+        """The imposed length (built once: a sampled length reads its file here)."""
+        return self._memo("length", lambda: build_length(self.data["length"], self.base_dir))
+
+    def stimulus_protocol(self) -> proto.Stimulus:
+        return self._memo("stimulus", lambda: build_stimulus(self.data["stimulus"],
+                                                             self.length_protocol().omega))
+
+    def _memo(self, name: str, build):
+        # protocols are immutable and the scenario is frozen: build each once
+        cache = self.__dict__.setdefault("_protocols", {})
+        if name not in cache:
+            cache[name] = build()
+        return cache[name]
+
+    def model(self):
+        """The model object named by ``[model] type`` (imported on demand)."""
+        variant = sections()["model"].variants[self.data["model"]["type"]]
+        if variant.factory is None:
+            raise ScenarioError("this model type cannot be simulated", key="model.type",
+                                file=str(self.source) if self.source else None)
+        return resolve(variant.factory)(self)
+
+    def to_toml(self) -> str:
+        return dump_toml(self.data)
+
+
+def load_scenario(path: str | Path, overrides: list[str] | None = None) -> Scenario:
+    """Read, override (``KEY=VALUE`` strings, values in TOML syntax) and validate a file.
+
+    Raises ``ScenarioError`` whose message is one line naming the file and the key.
+    """
+    path = Path(path)
+    where = str(path)
+    try:
+        text = path.read_text()
+    except OSError as exc:
+        raise ScenarioError(f"cannot read file ({exc.strerror})", file=where) from None
+    try:
+        raw = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(f"malformed TOML: {exc}", file=where) from None
+    try:
+        for item in overrides or []:
+            key, value = parse_override(item)
+            set_dotted(raw, key, value)
+        return validate(raw, source=path)
+    except ScenarioError as exc:
+        raise exc.in_file(where) from None
+
+
+def parse_override(item: str) -> tuple[str, Any]:
+    """``"model.n=50000"`` → ``("model.n", 50000)``; a value that is not TOML is a string."""
+    key, sep, text = item.partition("=")
+    key = key.strip()
+    if not sep or not key or any(not part for part in key.split(".")):
+        raise ScenarioError(f"--set expects KEY=VALUE with a dotted key, got {item!r}")
+    try:
+        value = tomllib.loads(f"v = {text.strip()}")["v"]
+    except tomllib.TOMLDecodeError:
+        value = text.strip()
+    return key, value
+
+
+def set_dotted(raw: dict[str, Any], key: str, value: Any) -> None:
+    parts = key.split(".")
+    node = raw
+    for part in parts[:-1]:
+        child = node.setdefault(part, {})
+        if not isinstance(child, dict):
+            raise ScenarioError("cannot set a key inside a value that is not a table",
+                                key=key)
+        node = child
+    node[parts[-1]] = value
+
+
+def validate(raw: dict[str, Any], source: Path | None = None) -> Scenario:
+    """Check a parsed scenario against the schema and fill every default."""
+    catalogue = sections()
+    top_fields = {**TOP_LEVEL}
+    unknown = [k for k in raw if k not in top_fields and k not in _TYPED and k != "run"]
+    if unknown:
+        allowed = ", ".join([*top_fields, *_TYPED, "run"])
+        raise ScenarioError(f"unknown key (allowed at the top level: {allowed})", key=unknown[0])
+    data = check_table({k: v for k, v in raw.items() if k in top_fields}, top_fields, "")
+    # Sections that are present are checked first, so the most specific error wins.
+    for name in _TYPED:
+        if name in raw:
+            data[name] = catalogue[name].validate(raw[name])
+    if "analysis" not in data:
+        data["analysis"] = catalogue["analysis"].validate({})
+    data["run"] = _validate_run(raw.get("run", {}), data.get("model"))
+    _check_consistency(data)
+    _run_checks(data, [n for n in _TYPED if n != "analysis" and n in data])
+    needs = catalogue["analysis"].variants[data["analysis"]["type"]].needs
+    for name in needs:
+        if name not in data:
+            if catalogue[name].default_type is None:
+                raise ScenarioError(f"missing required table [{name}] (analysis "
+                                    f"'{data['analysis']['type']}' needs it)", key=name)
+            data[name] = catalogue[name].validate({})
+    _run_checks(data, ["analysis"])
+    return Scenario(data, source)
+
+
+def _run_checks(data: dict[str, Any], names: list[str]) -> None:
+    """Cross-field rules of the chosen variants (``Variant.check``)."""
+    for name in names:
+        variant = sections()[name].variants[data[name]["type"]]
+        if variant.check:
+            resolve(variant.check)(data[name], data)
+
+
+def _validate_run(raw: Any, model: dict[str, Any] | None) -> dict[str, Any]:
+    if not isinstance(raw, dict):
+        raise ScenarioError("expected a table", key="run")
+    fields = dict(RUN_FIELDS)
+    if model is not None:
+        variant = sections()["model"].variants[model["type"]]
+        for key, default in variant.run_defaults.items():
+            fields[key] = _with_default(fields[key], default)
+    return check_table(raw, fields, "run")
+
+
+def _with_default(spec, default):
+    from dataclasses import replace
+
+    return replace(spec, default=default)
+
+
+def _check_consistency(data: dict[str, Any]) -> None:
+    stim = data.get("stimulus")
+    if stim and stim["type"] == "pulse-train" and math.isclose(stim["on"] % 360, stim["off"] % 360):
+        raise ScenarioError(f"the pulse train is never on: on = off = {stim['on']:g} degrees "
+                            "(choose two different phases)", key="stimulus.off")
+
+
+def build_length(spec: dict[str, Any], base_dir: Path) -> proto.Length:
+    kind = spec["type"]
+    if kind == "sine":
+        return proto.SineLength(spec["amplitude"], spec["omega"], spec["offset"])
+    if kind == "isometric":
+        return proto.IsometricLength(spec["offset"], spec["omega"])
+    times, values = _samples(spec, base_dir, "length")
+    return proto.SampledLength(tuple(times), tuple(values), spec["omega"] or None)
+
+
+def build_stimulus(spec: dict[str, Any], omega: float | None) -> proto.Stimulus:
+    kind = spec["type"]
+    if kind == "constant":
+        return proto.ConstantStimulus(spec["value"])
+    if kind in ("pulse-train", "spikes") and not omega:
+        raise ScenarioError("needs a length cycle: set length.omega", key="stimulus.type")
+    if kind == "pulse-train":
+        return proto.PulseTrain(spec["high"], spec["low"], math.radians(spec["on"]),
+                                math.radians(spec["off"]), omega)
+    if kind == "spikes":
+        return proto.SpikeTrain(math.radians(spec["first"]), spec["count"], spec["interval"],
+                                omega)
+    return proto.SampledStimulus(tuple(spec["times"]), tuple(spec["values"]), omega)
+
+
+def _samples(spec: dict[str, Any], base_dir: Path, section: str) -> tuple[np.ndarray, np.ndarray]:
+    if spec.get("file"):
+        path = base_dir / spec["file"]
+        try:
+            table = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+        except (OSError, ValueError) as exc:
+            raise ScenarioError(f"cannot read samples from {path}: {exc}",
+                                key=f"{section}.file") from None
+        return table[:, 0], table[:, 1]
+    if len(spec["times"]) != len(spec["values"]):
+        raise ScenarioError("times and values differ in length", key=f"{section}.values")
+    return np.asarray(spec["times"]), np.asarray(spec["values"])
+
+
+def dump_toml(data: dict[str, Any]) -> str:
+    """Minimal TOML writer for resolved scenarios (scalars, lists, nested tables)."""
+    lines: list[str] = []
+    _dump_table(data, [], lines)
+    return "\n".join(lines).strip() + "\n"
+
+
+def _dump_table(table: dict[str, Any], path: list[str], lines: list[str]) -> None:
+    scalars = {k: v for k, v in table.items() if not isinstance(v, dict)}
+    tables = {k: v for k, v in table.items() if isinstance(v, dict)}
+    if path and (scalars or not tables):
+        lines.append(f"\n[{'.'.join(path)}]")
+    lines.extend(f"{k} = {_toml_value(v)}" for k, v in scalars.items())
+    for key, sub in tables.items():
+        _dump_table(sub, [*path, key], lines)
+
+
+def _toml_value(value: Any) -> str:
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, int | float):
+        return repr(value)
+    if isinstance(value, str):
+        return '"' + value.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    if isinstance(value, list | tuple):
+        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
+    if value is None:
+        return '""'
+    raise TypeError(f"cannot write {type(value).__name__} to TOML")

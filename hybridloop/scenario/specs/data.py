@@ -1,0 +1,150 @@
+"""Schema of recorded data (``[data]``) and the leave-one-out analysis (Methods C, Fig 5).
+
+Light on purpose (schema only): the readers and fits are imported when a run needs them.
+File paths are taken relative to the scenario file; they are checked when the run reads
+them, so a shipped scenario whose fixtures are absent still validates.
+"""
+
+from __future__ import annotations
+
+import re
+
+from ...core.errors import ScenarioError
+from ..schema import POSITIVE as _POS
+from ..schema import Field, Variant
+
+_KEEP = re.compile(r"^\s*(\d+)\s*:\s*(\d+)\s*$")
+
+
+ACTIVATION = {
+    "source": Field("str", "parameters", "where the twitch comes from: a recorded isometric "
+                    "twitch (\"twitch-file\", fitted) or the constants below (\"parameters\")",
+                    choices=("twitch-file", "parameters")),
+    "twitch": Field("path", "", "twitch recording (.ddf or .csv), relative to the scenario "
+                    "file; needed when source = \"twitch-file\""),
+    "fit_latency": Field("bool", False, "also fit a latency before the twitch rises "
+                         "(twitch-file only)"),
+    "c": Field("float", 3.39e-4, "twitch scale c of c·t^k·e^(−t/τ) (normalised twitch, t in "
+               "ms; the paper's sculpin value)", "ms^-k", **_POS),
+    "k": Field("float", 2.99, "twitch exponent k", "", **_POS),
+    "tau": Field("float", 13.2, "twitch decay time τ", "ms", **_POS),
+    "latency": Field("float", 0.0, "twitch latency before the rise", "ms", lo=0.0),
+    "periodic": Field("str", "offset", "periodic activation: the paper's shift δ with "
+                      "a*(δ) = a*(T+δ) (\"offset\") or the exact sum of earlier cycles' tails "
+                      "(\"sum\")", choices=("offset", "sum")),
+}
+
+
+def _activation_table(doc: str) -> Field:
+    return Field("table", doc=doc, fields=ACTIVATION)
+
+
+FILES = Variant("files", {
+    "files": Field("str_list", doc="recordings, relative to the scenario file; one loop "
+                          "each (the mean of the kept cycles)"),
+    "format": Field("str", "auto", "file format; \"auto\" goes by extension (.ddf, else CSV)",
+                    choices=("auto", "ddf", "csv")),
+    "cycles": Field("str", "lo", "cycle definition: rest length to rest length (\"lo\") or "
+                    "peak to peak (\"p2p\")", choices=("lo", "p2p")),
+    "keep": Field("str", "", "cycles kept, \"first:last\" (1-based, inclusive); \"\" keeps "
+                  "every complete cycle"),
+    "gear_ratio": Field("float", 1.0, "lever gear ratio: length / G, force × G", "", **_POS),
+    "time_unit": Field("str", "s", "CSV time unit", choices=("s", "ms")),
+    "length_unit": Field("str", "mm", "CSV length unit"),
+    "force_unit": Field("str", "mN", "CSV force unit"),
+    "frequency": Field("float", 0.0, "cycle frequency; 0 takes it from the file's protocol "
+                       "or the length spectrum", "Hz", lo=0.0),
+    "activation": _activation_table("how the activation a(t) is built from a twitch"),
+}, "recorded work loops (Aurora Scientific .ddf or CSV time,length,force[,stimulus])",
+    check="hybridloop.scenario.specs.data:check_files")
+
+SYNTHETIC = Variant("synthetic-sculpin", {
+    "frequency": Field("float", 5.0, "cycle frequency", "Hz", **_POS),
+    "rest_length": Field("float", 10.0, "muscle rest length L0", "mm", **_POS),
+    "strain": Field("float", 0.05, "strain amplitude ΔL/L0", "", **_POS),
+    "spikes": Field("int", 3, "stimulus spikes per cycle", lo=1),
+    "interval": Field("float", 20.0, "time between spikes", "ms", **_POS),
+    "phases": Field("int", 12, "loops, first spikes at 0°, 360°/n, ...", lo=3, hi=72),
+    "force": Field("float", 100.0, "F_A0, ideal force of the stimulated basis loop", "mN"),
+    "storage": Field("float", 60.0, "E′_A, storage modulus of the stimulated basis loop",
+                     "mN/mm"),
+    "loss": Field("float", 40.0, "E″_A, loss modulus of the stimulated basis loop", "mN/mm"),
+    "passive_force": Field("float", 0.0, "F_B0 of the passive basis loop", "mN"),
+    "passive_storage": Field("float", 0.0, "E′_B", "mN/mm"),
+    "passive_loss": Field("float", 0.0, "E″_B", "mN/mm"),
+    "noise": Field("float", 0.02, "independent Gaussian noise per sample, as a fraction of "
+                   "F_A0 (seeded by `seed`)", "", lo=0.0),
+    "activation": _activation_table("twitch constants (source must be \"parameters\")"),
+}, "a generated sculpin-like set (Johnson & Johnston 1991 protocol) with a known basis loop",
+    check="hybridloop.scenario.specs.data:check_synthetic")
+
+LEAVE_ONE_OUT = Variant("leave-one-out", {
+    "passive": Field("bool", False, "also fit a passive basis loop F_B (three more "
+                     "parameters per harmonic set); false takes F_B = 0 as the paper does"),
+    "harmonics": Field("int", 1, "harmonics of each basis loop", lo=1, hi=5),
+    "fit_delay": Field("bool", False, "fit an onset delay t0 shifting every spike"),
+    "delay": Field("float", 0.0, "onset delay t0 (the starting value when fitted)", "ms"),
+    "summation": Field("str", "linear", "how twitches add: linearly (the paper) or with a "
+                       "saturating non-linearity (one more fitted parameter λ)",
+                       choices=("linear", "saturating")),
+    "saturation": Field("float", 1.0, "starting value of λ for saturating summation", "",
+                        lo=0.0),
+    "shape_space": Field("bool", True, "place each loop in the shape space (w′/w0, w″/w0) "
+                         "from the fitted basis loops"),
+}, "fit the stimulated basis loop on all loops but one and predict the excluded loop "
+   "(Methods C, Fig 5c and its supplement)",
+    factory="hybridloop.workflows.data:leave_one_out", needs=("data",),
+    check="hybridloop.scenario.specs.data:check_leave_one_out")
+
+
+def parse_keep(text: str, key: str = "data.keep") -> tuple[int, int] | None:
+    """``"2:4"`` → (2, 4); ``""`` → None (all cycles)."""
+    if not text.strip():
+        return None
+    match = _KEEP.match(text)
+    if not match:
+        raise ScenarioError(f"expected \"first:last\" cycle numbers such as \"2:4\", got "
+                            f"{text!r}", key=key)
+    lo, hi = int(match.group(1)), int(match.group(2))
+    if lo < 1 or hi < lo:
+        raise ScenarioError(f"expected 1 <= first <= last, got {text!r}", key=key)
+    return lo, hi
+
+
+def check_files(section: dict, scenario: dict) -> None:
+    parse_keep(section["keep"])
+    act = section["activation"]
+    if act["source"] == "twitch-file" and not act["twitch"]:
+        raise ScenarioError("source = \"twitch-file\" needs the twitch file name",
+                            key="data.activation.twitch")
+    if act["source"] == "parameters" and act["fit_latency"]:
+        raise ScenarioError("fit_latency needs a twitch file (source = \"twitch-file\")",
+                            key="data.activation.fit_latency")
+
+
+def check_synthetic(section: dict, scenario: dict) -> None:
+    if section["activation"]["source"] != "parameters":
+        raise ScenarioError("the synthetic set is generated from twitch constants: use "
+                            "source = \"parameters\"", key="data.activation.source")
+    period_ms = 1000.0 / section["frequency"]
+    train = section["interval"] * (section["spikes"] - 1)
+    if train >= period_ms:
+        raise ScenarioError(f"the spike train lasts {train:g} ms, not shorter than the "
+                            f"{period_ms:g} ms cycle", key="data.interval")
+
+
+def check_leave_one_out(section: dict, scenario: dict) -> None:
+    data = scenario.get("data", {})
+    count = len(data["files"]) if data.get("type") == "files" else data.get("phases", 0)
+    if count < 3:
+        raise ScenarioError(f"leave-one-out needs at least 3 loops, got {count}",
+                            key="data.files")
+    if abs(section["delay"]) * 1e-3 * _frequency(data) > 0.25:
+        raise ScenarioError("the onset delay exceeds a quarter cycle", key="analysis.delay")
+
+
+def _frequency(data: dict) -> float:
+    return data.get("frequency") or 0.0
+
+
+VARIANTS = {"data": (FILES, SYNTHETIC), "analysis": (LEAVE_ONE_OUT,)}

@@ -1,0 +1,73 @@
+"""Schema of ``[analysis] type = "flowchart"``: the paper's Fig 6 flow chart on the Monte
+Carlo sarcomere (and its small-amplitude supplement).
+
+The stimulus section gives the pulse train (``high`` = ε of state A, ``low`` = ε of state
+B, ``on``/``off`` = φ_A/φ_B in degrees); the length section gives the sinusoid's amplitude
+and offset (its ``omega`` is replaced by each of ``periods``).
+"""
+
+from __future__ import annotations
+
+from ...core.errors import ScenarioError
+from ..schema import Field, Variant
+
+FIELDS = {
+    "periods": Field("float_list", [10.0, 40.0, 100.0], "length-cycle periods 2π/ω, one "
+                     "column of the figure each", "1/k_a", lo=0.0, lo_open=True),
+    "steady_cycles": Field("int", 2, "cycles averaged after the detected transient (also "
+                           "the stationary cycles the detection asks for)", lo=1),
+    "max_cycles": Field("int", 12, "most cycles of one run while waiting for the steady "
+                        "state (the run is used anyway and flagged)", lo=2),
+    "small_amplitude": Field("float", 0.25, "ΔL of the small-amplitude basis loops (Fig 6 "
+                             "supplement), reduced to moduli and scaled to the large "
+                             "amplitude; 0 skips them", "d", lo=0.0),
+    "harmonics": Field("int", 1, "harmonics kept in the small-amplitude moduli", lo=1, hi=8),
+    "trace_samples": Field("int", 512, "samples per cycle kept in the written traces", lo=16),
+}
+
+
+def check(analysis: dict, scenario: dict) -> None:
+    """The flow chart needs the crossbridge model, a sinusoid and a pulse train."""
+    if scenario.get("model", {}).get("type") != "crossbridge":
+        raise ScenarioError("the flowchart analysis runs the crossbridge model "
+                            "(set model.type = \"crossbridge\")", key="model.type")
+    if scenario["length"]["type"] != "sine":
+        raise ScenarioError("the flowchart needs a sinusoidal length", key="length.type")
+    if scenario["stimulus"]["type"] != "pulse-train":
+        raise ScenarioError("the flowchart needs a pulse-train stimulus (high = state A, "
+                            "low = state B)", key="stimulus.type")
+    if scenario["length"]["amplitude"] <= 0:
+        raise ScenarioError("the basis loops need a sinusoid of amplitude > 0",
+                            key="length.amplitude")
+    stim, dt = scenario["stimulus"], scenario["run"]["dt"]
+    if stim["high"] <= 0 or stim["high"] == stim["low"]:
+        raise ScenarioError(f"basis loops A and B need two coupling strengths with high > 0 "
+                            f"and high != low, got high = {stim['high']:g}, low = "
+                            f"{stim['low']:g}", key="stimulus.high")
+    if scenario["model"]["equilibrate"] <= 0:
+        raise ScenarioError("the flow chart starts every protocol from an equilibrated "
+                            "isometric state: set model.equilibrate > 0",
+                            key="model.equilibrate")
+    shortest = min(analysis["periods"])
+    if shortest < 16 * dt:
+        raise ScenarioError(f"period {shortest:g} is shorter than 16 time steps (dt = {dt:g}): "
+                            "a cycle must be resolved", key="analysis.periods")
+    small = analysis["small_amplitude"]
+    if small >= scenario["length"]["amplitude"]:
+        raise ScenarioError(f"small_amplitude = {small:g} must lie below length.amplitude = "
+                            f"{scenario['length']['amplitude']:g} (0 skips it)",
+                            key="analysis.small_amplitude")
+
+
+ANALYSIS = Variant(
+    "flowchart", FIELDS,
+    "Fig 6 flow chart: basis loops at constant high/low stimulus, the isometric response to "
+    "the pulse train (→ a(t)), the work loop, and the spliced and predicted loops compared "
+    "with it per frequency; optional small-amplitude basis loops",
+    factory="hybridloop.workflows.flowchart:flowchart",
+    needs=("model", "length", "stimulus"),
+    check="hybridloop.scenario.specs.flowchart:check",
+)
+
+
+VARIANTS = {"analysis": (ANALYSIS,)}

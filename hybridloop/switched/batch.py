@@ -1,0 +1,269 @@
+"""Run many switched systems at once on the Taichi batch kernel (``hybridloop.kernels.switched``).
+
+Accepted systems: every mode a ``LinearMode`` (same state dimension and output kind),
+affine jumps (identity, affine, impulse, projection), no state guards, a sinusoidal or
+isometric length with the cycle of the switches. One cycle from ``t_start`` is planned
+once (``cycle_plan``) and repeated: the switches are ``T``-periodic.
+
+``periodic_orbits`` finds each system's periodic orbit exactly for these affine return maps
+``P(x) = M x + p``: one cycle from ``x = 0`` and from each unit vector (``n + 1`` copies in
+one batch) gives ``M`` and ``p``, then ``x* = (I − M)⁻¹ p`` and one more cycle from ``x*``
+gives the net work of the periodic loop, whatever the transient's length.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..core.errors import HybridloopError
+from ..core.protocol import IsometricLength, SineLength
+from .system import LinearMode, SwitchedSystem, steps_for
+
+
+@dataclass(frozen=True)
+class Segment:
+    start: float  # after the cycle start
+    length: float
+    steps: int
+    mode: str
+    J: np.ndarray
+    c: np.ndarray
+
+
+def cycle_plan(system: SwitchedSystem, t_start: float, dt: float) -> list[Segment]:
+    """Segments of the cycle [t_start, t_start + T): known switches are their boundaries.
+
+    The first segment starts with the jumps scheduled at ``t_start`` itself; its mode is the
+    one active just before ``t_start`` updated by those switches.
+    """
+    n, T = system.dim, system.period
+    groups = system.schedule(t_start, t_start + T)
+    if not groups or groups[0][0] > t_start + 1e-12 * max(1.0, abs(t_start)):
+        groups.insert(0, (t_start, []))
+    mode = system.mode_before(t_start)
+    segments = []
+    for k, (t, switches) in enumerate(groups):
+        J, c = np.eye(n), np.zeros(n)
+        for sw in switches:
+            affine = sw.jump.affine(t, n)
+            if affine is None:
+                raise HybridloopError(f"switch {sw.name!r}: the Taichi batch needs affine jumps")
+            J, c = affine[0] @ J, affine[0] @ c + affine[1]
+            mode = sw.target or mode
+        t_end = groups[k + 1][0] if k + 1 < len(groups) else t_start + T
+        seg_len = t_end - t
+        segments.append(Segment(t - t_start, seg_len, steps_for(seg_len, dt), mode, J, c))
+    return segments
+
+
+@dataclass
+class BatchResult:
+    x: np.ndarray  # (batch, n) final states
+    work: np.ndarray  # (batch, cycles) net work of each cycle
+    t: np.ndarray | None = None  # (batch, samples)
+    force: np.ndarray | None = None
+    states: np.ndarray | None = None  # (batch, samples, n)
+    mode: np.ndarray | None = None  # (batch, samples) mode names' indices
+    mode_names: tuple[str, ...] = ()
+
+
+_KERNELS: dict = {}
+_KEEP = 4  # compiled batches kept (each compiles once: sizes are rounded up to reuse them)
+
+
+def _capacity(k: int, least: int = 1) -> int:
+    return max(least, 1 << max(0, int(k) - 1).bit_length())
+
+
+def _kernel(config, arch, threads):
+    """A compiled batch at least as large as ``config`` (same dims, modes, output)."""
+    from dataclasses import replace
+
+    from ..core.runtime import init_taichi, taichi_config
+
+    before = taichi_config()
+    init_taichi(arch=arch, threads=threads, default_fp="f64")
+    if before is not None and before != taichi_config():
+        _KERNELS.clear()  # Taichi was reset: old fields are gone
+    from ..kernels.switched import SwitchedBatch
+
+    config = replace(config, batch=_capacity(config.batch, 16),
+                     cycles=_capacity(config.cycles),
+                     samples=_capacity(config.samples) if config.samples else 0,
+                     segments=_capacity(config.segments, 4))
+    if config not in _KERNELS:
+        if len(_KERNELS) >= _KEEP:
+            _KERNELS.pop(next(iter(_KERNELS)))
+        _KERNELS[config] = SwitchedBatch(config)
+    kernel = _KERNELS.pop(config)
+    _KERNELS[config] = kernel  # most recently used last
+    return kernel
+
+
+def _padded(arr: np.ndarray, shape: tuple[int, ...]) -> np.ndarray:
+    out = np.zeros(shape, dtype=arr.dtype)
+    out[tuple(slice(0, k) for k in arr.shape)] = arr
+    return out
+
+
+def _check(system: SwitchedSystem) -> tuple[float, float, float]:
+    if system.guards:
+        raise HybridloopError("the Taichi batch has no state guards: use the reference "
+                              "integrator (hybridloop.switched.integrate.integrate)")
+    if not all(isinstance(m, LinearMode) for m in system.modes.values()):
+        raise HybridloopError("the Taichi batch needs linear-state modes (LinearMode)")
+    length = system.length
+    if isinstance(length, SineLength):
+        amp, offset = length.amplitude, length.offset
+    elif isinstance(length, IsometricLength):
+        amp, offset = 0.0, length.offset
+    else:
+        raise HybridloopError("the Taichi batch needs a sinusoidal or isometric length")
+    if isinstance(length, SineLength) and not math.isclose(length.omega, system.omega,
+                                                           rel_tol=1e-12):
+        raise HybridloopError("the switches and the length must share one cycle (omega)")
+    return amp, offset, system.omega
+
+
+def tables(systems: list[SwitchedSystem], t_start: np.ndarray, dt: np.ndarray) -> dict:
+    """NumPy arrays for the kernel's fields, plus its static sizes."""
+    nb = len(systems)
+    n = systems[0].dim
+    kinds = {m.output_kind for s in systems for m in s.modes.values()}
+    if len(kinds) != 1 or any(s.dim != n for s in systems):
+        raise HybridloopError("a batch needs one state dimension and one output kind")
+    names = sorted({name for s in systems for name in s.modes})
+    cache: dict = {}
+    plans = []
+    for s, t0, h in zip(systems, t_start, dt, strict=True):
+        key = (id(s), float(t0), float(h))
+        if key not in cache:
+            cache[key] = cycle_plan(s, float(t0), float(h))
+        plans.append(cache[key])
+    nm, ns = len(names), max(len(p) for p in plans)
+    out = {k: np.zeros(shape) for k, shape in {
+        "A": (nb, nm, n, n), "B": (nb, nm, n, 3), "C": (nb, nm, n), "D": (nb, nm, 3),
+        "J": (nb, ns, n, n), "j": (nb, ns, n), "seg_start": (nb, ns), "seg_len": (nb, ns),
+        "amp": nb, "omega": nb, "offset": nb}.items()}
+    out["seg_steps"] = np.zeros((nb, ns), dtype=np.int32)
+    out["seg_mode"] = np.zeros((nb, ns), dtype=np.int32)
+    out["n_seg"] = np.array([len(p) for p in plans], dtype=np.int32)
+    for b, (system, plan) in enumerate(zip(systems, plans, strict=True)):
+        out["amp"][b], out["offset"][b], out["omega"][b] = _check(system)
+        for name, mode in system.modes.items():
+            m = names.index(name)
+            out["A"][b, m], out["B"][b, m] = mode.A, mode.B
+            out["C"][b, m], out["D"][b, m] = mode.C, mode.D
+        for s, seg in enumerate(plan):
+            out["J"][b, s], out["j"][b, s] = seg.J, seg.c
+            out["seg_start"][b, s], out["seg_len"][b, s] = seg.start, seg.length
+            out["seg_steps"][b, s], out["seg_mode"][b, s] = seg.steps, names.index(seg.mode)
+    out["t_start"] = np.asarray(t_start, dtype=float)
+    return {"fields": out, "dim": n, "modes": nm, "segments": ns, "output": kinds.pop(),
+            "names": tuple(names)}
+
+
+def run_batch(systems: list[SwitchedSystem], x0, t_start=0.0, cycles: int = 1, *,
+              dt=None, steps_per_cycle: int | None = None, samples: int = 0,
+              sample_dt: float | None = None, arch: str | None = None,
+              threads: int | None = None, prepared: dict | None = None) -> BatchResult:
+    """Integrate each system ``cycles`` cycles from ``x0[b]`` at ``t_start[b]``.
+
+    The step is ``dt`` (scalar or per system) or ``T/steps_per_cycle``; with ``samples``
+    the force and state are recorded at ``t_start + k·sample_dt``. ``prepared`` reuses the
+    output of ``tables`` (the same systems and steps).
+    """
+    nb = len(systems)
+    t_start = np.broadcast_to(np.asarray(t_start, dtype=float), (nb,))
+    if dt is None:
+        if steps_per_cycle is None:
+            raise HybridloopError("give dt or steps_per_cycle")
+        dt = np.array([s.period / steps_per_cycle for s in systems])
+    dt = np.broadcast_to(np.asarray(dt, dtype=float), (nb,))
+    tab = prepared or tables(systems, t_start, dt)
+    from ..kernels.switched import BatchConfig
+
+    config = BatchConfig(batch=nb, dim=tab["dim"], modes=tab["modes"],
+                         segments=tab["segments"], cycles=cycles, samples=samples,
+                         output=tab["output"])
+    kernel = _kernel(config, arch, threads)
+    for name, arr in tab["fields"].items():
+        field = getattr(kernel, name)
+        field.from_numpy(_padded(arr, field.shape))
+    x0 = np.broadcast_to(np.asarray(x0, dtype=float), (nb, tab["dim"]))
+    kernel.x.from_numpy(_padded(x0, kernel.x.shape))
+    kernel.n_samples.from_numpy(_padded(np.full(nb, samples, dtype=np.int32),
+                                        kernel.n_samples.shape))
+    if samples:
+        kernel.sample_dt.from_numpy(_padded(np.full(nb, float(sample_dt)),
+                                            kernel.sample_dt.shape))
+    kernel.run(cycles, nb)
+    result = BatchResult(kernel.x.to_numpy()[:nb], kernel.work.to_numpy()[:nb, :cycles],
+                         mode_names=tab["names"])
+    if samples:
+        result.t = t_start[:, None] + sample_dt * np.arange(samples)[None, :]
+        result.force = kernel.rec_force.to_numpy()[:nb, :samples]
+        result.states = kernel.rec_x.to_numpy()[:nb, :samples]
+        result.mode = kernel.rec_mode.to_numpy()[:nb, :samples]
+    return result
+
+
+def periodic_orbits(systems: list[SwitchedSystem], t_section=0.0, *, dt=None,
+                    steps_per_cycle: int | None = None, arch: str | None = None,
+                    threads: int | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """(x*, W): state at the section and net work per cycle of each periodic orbit.
+
+    Uses the affine return map (exact for these systems) from ``n + 1`` copies per system,
+    then one cycle from ``x*``. Raises if ``I − M`` is singular (a neutral direction).
+    """
+    nb, n = len(systems), systems[0].dim
+    t_section = np.broadcast_to(np.asarray(t_section, dtype=float), (nb,))
+    copies = [s for s in systems for _ in range(n + 1)]  # n + 1 copies each
+    basis = np.vstack([np.zeros(n), np.eye(n)])
+    x0 = np.tile(basis, (nb, 1))
+    if dt is None:
+        dt = np.array([s.period / steps_per_cycle for s in systems])
+    dt = np.broadcast_to(np.asarray(dt, dtype=float), (nb,))
+    tab = tables(systems, t_section, dt)
+    first = run_batch(copies, x0, np.repeat(t_section, n + 1), 1, dt=np.repeat(dt, n + 1),
+                      arch=arch, threads=threads, prepared=_repeated(tab, n + 1))
+    end = first.x.reshape(nb, n + 1, n)
+    p = end[:, 0, :]
+    M = np.transpose(end[:, 1:, :] - p[:, None, :], (0, 2, 1))
+    lhs = np.eye(n)[None] - M
+    if np.any(np.abs(np.linalg.det(lhs)) < 1e-13):
+        raise HybridloopError("a return map has a multiplier 1: the periodic orbit is not "
+                              "isolated (no decay in some state direction)")
+    x_star = np.linalg.solve(lhs, p[..., None])[..., 0]
+    second = run_batch(systems, x_star, t_section, 1, dt=dt, arch=arch, threads=threads,
+                       prepared=tab)
+    return x_star, second.work[:, 0]
+
+
+def _repeated(tab: dict, k: int) -> dict:
+    """The tables with each trajectory's row repeated ``k`` times (copies of one system)."""
+    return {**tab, "fields": {name: np.repeat(arr, k, axis=0)
+                              for name, arr in tab["fields"].items()}}
+
+
+def simulate_system(system: SwitchedSystem, x0, t_stop: float, dt: float, *,
+                    arch: str | None = None, threads: int | None = None):
+    """One trajectory from t = 0 sampled every ``dt`` up to ``t_stop``: (t, F, x, mode names).
+
+    Steps are at most ``dt`` and end exactly on the switching times; samples between step
+    ends come from partial RK4 steps, so they are as accurate as the steps themselves.
+    """
+    samples = math.ceil(t_stop / dt - 1e-9) + 1  # the last sample at or just past t_stop
+    period = system.period if system.omega else max(t_stop, dt)
+    if not system.omega:  # no cycle: one "cycle" spanning the run
+        system = SwitchedSystem(system.modes, system.length, system.switches, system.guards,
+                                system.default_mode, omega=2 * np.pi / (period + dt))
+        period = system.period
+    cycles = max(1, math.ceil((samples * dt) / period + 1e-9))
+    res = run_batch([system], np.asarray(x0, dtype=float)[None, :], 0.0, cycles, dt=dt,
+                    samples=samples, sample_dt=dt, arch=arch, threads=threads)
+    names = np.array(res.mode_names)
+    return res.t[0], res.force[0], res.states[0], names[res.mode[0]]
