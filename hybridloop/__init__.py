@@ -25,18 +25,19 @@ from .core.protocol import (
     SpikeTrain,
     in_window,
 )
+from .core.random import replica_seed
 from .core.trace import Loop, Trace
 from .core.work import net_work, pearson_r, relative_rms_error
 from .data.ddf import read_ddf
 from .data.loo import FitOptions, LoopData, LoopSet
 from .data.loo import fit as fit_basis_loops
 from .data.loo import leave_one_out as leave_one_out_fit
+from .data.read import read_recording
 from .data.recording import (
     CycleResult,
     Recording,
     fatigue_drift,
     read_csv,
-    read_recording,
     run_order,
 )
 from .data.twitch import Twitch, TwitchFit, activations, fit_twitch, periodic_response
@@ -53,7 +54,7 @@ from .loops.shape import (
 )
 from .loops.splice import interpolated_splice, splice
 from .loops.steady import SteadyState, detect_steady, transient_cycles
-from .models.base import Model, replica_seed
+from .models.base import Model
 from .models.crossbridge import CrossbridgeModel, CrossbridgeParams, CrossbridgeRun
 from .models.hill import HillModel, HillState, hill_force
 from .models.viscoelastic import MaxwellArm, ViscoelasticModel, ViscoelasticState, exact_cycle_work

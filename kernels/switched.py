@@ -19,8 +19,6 @@ from dataclasses import dataclass
 
 import taichi as ti
 
-from hybridloop.models.hill import HILL
-
 N_IN = 3
 
 
@@ -30,7 +28,9 @@ class BatchConfig:
 
     ``batch`` trajectories, state dimension ``dim``, ``modes`` per trajectory, at most
     ``segments`` per cycle and ``cycles`` per launch (one work value each), ``samples``
-    recorded per trajectory (0: none), ``output`` "linear" or "hill".
+    recorded per trajectory (0: none), ``output`` "linear" or "hill". ``hill`` holds the
+    constants of the Hill-type force (name, value) pairs when ``output == "hill"``: the
+    kernel imports nothing from the package, so the model passes its one table in.
     """
 
     batch: int
@@ -40,6 +40,7 @@ class BatchConfig:
     cycles: int = 1
     samples: int = 0
     output: str = "linear"
+    hill: tuple = ()
 
 
 @ti.data_oriented
@@ -50,6 +51,7 @@ class SwitchedBatch:
         if config.output not in ("linear", "hill"):
             raise ValueError(f"unknown output map {config.output!r}")
         self.cfg = config
+        self.hill = dict(config.hill)  # compile-time constants of the Hill force
         nb, n, nm, ns = config.batch, config.dim, config.modes, config.segments
         f64 = ti.f64
         self.A = ti.field(f64, shape=(nb, nm, n, n))
@@ -86,21 +88,23 @@ class SwitchedBatch:
 
     @ti.func
     def _hill(self, a, L, v):
-        # Methods E with the corrected B(a, l) and F_P2(l); mirrors hybridloop.models.hill.
-        nf = HILL["nf0"] + HILL["nf1"] * (1.0 / L - 1.0)
+        # Methods E with the corrected B(a, l) and F_P2(l); mirrors models/hill.py.
+        nf = self.hill["nf0"] + self.hill["nf1"] * (1.0 / L - 1.0)
         ap = ti.max(a, 0.0)
-        rec = 1.0 - ti.exp(-ti.pow(ap / (HILL["b_scale"] * nf), nf))
-        fl = ti.exp(-ti.pow(ti.abs((ti.pow(L, HILL["fl_exp"]) - 1.0) / HILL["fl_width"]),
-                            HILL["fl_power"]))
+        rec = 1.0 - ti.exp(-ti.pow(ap / (self.hill["b_scale"] * nf), nf))
+        fl = ti.exp(-ti.pow(ti.abs((ti.pow(L, self.hill["fl_exp"]) - 1.0)
+                                   / self.hill["fl_width"]), self.hill["fl_power"]))
         fv = 1.0
         if v <= 0.0:
-            fv = (HILL["fv_vmax"] - v) / (HILL["fv_vmax"] + (HILL["fv_c0"] + HILL["fv_c1"] * L) * v)
+            fv = (self.hill["fv_vmax"] - v) / (
+                self.hill["fv_vmax"] + (self.hill["fv_c0"] + self.hill["fv_c1"] * L) * v)
         else:
-            slope = HILL["fv_l0"] + HILL["fv_l1"] * L + HILL["fv_l2"] * L * L
-            fv = (HILL["fv_b0"] - slope * v) / (HILL["fv_b0"] + v)
-        z = (L - HILL["p1_rest"]) / HILL["p1_width"]
-        p1 = HILL["p1_gain"] * (ti.max(z, 0.0) + ti.log(1.0 + ti.exp(-ti.abs(z))))
-        p2 = HILL["p2_gain"] * (ti.exp(HILL["p2_rate"] * (L - HILL["p2_rest"])) - 1.0)
+            slope = self.hill["fv_l0"] + self.hill["fv_l1"] * L + self.hill["fv_l2"] * L * L
+            fv = (self.hill["fv_b0"] - slope * v) / (self.hill["fv_b0"] + v)
+        z = (L - self.hill["p1_rest"]) / self.hill["p1_width"]
+        p1 = self.hill["p1_gain"] * (ti.max(z, 0.0) + ti.log(1.0 + ti.exp(-ti.abs(z))))
+        p2 = self.hill["p2_gain"] * (
+            ti.exp(self.hill["p2_rate"] * (L - self.hill["p2_rest"])) - 1.0)
         return rec * fl * fv + p1 + rec * p2
 
     @ti.func

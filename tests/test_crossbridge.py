@@ -201,10 +201,10 @@ def test_domain_cut_does_not_change_the_run(monkeypatch, domain_sites):
     the NumPy twin bit for bit."""
     import hybridloop.kernels.crossbridge as kc
 
-    import hybridloop.models.crossbridge as cb
+    import hybridloop.models.crossbridge_engine as ce
 
     monkeypatch.setattr(kc, "DOMAIN_SITES", domain_sites)
-    cb._ENGINES.clear()  # engines are cached by config; the cut is a module constant
+    ce._ENGINES.clear()  # engines are cached by config; the cut is a module constant
     try:
         params = CrossbridgeParams(n=40_000, initial="equilibrated", equilibrate=2.0)
         assert params.kernel_config().domains == (26 if domain_sites == 1500 else 1)
@@ -216,4 +216,4 @@ def test_domain_cut_does_not_change_the_run(monkeypatch, domain_sites):
         np.testing.assert_array_equal(kern.extra["attached"], ref.extra["attached"])
         np.testing.assert_allclose(kern.force, ref.force, rtol=1e-12)
     finally:
-        cb._ENGINES.clear()
+        ce._ENGINES.clear()

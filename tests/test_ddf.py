@@ -14,7 +14,8 @@ import pytest
 
 from hybridloop import DataFileError
 from hybridloop.data.ddf import read_ddf
-from hybridloop.data.recording import read_csv, read_recording
+from hybridloop.data.read import read_recording
+from hybridloop.data.recording import read_csv
 
 DATA = Path(__file__).resolve().parent / "data"
 

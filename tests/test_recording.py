@@ -17,11 +17,11 @@ import pytest
 
 from hybridloop import DataFileError
 from hybridloop.data.ddf import read_ddf
+from hybridloop.data.read import read_recording
 from hybridloop.data.recording import (
     Recording,
     fatigue_drift,
     find_peaks_runs,
-    read_recording,
     run_order,
 )
 

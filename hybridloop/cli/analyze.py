@@ -49,8 +49,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def main(args: argparse.Namespace) -> int:
-    from ..data.recording import fatigue_drift, read_recording
-    from ..scenario.specs.data import parse_keep
+    from ..data.read import parse_keep, read_recording
+    from ..data.recording import fatigue_drift
 
     keep = parse_keep(args.keep, key="--keep")
     if not args.gear_ratio > 0:

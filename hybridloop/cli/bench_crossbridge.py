@@ -61,11 +61,13 @@ def _timed(engine, params, dt: float, first: int, steps: int) -> float:
 
 def measure(n: int, steps: int, numpy_steps: int, repeat: int, threads: int | None,
             arch: str | None, dt: float) -> dict:
-    from ..models.crossbridge import CrossbridgeParams, make_engine
-    from ..models.crossbridge_numpy import NumpyEngine, seed_key
+    from ..core.random import seed_key
+    from ..models.crossbridge import CrossbridgeParams
+    from ..models.crossbridge_engine import make_engine
+    from ..models.crossbridge_numpy import NumpyEngine
 
     params = CrossbridgeParams(n=n)
-    taichi = make_engine(params, arch=arch, threads=threads)
+    taichi = make_engine(params.kernel_config(), arch=arch, threads=threads)
     taichi.key = seed_key(1)
     taichi.load(np.zeros(n, dtype=np.uint8), np.zeros(n))
     compile_s = _timed(taichi, params, dt, 0, 1)

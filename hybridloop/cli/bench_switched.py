@@ -22,6 +22,8 @@ import time
 
 import numpy as np
 
+from ..core.phase import phase_grid
+
 HELP = "Maxwell work map: Taichi batch integrator vs a scipy.integrate.solve_ivp loop"
 
 
@@ -42,7 +44,7 @@ def _systems(grid: int):
 
     model = ViscoelasticModel(maxwell_state(1.0, 1.0, 0.5), maxwell_state(0.0, 0.5, 0.5))
     length = SineLength(1.0, 1.0, 0.0)
-    phases = 2 * np.pi * np.arange(grid) / grid
+    phases = phase_grid(grid)
     pairs = [(a, b) for a in phases for b in phases if a != b]
     stims = [PulseTrain(1.0, 0.0, a, b, 1.0) for a, b in pairs]
     return model, length, stims, [model.system(length, s) for s in stims]

@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
-TWO_PI = 2.0 * np.pi
+from .phase import TWO_PI
 
 
 def wrap_phase(phi: ArrayLike) -> np.ndarray:

@@ -64,7 +64,40 @@ def init_taichi(arch: str | None = None, threads: int | None = None, default_fp:
         ti.init(**kwargs)
     _STATE["config"] = config
     _STATE["backend"] = _backend_name(ti)
+    _STATE["generation"] = int(_STATE.get("generation", 0)) + 1
     return ti
+
+
+class KernelCache:
+    """Compiled Taichi objects (kernels and their fields) keyed by their frozen config.
+
+    Building one compiles kernels and allocates fields, so objects are reused; the ``keep``
+    most recently used stay. Fields do not survive a re-initialisation of Taichi
+    (``ti.reset``), so the cache empties itself on first use after one. The one cache type
+    for every kernel family (crossbridge engines, switched batches).
+    """
+
+    def __init__(self, keep: int = 4):
+        self.keep = keep
+        self._items: dict = {}
+        self._generation: object = None
+
+    def get(self, config, build):
+        """The object for ``config``, built by ``build(config)`` if absent."""
+        generation = _STATE.get("generation")
+        if generation != self._generation:
+            self._items.clear()  # Taichi was (re)initialised: old fields are gone
+            self._generation = generation
+        if config not in self._items:
+            if len(self._items) >= self.keep:
+                self._items.pop(next(iter(self._items)))
+            self._items[config] = build(config)
+        item = self._items.pop(config)
+        self._items[config] = item  # most recently used last
+        return item
+
+    def clear(self) -> None:
+        self._items.clear()
 
 
 def _backend_name(ti) -> str:

@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import ArrayLike
 
+from .phase import phase_grid
 from .work import net_work
 
 _CORE = ("t", "length", "stimulus", "force")
@@ -105,7 +106,7 @@ class Loop:
         grid needs no extrapolation when the data cover them.
         """
         phase = np.asarray(phase, dtype=float)
-        grid = 2 * np.pi * np.arange(n_phase) / n_phase
+        grid = phase_grid(n_phase)
         lo, hi = np.searchsorted(phase, [0.0, 2 * np.pi])
         lo, hi = max(lo - 1, 0), min(hi + 1, phase.size)
         if hi - lo < 2 or phase[lo] > grid[0] + 1e-9 or phase[hi - 1] < grid[-1] - 1e-9:

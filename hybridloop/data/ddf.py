@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from ..core.errors import DataFileError
-from .recording import ProtocolStep, Recording, _warn_units
+from .recording import InstrumentStep, Recording, warn_units
 
 STIMULUS_ACTIONS = {"Stimulus-Train": "workloop", "Stimulus-Twitch": "twitch",
                     "Stimulus-Tetanus": "tetanus"}
@@ -74,7 +74,7 @@ def read_ddf(path: str | Path, *, drop_artefact: bool = True) -> Recording:
     calibration, units_line = _calibration(lines)
     length_unit = calibration[LENGTH_CHANNEL]["unit"]
     force_unit = calibration[FORCE_CHANNEL]["unit"]
-    _warn_units(lines.file, units_line, length_unit, force_unit)
+    warn_units(lines.file, units_line, length_unit, force_unit)
     protocol = _protocol(lines)
     kind = next((STIMULUS_ACTIONS[s.action] for s in protocol if "Stim" in s.action), "unknown")
     columns = _data(lines, calibration, drop_artefact)
@@ -139,7 +139,7 @@ def _calibration(lines: _Lines) -> tuple[dict[str, dict], int]:
     return table, units_line
 
 
-def _protocol(lines: _Lines) -> list[ProtocolStep]:
+def _protocol(lines: _Lines) -> list[InstrumentStep]:
     start = lines.find("Protocol Array")
     stop = lines.find("Test Data", after=start)
     steps = []
@@ -162,7 +162,7 @@ def _protocol(lines: _Lines) -> list[ProtocolStep]:
         port = cells[2].strip() if len(cells) > 2 else ""
         text = cells[3].strip() if len(cells) > 3 else ""
         params = _params(lines, number, action, text)
-        steps.append(ProtocolStep(wait, action, port, params, number))
+        steps.append(InstrumentStep(wait, action, port, params, number))
     return steps
 
 
@@ -183,7 +183,7 @@ def _params(lines: _Lines, number: int, action: str, text: str) -> tuple[float, 
     return values
 
 
-def _first(protocol: list[ProtocolStep], action: str, nonzero: bool = False) -> dict | None:
+def _first(protocol: list[InstrumentStep], action: str, nonzero: bool = False) -> dict | None:
     for step in protocol:
         if step.action == action and step.params and (not nonzero or any(step.params)):
             return dict(zip(PARAMS[action], step.params, strict=True))

@@ -41,7 +41,7 @@ CYCLE_DEFINITIONS = ("lo", "p2p")
 
 
 @dataclass(frozen=True)
-class ProtocolStep:
+class InstrumentStep:
     """One row of an instrument protocol: wait (s), then an action on a port with parameters."""
 
     wait: float
@@ -87,7 +87,7 @@ class Recording:
     kind: str = "unknown"
     cycle_frequency: float | None = None
     amplitude: float | None = None
-    protocol: tuple[ProtocolStep, ...] = ()
+    protocol: tuple[InstrumentStep, ...] = ()
     stimulus_train: dict[str, float] = field(default_factory=dict)
     file: str | None = None
     mtime: float | None = None
@@ -310,7 +310,7 @@ def read_csv(path: str | Path, *, time_unit: str = "s", length_unit: str = "mm",
     if time_unit not in TIME_UNITS:
         raise DataFileError(f"time unit must be one of {', '.join(TIME_UNITS)}, "
                             f"got {time_unit!r}", file=str(path))
-    _warn_units(str(path), None, length_unit, force_unit)
+    warn_units(str(path), None, length_unit, force_unit)
     try:
         with open(path, newline="") as fh:
             rows = list(csv.reader(fh))
@@ -353,7 +353,7 @@ def read_csv(path: str | Path, *, time_unit: str = "s", length_unit: str = "mm",
                      mtime=path.stat().st_mtime)
 
 
-def _warn_units(file: str, line: int | None, length_unit: str, force_unit: str) -> None:
+def warn_units(file: str, line: int | None, length_unit: str, force_unit: str) -> None:
     odd = []
     if length_unit != "mm":
         odd.append(f"length in {length_unit!r}")
@@ -367,17 +367,3 @@ def _warn_units(file: str, line: int | None, length_unit: str, force_unit: str) 
         where = f"{file}:{line}" if line else file
         warnings.warn(f"{where}: non-standard units ({', '.join(odd)}; expected mm and mN): "
                       f"{how}", UserWarning, stacklevel=3)
-
-
-def read_recording(path: str | Path, fmt: str = "auto", **csv_options) -> Recording:
-    """A ``.ddf`` (Aurora Scientific DMC) or ``.csv`` file; ``fmt`` "auto" goes by extension."""
-    path = Path(path)
-    if fmt == "auto":
-        fmt = "ddf" if path.suffix.lower() == ".ddf" else "csv"
-    if fmt == "ddf":
-        from .ddf import read_ddf
-
-        return read_ddf(path)
-    if fmt == "csv":
-        return read_csv(path, **csv_options)
-    raise DataFileError(f"unknown format {fmt!r} (expected ddf, csv or auto)", file=str(path))

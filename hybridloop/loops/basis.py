@@ -12,7 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ..core.protocol import TWO_PI
+from ..core.phase import TWO_PI, phase_grid
 from ..core.trace import Loop
 from .fourier import Moduli, fourier_moduli
 
@@ -27,11 +27,11 @@ class BasisLoop(abc.ABC):
         """Force at the given phases of the length cycle."""
 
     def moduli(self, harmonics: int = 1, n: int = 512) -> Moduli:
-        grid = TWO_PI * np.arange(n) / n
+        grid = phase_grid(n)
         return fourier_moduli(grid, self.force(grid), self.amplitude, harmonics)
 
     def loop(self, n: int = 256, offset: float = 0.0) -> Loop:
-        grid = TWO_PI * np.arange(n) / n
+        grid = phase_grid(n)
         return Loop(grid, offset + self.amplitude * np.sin(grid), self.force(grid))
 
 

@@ -16,6 +16,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ..core.errors import DegenerateProtocolError
+from ..core.phase import phase_grid
 from ..core.protocol import in_window, window_bounds
 from ..core.trace import Loop
 from .fourier import Moduli
@@ -115,7 +116,7 @@ def from_coordinates(x: float, y: float, phi_a: float, phi_b: float) -> ShapeCoo
 def nondimensional_loop(de_storage: float, de_loss: float, phi_a: float, phi_b: float,
                         n: int = 256) -> Loop:
     """ℓ = sin φ and f = 1 + Δe′ sin φ + Δe″ cos φ inside the window, 0 outside (eq. 4)."""
-    phi = 2 * np.pi * np.arange(n) / n
+    phi = phase_grid(n)
     on = in_window(phi, phi_a, phi_b)
     f = np.where(on, 1.0 + de_storage * np.sin(phi) + de_loss * np.cos(phi), 0.0)
     return Loop(phi, np.sin(phi), f, {"activation": on.astype(float)})

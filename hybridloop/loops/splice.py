@@ -5,13 +5,10 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ..core.protocol import TWO_PI, in_window
+from ..core.phase import phase_grid
+from ..core.protocol import in_window
 from ..core.trace import Loop
 from .basis import BasisLoop
-
-
-def phase_grid(n: int) -> np.ndarray:
-    return TWO_PI * np.arange(n) / n
 
 
 def splice(basis_a: BasisLoop, basis_b: BasisLoop, phi_a: float, phi_b: float, n: int = 256,

@@ -4,8 +4,6 @@ from __future__ import annotations
 
 import abc
 
-import numpy as np
-
 from ..core.progress import QUIET, Progress
 from ..core.protocol import Length, Stimulus
 from ..core.trace import Trace
@@ -27,8 +25,3 @@ class Model(abc.ABC):
     def simulate(self, length: Length, stimulus: Stimulus, *, t_stop: float, dt: float,
                  seed: int = 0, progress: Progress = QUIET) -> Trace:
         """Run the model under the protocol."""
-
-
-def replica_seed(seed: int, replica: int) -> int:
-    """Independent 32-bit seed for replica ``replica`` of a scenario with root ``seed``."""
-    return int(np.random.SeedSequence([seed, replica]).generate_state(1)[0])

@@ -20,16 +20,18 @@ per motor per step); ``tests/test_crossbridge_convergence.py`` measures it.
 
 from __future__ import annotations
 
-import math
 import weakref
 from dataclasses import dataclass, replace
 
 import numpy as np
 
+from ..core.phase import step_count
 from ..core.progress import QUIET, Progress
 from ..core.protocol import ConstantStimulus, IsometricLength, Length, Stimulus
+from ..core.random import seed_key
 from ..core.trace import Trace
 from .base import Model
+from .crossbridge_engine import make_engine
 
 BLOCK = 256  # steps whose tables travel to the engine at once
 
@@ -97,10 +99,9 @@ class CrossbridgeRun:
 
     def __init__(self, params: CrossbridgeParams, seed: int, dt: float, *,
                  arch: str | None = None, threads: int | None = None):
-        from .crossbridge_numpy import seed_key
-
         self.params, self.dt, self.seed = params, float(dt), int(seed)
-        self.engine = make_engine(params, arch=arch, threads=threads)
+        self.engine = make_engine(params.kernel_config(), params.engine, arch=arch,
+                                  threads=threads)
         self.key = seed_key(seed)
         self.step_index = 0
         self._stash = (np.zeros(params.n, dtype=np.uint8), np.zeros(params.n))
@@ -117,6 +118,11 @@ class CrossbridgeRun:
         engine.owner = weakref.ref(self)
         engine.load(*self._stash)
         self._stash = None
+
+    def use_stream(self, purpose: int) -> None:
+        """Draw from the seed's stream ``purpose`` from now on (0: the run, 1: equilibration;
+        the flow chart gives each of its protocols its own)."""
+        self.key = seed_key(self.seed, purpose=purpose)
 
     @property
     def t(self) -> float:
@@ -135,12 +141,10 @@ class CrossbridgeRun:
                     progress: Progress = QUIET) -> Trace:
         """Isometric run at (length, ε) for ``duration`` on a separate random stream; the
         clock is then reset to zero. Returns the pre-run's trace."""
-        from .crossbridge_numpy import seed_key
-
-        self.key = seed_key(self.seed, purpose=1)
+        self.use_stream(purpose=1)
         trace = self.advance(IsometricLength(length), ConstantStimulus(eps), duration,
                              progress=progress, label="equilibrate")
-        self.key = seed_key(self.seed)
+        self.use_stream(purpose=0)
         self.step_index = 0
         return trace
 
@@ -149,7 +153,7 @@ class CrossbridgeRun:
         """Step from ``self.t`` until ``t_stop`` (rounded up to whole steps); the trace holds
         the sample at the current time and every ``decimate``-th one after it."""
         p, dt = self.params, self.dt
-        total = max(0, int(math.ceil((t_stop - self.t) / dt - 1e-9)))
+        total = max(0, step_count(t_stop - self.t, dt))
         first = self.step_index
         flags, anchor = self.state()
         self.engine.key = self.key
@@ -189,81 +193,6 @@ def _observables(sums: np.ndarray, lengths: np.ndarray, n: int):
     with np.errstate(invalid="ignore", divide="ignore"):
         strain = np.where(count > 0, sa / np.maximum(count, 1), np.nan) + lengths
     return (sa + (lengths + 1.0) * count) / n, count / n, strain
-
-
-def make_engine(params: CrossbridgeParams, *, arch: str | None = None,
-                threads: int | None = None):
-    """The Taichi engine (default) or the NumPy twin, with the same interface."""
-    config = params.kernel_config()
-    if params.engine == "numpy":
-        from .crossbridge_numpy import NumpyEngine
-
-        return NumpyEngine(config)
-    from ..core.runtime import init_taichi, taichi_config
-
-    current = taichi_config()
-    if current is None or (arch and arch != current.arch) or (
-            threads and threads != current.threads):
-        init_taichi(arch=arch, threads=threads, default_fp="f64")
-    settings = taichi_config()
-    if any(cached_settings != settings for cached_settings, _ in _ENGINES.values()):
-        _ENGINES.clear()  # Taichi was reset since: those fields are gone
-    if config not in _ENGINES:
-        if len(_ENGINES) >= 4:
-            _ENGINES.pop(next(iter(_ENGINES)))
-        _ENGINES[config] = (settings, TaichiEngine(config))
-    return _ENGINES[config][1]
-
-
-_ENGINES: dict = {}  # KernelConfig -> (Taichi settings, engine): fields are never freed
-
-
-class TaichiEngine:
-    """Host side of ``kernels.crossbridge.CrossbridgeKernel``: tables in, sums out."""
-
-    def __init__(self, config):
-        from ..kernels.crossbridge import CrossbridgeKernel
-
-        self.config = config
-        self.kernel = CrossbridgeKernel(config)
-        self.buf = 0  # which half of the double-buffered global state is current
-        self.key = 0
-        self.owner = None
-
-    def load(self, flags: np.ndarray, anchor: np.ndarray) -> None:
-        self.kernel.load(self.buf, np.ascontiguousarray(flags, dtype=np.uint8),
-                         np.ascontiguousarray(anchor, dtype=np.float64))
-
-    def state(self) -> tuple[np.ndarray, np.ndarray]:
-        flags = np.empty(self.config.n, dtype=np.uint8)
-        anchor = np.empty(self.config.n)
-        self.kernel.store(self.buf, flags, anchor)
-        return flags, anchor
-
-    def run(self, first_step: int, p_att: np.ndarray, length: np.ndarray,
-            rate: np.ndarray) -> np.ndarray:
-        from ..kernels.crossbridge import LAUNCH_STEPS
-
-        k = length.size
-        block = self.config.block
-        kern = self.kernel
-        kern.key[None] = self.key
-        kern.p_att.from_numpy(_pad(p_att, block))
-        kern.length.from_numpy(_pad(length, block))
-        kern.rate.from_numpy(_pad(rate, block))
-        done = 0
-        while done < k:
-            steps = min(LAUNCH_STEPS, k - done)
-            kern.advance(first_step + done, done, steps, self.buf)
-            self.buf = 1 - self.buf
-            done += steps
-        return kern.obs.to_numpy()[:k].copy()  # (steps, groups, 2)
-
-
-def _pad(values: np.ndarray, rows: int) -> np.ndarray:
-    out = np.zeros((rows, *values.shape[1:]))
-    out[:values.shape[0]] = values
-    return out
 
 
 class CrossbridgeModel(Model):

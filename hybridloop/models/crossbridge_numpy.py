@@ -19,37 +19,13 @@ import math
 
 import numpy as np
 
+from ..core.phase import step_count
+from ..core.random import LOW32, STREAM_DECIDE, STREAM_STRAIN, TWO_M32, counter_hash
 from ..kernels.crossbridge import KernelConfig
-
-GOLDEN = np.uint64(0x9E3779B97F4A7C15)
-MIX1 = np.uint64(0xBF58476D1CE4E5B9)
-MIX2 = np.uint64(0x94D049BB133111EB)
-LOW32 = np.uint64(0xFFFFFFFF)
-TWO_M32 = 2.0**-32
-STREAM_DECIDE, STREAM_STRAIN = 0, 1
+from .crossbridge_engine import CrossbridgeEngine
 
 
-def mix64(z: np.ndarray) -> np.ndarray:
-    """splitmix64's finaliser on uint64 arrays (wrapping arithmetic)."""
-    z = (z ^ (z >> np.uint64(30))) * MIX1
-    z = (z ^ (z >> np.uint64(27))) * MIX2
-    return z ^ (z >> np.uint64(31))
-
-
-def counter_hash(key: int, step: int, stream: int, sites: np.ndarray) -> np.ndarray:
-    """The kernel's ``counter_hash`` for many sites at once."""
-    counter = (np.uint64((step * 4 + stream) % 2**64) << np.uint64(32)) | sites.astype(np.uint64)
-    return mix64(np.uint64(key) + counter * GOLDEN)
-
-
-def seed_key(seed: int, purpose: int = 0) -> int:
-    """64-bit stream key of a seed (``purpose`` separates e.g. equilibration from the run)."""
-    z = np.array([(seed * 0x9E3779B97F4A7C15 + purpose * 0xD1B54A32D192ED03 + 1) % 2**64],
-                 dtype=np.uint64)
-    return int(mix64(z)[0])
-
-
-class NumpyEngine:
+class NumpyEngine(CrossbridgeEngine):
     """Vectorised NumPy state and step with the kernel's rules and random streams."""
 
     def __init__(self, config: KernelConfig):
@@ -166,7 +142,7 @@ def reference_simulate(config: KernelConfig, length, stimulus, *, t_stop: float,
     m = config.chain_length
     chains = [[0] * m for _ in range(config.n // m)]
     strain = [[0.0] * m for _ in range(config.n // m)]
-    steps = int(math.ceil(t_stop / dt - 1e-9))
+    steps = step_count(t_stop, dt)
     t = dt * np.arange(steps + 1)
     force, attached = np.zeros(steps + 1), np.zeros(steps + 1)
     for s in range(steps):

@@ -30,12 +30,19 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ..core.errors import HybridloopError
+from ..core.phase import phase_grid
 from ..core.progress import QUIET, Progress
-from ..core.protocol import TWO_PI, Length, SineLength, SpikeTrain, Stimulus
+from ..core.protocol import Length, SineLength, SpikeTrain, Stimulus
 from ..core.trace import Trace
 from ..loops.basis import SampledBasis
 from ..switched.batch import simulate_system
-from ..switched.system import LinearMode, SwitchedSystem, spike_system, system_for_stimulus
+from ..switched.system import (
+    LinearMode,
+    OutputMap,
+    SwitchedSystem,
+    spike_system,
+    system_for_stimulus,
+)
 from .base import Model
 
 # Constants of Methods E, in one place: the Taichi kernel reads the same table.
@@ -98,13 +105,15 @@ def hill_force(a: ArrayLike, l: ArrayLike, v: ArrayLike) -> np.ndarray:
 
 
 @dataclass(frozen=True)
-class HillOutput:
+class HillOutput(OutputMap):
     """Output map of a mode whose output ``y`` is the activation: ``F = hill_force(y, l, v)``.
 
-    ``kind`` tells the Taichi kernel which compiled output function to use.
+    ``kind`` tells the Taichi kernel which compiled output function to use; ``constants``
+    are this module's ``HILL`` table, which the kernel receives in its config.
     """
 
     kind: str = "hill"
+    constants: tuple = tuple(sorted(HILL.items()))
 
     def __call__(self, y: ArrayLike, length: ArrayLike, velocity: ArrayLike) -> np.ndarray:
         return hill_force(y, length, velocity)
@@ -215,7 +224,7 @@ class HillModel(Model):
 
     def bases(self, length: SineLength, n: int = 512) -> tuple[SampledBasis, SampledBasis]:
         """The fixed-activation loops ``F(a_m, L(φ), v(φ))`` of states A and B (exact)."""
-        phi = TWO_PI * np.arange(n) / n
+        phi = phase_grid(n)
         t = phi / length.omega
         L, v = length(t), length.velocity(t)
         return tuple(SampledBasis(tuple(phi), tuple(hill_force(st.activation, L, v)),

@@ -7,12 +7,12 @@ state B and a pulse train between 1 and 0 switches instantaneously (eq. 1).
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike
 
+from ..core.phase import sample_count
 from ..core.progress import QUIET, Progress
 from ..core.protocol import Length, SineLength, Stimulus
 from ..core.trace import Trace
@@ -72,7 +72,7 @@ class TunableMaterial(Model):
 
     def simulate(self, length: Length, stimulus: Stimulus, *, t_stop: float, dt: float,
                  seed: int = 0, progress: Progress = QUIET) -> Trace:
-        t = dt * np.arange(math.ceil(t_stop / dt - 1e-9) + 1)  # reaches t_stop
+        t = dt * np.arange(sample_count(t_stop, dt))  # reaches t_stop
         s = stimulus(t)
         force = s * self.state_force(self.A, length, t) + (1 - s) * self.state_force(
             self.B, length, t)

@@ -19,8 +19,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..core.errors import HybridloopError
+from ..core.phase import sample_count, steps_for
 from ..core.protocol import IsometricLength, SineLength
-from .system import LinearMode, SwitchedSystem, steps_for
+from ..core.runtime import KernelCache
+from .system import LinearMode, SwitchedSystem
 
 
 @dataclass(frozen=True)
@@ -70,8 +72,8 @@ class BatchResult:
     mode_names: tuple[str, ...] = ()
 
 
-_KERNELS: dict = {}
-_KEEP = 4  # compiled batches kept (each compiles once: sizes are rounded up to reuse them)
+# compiled batches kept (each compiles once: sizes are rounded up to reuse them)
+_KERNELS = KernelCache(keep=4)
 
 
 def _capacity(k: int, least: int = 1) -> int:
@@ -82,25 +84,16 @@ def _kernel(config, arch, threads):
     """A compiled batch at least as large as ``config`` (same dims, modes, output)."""
     from dataclasses import replace
 
-    from ..core.runtime import init_taichi, taichi_config
+    from ..core.runtime import init_taichi
 
-    before = taichi_config()
     init_taichi(arch=arch, threads=threads, default_fp="f64")
-    if before is not None and before != taichi_config():
-        _KERNELS.clear()  # Taichi was reset: old fields are gone
     from ..kernels.switched import SwitchedBatch
 
     config = replace(config, batch=_capacity(config.batch, 16),
                      cycles=_capacity(config.cycles),
                      samples=_capacity(config.samples) if config.samples else 0,
                      segments=_capacity(config.segments, 4))
-    if config not in _KERNELS:
-        if len(_KERNELS) >= _KEEP:
-            _KERNELS.pop(next(iter(_KERNELS)))
-        _KERNELS[config] = SwitchedBatch(config)
-    kernel = _KERNELS.pop(config)
-    _KERNELS[config] = kernel  # most recently used last
-    return kernel
+    return _KERNELS.get(config, SwitchedBatch)
 
 
 def _padded(arr: np.ndarray, shape: tuple[int, ...]) -> np.ndarray:
@@ -162,8 +155,11 @@ def tables(systems: list[SwitchedSystem], t_start: np.ndarray, dt: np.ndarray) -
             out["seg_start"][b, s], out["seg_len"][b, s] = seg.start, seg.length
             out["seg_steps"][b, s], out["seg_mode"][b, s] = seg.steps, names.index(seg.mode)
     out["t_start"] = np.asarray(t_start, dtype=float)
+    constants = {m.output_constants for s in systems for m in s.modes.values()}
+    if len(constants) != 1:
+        raise HybridloopError("a batch needs one set of output-map constants")
     return {"fields": out, "dim": n, "modes": nm, "segments": ns, "output": kinds.pop(),
-            "names": tuple(names)}
+            "constants": constants.pop(), "names": tuple(names)}
 
 
 def run_batch(systems: list[SwitchedSystem], x0, t_start=0.0, cycles: int = 1, *,
@@ -188,7 +184,7 @@ def run_batch(systems: list[SwitchedSystem], x0, t_start=0.0, cycles: int = 1, *
 
     config = BatchConfig(batch=nb, dim=tab["dim"], modes=tab["modes"],
                          segments=tab["segments"], cycles=cycles, samples=samples,
-                         output=tab["output"])
+                         output=tab["output"], hill=tab["constants"])
     kernel = _kernel(config, arch, threads)
     for name, arr in tab["fields"].items():
         field = getattr(kernel, name)
@@ -256,7 +252,7 @@ def simulate_system(system: SwitchedSystem, x0, t_stop: float, dt: float, *,
     Steps are at most ``dt`` and end exactly on the switching times; samples between step
     ends come from partial RK4 steps, so they are as accurate as the steps themselves.
     """
-    samples = math.ceil(t_stop / dt - 1e-9) + 1  # the last sample at or just past t_stop
+    samples = sample_count(t_stop, dt)  # the last sample at or just past t_stop
     period = system.period if system.omega else max(t_stop, dt)
     if not system.omega:  # no cycle: one "cycle" spanning the run
         system = SwitchedSystem(system.modes, system.length, system.switches, system.guards,

@@ -20,7 +20,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..core.errors import HybridloopError
-from .system import IDENTITY, StateGuard, Switch, SwitchedSystem, inputs, steps_for
+from ..core.phase import steps_for
+from .system import IDENTITY, StateGuard, Switch, SwitchedSystem, inputs
 
 _SUB = 8  # guard samples per step on the dense output
 

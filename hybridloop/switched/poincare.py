@@ -23,7 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..core.errors import HybridloopError
-from ..core.protocol import TWO_PI
+from ..core.phase import TWO_PI
 from .integrate import Solution, integrate
 from .system import SwitchedSystem
 

@@ -19,15 +19,15 @@ A mode's inputs are ``u = [1, L, v]``; time is the model's own unit.
 from __future__ import annotations
 
 import abc
-import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..core.errors import HybridloopError
+from ..core.phase import TWO_PI
 from ..core.protocol import (
-    TWO_PI,
     ConstantStimulus,
     IsometricLength,
     Length,
@@ -44,11 +44,6 @@ _FD = 1e-7
 def inputs(length: Length, t: float) -> tuple[float, float]:
     """(L(t), v(t)) as floats."""
     return float(length(t)), float(length.velocity(t))
-
-
-def steps_for(duration: float, dt: float) -> int:
-    """Equal steps no longer than ``dt`` covering ``duration`` (shared by every integrator)."""
-    return max(1, math.ceil(duration / dt - 1e-9))
 
 
 def _fd_jacobian(fun: Callable[[np.ndarray], np.ndarray], x: np.ndarray) -> np.ndarray:
@@ -116,6 +111,22 @@ class FunctionMode(Mode):
         return np.asarray(self.orbit_fun(length, t), dtype=float)
 
 
+class OutputMap(abc.ABC):
+    """A nonlinear force of a linear mode's output: ``F = map(y, L, v)``.
+
+    ``kind`` names the force function the Taichi batch compiles for it and ``constants``
+    its (name, value) pairs, handed to the kernel in its frozen config (kernels import
+    nothing from the package).
+    """
+
+    kind: str
+    constants: tuple = ()
+
+    @abc.abstractmethod
+    def __call__(self, y: ArrayLike, length: ArrayLike, velocity: ArrayLike) -> np.ndarray:
+        """The force."""
+
+
 @dataclass(frozen=True, eq=False)
 class LinearMode(Mode):
     """``dx/dt = A x + B u`` and output ``y = C·x + D·u`` with ``u = [1, L, v]``.
@@ -131,7 +142,7 @@ class LinearMode(Mode):
     B: np.ndarray
     C: np.ndarray
     D: np.ndarray
-    output: Callable | None = None
+    output: OutputMap | None = None
     rest: np.ndarray | None = None
 
     def __post_init__(self) -> None:
@@ -151,6 +162,10 @@ class LinearMode(Mode):
     @property
     def output_kind(self) -> str:
         return "linear" if self.output is None else self.output.kind
+
+    @property
+    def output_constants(self) -> tuple:
+        return () if self.output is None else self.output.constants
 
     def rhs(self, t, x, L, v):
         return self.A @ x + self.B @ np.array([1.0, L, v])

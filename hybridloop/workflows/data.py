@@ -13,14 +13,15 @@ activations, and the loops' places in the shape space.
 from __future__ import annotations
 
 import csv
-from pathlib import Path
 
 import numpy as np
 
-from ..core.errors import DataFileError, DegenerateProtocolError
+from ..core.errors import DegenerateProtocolError
+from ..core.phase import TWO_PI
 from ..core.trace import Trace
 from ..data import loo as loo
-from ..data.twitch import Twitch, TwitchFit, activations, fit_recording, offset_shift
+from ..data.loopsets import loopset_from_files, synthetic_sculpin
+from ..data.twitch import offset_shift
 from ..figures.data import (
     activation_figure,
     loops_figure,
@@ -29,116 +30,6 @@ from ..figures.data import (
 )
 from ..scenario.load import Scenario
 from .runner import RunContext
-
-TWO_PI = 2 * np.pi
-
-
-def twitch_from_config(act: dict, base_dir: Path) -> tuple[Twitch, TwitchFit | None]:
-    """The normalised twitch (time in s) named by an ``activation`` table."""
-    if act["source"] == "parameters":
-        ms = Twitch(act["c"], act["k"], act["tau"], act["latency"])
-        return ms.rescaled_time(1e-3), None
-    from ..data.recording import read_recording
-
-    fit = fit_recording(read_recording(base_dir / act["twitch"]), latency=act["fit_latency"])
-    return fit.twitch, fit
-
-
-def loop_from_recording(rec, definition: str, keep, n_phase: int) -> loo.LoopData:
-    """The mean of the kept cycles on the phase grid, with its spikes and amplitude."""
-    bounds = rec.cycle_bounds(definition)
-    lo, hi = keep or (1, len(bounds))
-    if hi > len(bounds):
-        raise DataFileError(f"cycles {lo}:{hi} requested but the recording has "
-                            f"{len(bounds)} complete {definition} cycles", file=rec.file)
-    start, stop = bounds[lo - 1][0], bounds[hi - 1][1]
-    _, amplitude, psi = rec.sine_fit(start, stop)
-    omega = TWO_PI * rec.frequency()
-    grid = TWO_PI * np.arange(n_phase) / n_phase
-    forces, lengths = [], []
-    for s, e in bounds[lo - 1:hi]:
-        ph = np.mod(omega * rec.time[s:e] + psi, TWO_PI)
-        order = np.argsort(ph)
-        forces.append(np.interp(grid, ph[order], rec.force[s:e][order], period=TWO_PI))
-        lengths.append(np.interp(grid, ph[order], rec.length[s:e][order], period=TWO_PI))
-    starts = rec.train_starts()
-    starts = starts[(starts >= rec.time[start]) & (starts <= rec.time[stop - 1])]
-    if starts.size == 0:
-        raise DataFileError(f"no stimulus in cycles {lo}:{hi}", file=rec.file)
-    onsets = rec.stimulus_onsets(start, stop)
-    period = TWO_PI / omega
-    end = starts[1] if starts.size > 1 else starts[0] + period
-    pulses = onsets[(onsets >= starts[0]) & (onsets < min(end, starts[0] + period))] - starts[0]
-    phase0 = float(np.angle(np.mean(np.exp(1j * (omega * starts + psi)))) % TWO_PI)
-    return loo.LoopData(rec.name, grid, np.mean(lengths, axis=0), np.mean(forces, axis=0),
-                        amplitude, phase0 / omega + pulses, phase0)
-
-
-def loopset_from_files(section: dict, base_dir: Path, n_phase: int
-                       ) -> tuple[loo.LoopSet, dict]:
-    from ..data.recording import read_recording
-    from ..scenario.specs.data import parse_keep
-
-    keep = parse_keep(section["keep"])
-    csv_options = {"time_unit": section["time_unit"], "length_unit": section["length_unit"],
-                   "force_unit": section["force_unit"],
-                   "cycle_frequency": section["frequency"] or None}
-    loops, freqs, recs = [], [], []
-    for name in section["files"]:
-        path = base_dir / name
-        if not path.exists():
-            raise DataFileError("no such file (data.files are relative to the scenario "
-                                "file)", file=str(path))
-        fmt = section["format"]
-        rec = read_recording(path, fmt, **(csv_options if fmt != "ddf" else {}))
-        if section["frequency"]:
-            rec.cycle_frequency = section["frequency"]
-        rec = rec.with_gear_ratio(section["gear_ratio"])
-        loops.append(loop_from_recording(rec, section["cycles"], keep, n_phase))
-        freqs.append(rec.frequency())
-        recs.append(rec)
-    if max(freqs) > 1.01 * min(freqs):
-        raise DataFileError(f"the recordings differ in cycle frequency ({min(freqs):g} to "
-                            f"{max(freqs):g} Hz); one basis loop needs one frequency")
-    twitch, twitch_fit = twitch_from_config(section["activation"], base_dir)
-    mx, nf = recs[0].si_factors()
-    data = loo.LoopSet(tuple(loops), 1.0 / freqs[0], twitch, section["activation"]["periodic"],
-                       work_factor=mx * nf, force_unit=recs[0].units["force"],
-                       length_unit=recs[0].units["length"])
-    cycles = {rec.name: [c.to_dict() for c in rec.analyze(section["cycles"], keep)]
-              for rec in recs}
-    return data, {"twitch_fit": twitch_fit, "cycles": cycles}
-
-
-def synthetic_sculpin(section: dict, seed: int, n_phase: int) -> tuple[loo.LoopSet, dict]:
-    """Loops of a known basis loop under a three-spike protocol at evenly spaced phases."""
-    act = section["activation"]
-    twitch, _ = twitch_from_config(act, Path.cwd())
-    freq = section["frequency"]
-    omega, period = TWO_PI * freq, 1.0 / freq
-    dL = section["strain"] * section["rest_length"]
-    grid = TWO_PI * np.arange(n_phase) / n_phase
-    thetas = TWO_PI * np.arange(section["phases"]) / section["phases"]
-    spikes = [th / omega + 1e-3 * section["interval"] * np.arange(section["spikes"])
-              for th in thetas]
-    acts = activations(twitch, spikes, period, grid / omega, act["periodic"])
-
-    def basis(f0: float, es: float, el: float) -> np.ndarray:
-        return f0 + dL * (es * np.sin(grid) + el * np.cos(grid))
-
-    f_a = basis(section["force"], section["storage"], section["loss"])
-    f_b = basis(section["passive_force"], section["passive_storage"], section["passive_loss"])
-    loops = []
-    for m, (th, a) in enumerate(zip(thetas, acts, strict=True)):
-        noise = section["noise"] * section["force"] * np.random.default_rng(
-            [seed, m]).standard_normal(n_phase)
-        loops.append(loo.LoopData(f"{np.degrees(th):.0f}°", grid, dL * np.sin(grid),
-                                  a * f_a + (1 - a) * f_b + noise, dL, spikes[m], float(th)))
-    truth = {"F_A0": section["force"], "E_storage_A1": section["storage"],
-             "E_loss_A1": section["loss"], "F_B0": section["passive_force"],
-             "E_storage_B1": section["passive_storage"], "E_loss_B1": section["passive_loss"]}
-    return (loo.LoopSet(tuple(loops), period, twitch, act["periodic"], work_factor=1e-6),
-            {"truth": truth, "twitch_fit": None})
 
 
 def build_loopset(scenario: Scenario) -> tuple[loo.LoopSet, dict]:

@@ -25,7 +25,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..core.phase import phase_grid
 from ..core.protocol import ConstantStimulus, IsometricLength, PulseTrain, SineLength
+from ..core.random import replica_seed
 from ..core.trace import Trace
 from ..core.work import net_work, pearson_r, relative_rms_error
 from ..figures import axes as figs
@@ -33,9 +35,7 @@ from ..loops.basis import HarmonicBasis, SampledBasis
 from ..loops.fourier import fourier_moduli
 from ..loops.splice import interpolated_splice, splice
 from ..loops.steady import detect_steady
-from ..models.base import replica_seed
 from ..models.crossbridge import CrossbridgeRun
-from ..models.crossbridge_numpy import seed_key
 from ..scenario.load import Scenario
 from .runner import RunContext
 
@@ -130,7 +130,7 @@ def _measure(ctx: RunContext, model, setup: Setup, spec: dict, states, length, s
         run = CrossbridgeRun(model.params, seed, setup.dt, arch=model.arch)
         run.load(*states[seed][start_eps])
         # each protocol is a separate experiment: its own random stream, not a shared one
-        run.key = seed_key(seed, purpose=2 + zlib.crc32(f"{period:.12g}:{label}".encode()))
+        run.use_stream(purpose=2 + zlib.crc32(f"{period:.12g}:{label}".encode()))
         pieces = []
         with ctx.progress.task(f"T = {period:g}: {label}", total=spec["max_cycles"]) as adv:
             for cycle in range(1, spec["max_cycles"] + 1):
@@ -225,7 +225,7 @@ def _predictions(setup: Setup, spec: dict, m: dict[str, Measured],
     experiment can measure and which does not force a full swing when the state cannot
     follow the pulses.
     """
-    phase = 2 * np.pi * np.arange(setup.n_phase) / setup.n_phase
+    phase = phase_grid(setup.n_phase)
     a = _activation(m["isometric"].force)
     f_b, f_a = levels[setup.low][:, None], levels[setup.high][:, None]
     a_levels = (m["isometric"].force - f_b) / (f_a - f_b)
@@ -296,7 +296,7 @@ def _compare(ctx: RunContext, period: float, work: Measured, curves: dict) -> di
 
 def _write_loops(ctx: RunContext, period: float, setup: Setup, m: dict, curves: dict) -> None:
     """The phase-averaged curves of this period as one CSV (t = phase/ω within a cycle)."""
-    phase = 2 * np.pi * np.arange(setup.n_phase) / setup.n_phase
+    phase = phase_grid(setup.n_phase)
     omega = 2 * math.pi / period
     extra = {f"{k}_force": v.mean for k, v in m.items() if k != "work_loop"}
     extra.update({f"{k}_sem": v.sem for k, v in m.items()})
@@ -310,7 +310,7 @@ def _write_loops(ctx: RunContext, period: float, setup: Setup, m: dict, curves: 
 def _figure(ctx: RunContext, scenario: Scenario, setup: Setup, columns: list[dict]) -> None:
     """Fig 6c: per period, basis loops; a(φ) with the pulse; work, spliced, predicted loops."""
     fig, axes = figs.subplots(3, len(columns), size=3.3)
-    phase_deg = np.degrees(2 * np.pi * np.arange(setup.n_phase) / setup.n_phase)
+    phase_deg = np.degrees(phase_grid(setup.n_phase))
     for col, c in enumerate(columns):
         m, cur, period = c["measured"], c["curves"], c["period"]
         L = m["work_loop"].length
@@ -358,7 +358,7 @@ def _figure(ctx: RunContext, scenario: Scenario, setup: Setup, columns: list[dic
 def _figure_small(ctx: RunContext, setup: Setup, spec: dict, columns: list[dict]) -> None:
     """Fig 6 supplement: small-amplitude basis loops scaled up, and their prediction."""
     fig, axes = figs.subplots(2, len(columns), size=3.3)
-    phase = 2 * np.pi * np.arange(setup.n_phase) / setup.n_phase
+    phase = phase_grid(setup.n_phase)
     for col, c in enumerate(columns):
         m, cur, s = c["measured"], c["curves"], c["summary"]
         L = m["work_loop"].length

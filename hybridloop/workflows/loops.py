@@ -10,9 +10,9 @@ from __future__ import annotations
 import numpy as np
 
 from ..core.errors import HybridloopError
+from ..core.random import replica_seed
 from ..core.trace import Loop, Trace
 from ..figures import axes as figs
-from ..models.base import replica_seed
 from ..scenario.load import Scenario
 from .runner import RunContext
 

@@ -20,7 +20,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..core.errors import HybridloopError
-from ..core.protocol import TWO_PI, ConstantStimulus, PulseTrain, SineLength
+from ..core.phase import TWO_PI, phase_grid
+from ..core.protocol import ConstantStimulus, PulseTrain, SineLength
 from ..core.trace import Loop, Trace
 from ..core.work import pearson_r
 from ..figures import axes as figs
@@ -71,7 +72,7 @@ def periodic_loop(system: SwitchedSystem, result: PoincareResult, n: int):
     L, v = system.length(sol.t), system.length.velocity(sol.t)
     extra = {f"state_{i + 1}": sol.x[:, i] for i in range(system.dim)}
     extra["velocity"] = v
-    loop = Loop(TWO_PI * np.arange(n) / n, L, sol.force, extra)
+    loop = Loop(phase_grid(n), L, sol.force, extra)
     mode_a = np.array([m == "A" for m in sol.mode], dtype=float)
     trace = Trace(sol.t - T, L, mode_a, sol.force, extra)
     return loop, trace, sol
@@ -279,7 +280,7 @@ def work_map(scenario: Scenario, ctx: RunContext) -> None:
     an, model = scenario["analysis"], scenario.model()
     length, stim = scenario.length_protocol(), scenario.stimulus_protocol()
     n = an["grid"]
-    phases = TWO_PI * np.arange(n) / n
+    phases = phase_grid(n)
     pa, pb = (g.ravel() for g in np.meshgrid(phases, phases, indexing="ij"))
     off_diag = pa != pb
     pa, pb = pa[off_diag], pb[off_diag]

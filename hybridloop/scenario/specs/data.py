@@ -7,14 +7,10 @@ them, so a shipped scenario whose fixtures are absent still validates.
 
 from __future__ import annotations
 
-import re
-
 from ...core.errors import ScenarioError
+from ...data.read import parse_keep
 from ..schema import POSITIVE as _POS
 from ..schema import Field, Variant
-
-_KEEP = re.compile(r"^\s*(\d+)\s*:\s*(\d+)\s*$")
-
 
 ACTIVATION = {
     "source": Field("str", "parameters", "where the twitch comes from: a recorded isometric "
@@ -95,20 +91,6 @@ LEAVE_ONE_OUT = Variant("leave-one-out", {
    "(Methods C, Fig 5c and its supplement)",
     factory="hybridloop.workflows.data:leave_one_out", needs=("data",),
     check="hybridloop.scenario.specs.data:check_leave_one_out")
-
-
-def parse_keep(text: str, key: str = "data.keep") -> tuple[int, int] | None:
-    """``"2:4"`` → (2, 4); ``""`` → None (all cycles)."""
-    if not text.strip():
-        return None
-    match = _KEEP.match(text)
-    if not match:
-        raise ScenarioError(f"expected \"first:last\" cycle numbers such as \"2:4\", got "
-                            f"{text!r}", key=key)
-    lo, hi = int(match.group(1)), int(match.group(2))
-    if lo < 1 or hi < lo:
-        raise ScenarioError(f"expected 1 <= first <= last, got {text!r}", key=key)
-    return lo, hi
 
 
 def check_files(section: dict, scenario: dict) -> None:
