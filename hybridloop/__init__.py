@@ -62,19 +62,13 @@ from .scenario.load import Scenario, load_scenario
 from .switched.batch import periodic_orbits, run_batch
 from .switched.integrate import integrate as integrate_switched
 from .switched.integrate import integrate_scipy, saltation
+from .switched.jumps import AffineJump, Identity, Impulse, Projection, UserJump
+from .switched.modes import FunctionMode, LinearMode, Mode
 from .switched.poincare import PoincareResult, fd_monodromy, find_orbit, return_map
 from .switched.system import (
-    AffineJump,
-    FunctionMode,
-    Identity,
-    Impulse,
-    LinearMode,
-    Mode,
-    Projection,
     StateGuard,
     Switch,
     SwitchedSystem,
-    UserJump,
     pulse_train_system,
     spike_system,
     system_for_stimulus,

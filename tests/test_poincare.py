@@ -11,15 +11,10 @@ from hybridloop.cli.main import cli
 from hybridloop.core.protocol import PulseTrain, SineLength
 from hybridloop.models.viscoelastic import MaxwellArm, ViscoelasticModel, ViscoelasticState
 from hybridloop.switched.integrate import saltation
+from hybridloop.switched.jumps import UserJump
+from hybridloop.switched.modes import FunctionMode
 from hybridloop.switched.poincare import fd_monodromy, find_orbit, return_map
-from hybridloop.switched.system import (
-    FunctionMode,
-    StateGuard,
-    Switch,
-    SwitchedSystem,
-    UserJump,
-    pulse_train_system,
-)
+from hybridloop.switched.system import StateGuard, Switch, SwitchedSystem, pulse_train_system
 
 LENGTH = SineLength(1.0, 1.0, 0.0)
 SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"

@@ -10,14 +10,12 @@ from hybridloop.core.errors import HybridloopError
 from hybridloop.core.protocol import PulseTrain, SineLength
 from hybridloop.models.viscoelastic import ViscoelasticModel, exact_cycle_work, maxwell_state
 from hybridloop.switched.integrate import integrate, integrate_scipy
+from hybridloop.switched.jumps import Projection, UserJump
+from hybridloop.switched.modes import FunctionMode, LinearMode
 from hybridloop.switched.system import (
-    FunctionMode,
-    LinearMode,
-    Projection,
     StateGuard,
     Switch,
     SwitchedSystem,
-    UserJump,
     constant_system,
     pulse_train_system,
 )

@@ -18,7 +18,8 @@ from hybridloop.models.viscoelastic import (
 )
 from hybridloop.switched.batch import periodic_orbits, run_batch
 from hybridloop.switched.integrate import integrate
-from hybridloop.switched.system import StateGuard, SwitchedSystem, UserJump, pulse_train_system
+from hybridloop.switched.jumps import UserJump
+from hybridloop.switched.system import StateGuard, SwitchedSystem, pulse_train_system
 
 LENGTH = SineLength(1.0, 1.0, 0.0)
 

@@ -51,9 +51,10 @@ def _compute(args: argparse.Namespace) -> tuple[dict, str]:
     import matplotlib
 
     matplotlib.use("Agg")
+    from ..figures.switched import orbit_figure
     from ..scenario.load import load_scenario
     from ..scenario.shipped import find_scenario
-    from ..workflows.switched import orbit_figure, orbit_study, section_phase
+    from ..workflows.switched import orbit_study, section_phase
 
     scenario = load_scenario(find_scenario(args.file), args.overrides)
     where = str(scenario.source)

@@ -24,7 +24,7 @@ The activation is the output ``a = C·x + D·[1, l, v]`` of a linear internal st
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -36,14 +36,9 @@ from ..core.protocol import Length, SineLength, SpikeTrain, Stimulus
 from ..core.trace import Trace
 from ..loops.basis import SampledBasis
 from ..switched.batch import simulate_system
-from ..switched.system import (
-    LinearMode,
-    OutputMap,
-    SwitchedSystem,
-    spike_system,
-    system_for_stimulus,
-)
-from .base import Model
+from ..switched.modes import LinearMode, OutputMap
+from ..switched.system import SwitchedSystem, spike_system, system_for_stimulus
+from .base import SwitchedModel
 
 # Constants of Methods E, in one place: the Taichi kernel reads the same table.
 HILL = {
@@ -159,7 +154,7 @@ class HillState:
 
 
 @dataclass(frozen=True)
-class HillModel(Model):
+class HillModel(SwitchedModel):
     """The Methods E muscle driven by a switched activation (see the module docstring).
 
     A stimulus level ``s`` sets the activation ``a_B + s (a_A − a_B)``: a pulse train from 1
@@ -229,6 +224,12 @@ class HillModel(Model):
         L, v = length(t), length.velocity(t)
         return tuple(SampledBasis(tuple(phi), tuple(hill_force(st.activation, L, v)),
                                   length.amplitude) for st in (self.A, self.B))
+
+    def level_bases(self, length: SineLength, high: float, low: float
+                    ) -> tuple[SampledBasis, SampledBasis]:
+        """``F(a, L(φ), v(φ))`` at the activations of the two stimulus levels (exact)."""
+        at = replace(self, A=HillState(self.level(high)), B=HillState(self.level(low)))
+        return at.bases(length)
 
     def simulate(self, length: Length, stimulus: Stimulus, *, t_stop: float, dt: float,
                  seed: int = 0, progress: Progress = QUIET) -> Trace:

@@ -32,8 +32,9 @@ from ..core.protocol import Length, PulseTrain, SineLength, Stimulus, window_bou
 from ..core.trace import Trace
 from ..loops.basis import EllipticBasis
 from ..switched.batch import simulate_system
-from ..switched.system import LinearMode, SwitchedSystem, system_for_stimulus
-from .base import Model
+from ..switched.modes import LinearMode
+from ..switched.system import SwitchedSystem, system_for_stimulus
+from .base import SwitchedModel
 
 
 @dataclass(frozen=True)
@@ -113,7 +114,7 @@ def maxwell_state(force: float, stiffness: float, viscosity: float,
 
 
 @dataclass(frozen=True)
-class ViscoelasticModel(Model):
+class ViscoelasticModel(SwitchedModel):
     """Two states switched by the stimulus; ``jump`` "identity" (physical) or "projection".
 
     With "identity" the dashpot extensions are continuous at the switches; with
@@ -139,6 +140,11 @@ class ViscoelasticModel(Model):
 
     def bases(self, length: SineLength) -> tuple[EllipticBasis, EllipticBasis]:
         return self.A.basis(length), self.B.basis(length)
+
+    def level_bases(self, length: SineLength, high: float, low: float
+                    ) -> tuple[EllipticBasis, EllipticBasis]:
+        """Exact ellipses of the states at the two levels."""
+        return self.state(high).basis(length), self.state(low).basis(length)
 
     def simulate(self, length: Length, stimulus: Stimulus, *, t_stop: float, dt: float,
                  seed: int = 0, progress: Progress = QUIET) -> Trace:

@@ -22,7 +22,8 @@ from ..core.errors import HybridloopError
 from ..core.phase import sample_count, steps_for
 from ..core.protocol import IsometricLength, SineLength
 from ..core.runtime import KernelCache
-from .system import LinearMode, SwitchedSystem
+from .modes import LinearMode
+from .system import SwitchedSystem
 
 
 @dataclass(frozen=True)

@@ -21,7 +21,9 @@ import numpy as np
 
 from ..core.errors import HybridloopError
 from ..core.phase import steps_for
-from .system import IDENTITY, StateGuard, Switch, SwitchedSystem, inputs
+from .jumps import IDENTITY
+from .modes import inputs
+from .system import StateGuard, Switch, SwitchedSystem
 
 _SUB = 8  # guard samples per step on the dense output
 

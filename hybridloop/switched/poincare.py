@@ -24,7 +24,8 @@ import numpy as np
 
 from ..core.errors import HybridloopError
 from ..core.phase import TWO_PI
-from .integrate import Solution, integrate
+from ..core.trace import Loop, Trace
+from .integrate import Event, Solution, integrate
 from .system import SwitchedSystem
 
 
@@ -185,3 +186,18 @@ def _predicted(d0, x_star, multipliers, tolerance) -> float | None:
     if mu >= 1.0:
         return None
     return float(np.log(scale / d0) / np.log(mu))
+
+
+
+@dataclass
+class OrbitStudy:
+    """Everything the orbit figure shows; phases in radians."""
+
+    system: SwitchedSystem
+    result: PoincareResult
+    loop: Loop  # the spliced periodic orbit on the phase grid (extra: state_i)
+    trace: Trace  # the same cycle as a trace from t = 0
+    jumps: list[tuple[Event, float, float]]  # switch events with force before/after
+    bases: dict[str, Loop]  # basis orbits by mode name ("A", "B")
+    transient: tuple[np.ndarray, np.ndarray]  # (phase unwrapped, state 0) from the start
+    switch_phases: dict[str, float]

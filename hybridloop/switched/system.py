@@ -18,305 +18,23 @@ A mode's inputs are ``u = [1, L, v]``; time is the model's own unit.
 
 from __future__ import annotations
 
-import abc
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 
 import numpy as np
-from numpy.typing import ArrayLike
 
 from ..core.errors import HybridloopError
 from ..core.phase import TWO_PI
 from ..core.protocol import (
     ConstantStimulus,
-    IsometricLength,
     Length,
     PulseTrain,
-    SineLength,
     SpikeTrain,
     Stimulus,
     phase_crossings,
 )
-
-_FD = 1e-7
-
-
-def inputs(length: Length, t: float) -> tuple[float, float]:
-    """(L(t), v(t)) as floats."""
-    return float(length(t)), float(length.velocity(t))
-
-
-def _fd_jacobian(fun: Callable[[np.ndarray], np.ndarray], x: np.ndarray) -> np.ndarray:
-    x = np.asarray(x, dtype=float)
-    cols = []
-    for i in range(x.size):
-        e = np.zeros_like(x)
-        e[i] = _FD * max(1.0, abs(x[i]))
-        cols.append((np.asarray(fun(x + e)) - np.asarray(fun(x - e))) / (2 * e[i]))
-    return np.array(cols).T.reshape(-1, x.size)
-
-
-# --------------------------------------------------------------------------- modes
-
-
-class Mode(abc.ABC):
-    """One smooth piece: vector field of the internal state and the force output."""
-
-    name: str
-    dim: int
-
-    @abc.abstractmethod
-    def rhs(self, t: float, x: np.ndarray, L: float, v: float) -> np.ndarray:
-        """dx/dt."""
-
-    @abc.abstractmethod
-    def force(self, t: float, x: np.ndarray, L: float, v: float) -> float:
-        """The force (positive contracting)."""
-
-    def jacobian(self, t: float, x: np.ndarray, L: float, v: float) -> np.ndarray:
-        """∂f/∂x (central differences unless a subclass knows it)."""
-        return _fd_jacobian(lambda y: self.rhs(t, y, L, v), x)
-
-    def orbit(self, length: Length, t: float) -> np.ndarray:
-        """The state on this mode's own periodic orbit under ``length`` at time ``t``."""
-        raise HybridloopError(f"mode {self.name!r} has no known periodic orbit; a projection "
-                              "jump onto it is undefined")
-
-
-@dataclass(frozen=True, eq=False)
-class FunctionMode(Mode):
-    """A mode from user callables ``rhs(t, x, L, v)``, ``force(t, x, L, v)``."""
-
-    name: str
-    dim: int
-    rhs_fun: Callable
-    force_fun: Callable
-    jac_fun: Callable | None = None
-    orbit_fun: Callable | None = None  # (length, t) -> state
-
-    def rhs(self, t, x, L, v):
-        return np.asarray(self.rhs_fun(t, x, L, v), dtype=float)
-
-    def force(self, t, x, L, v):
-        return float(self.force_fun(t, x, L, v))
-
-    def jacobian(self, t, x, L, v):
-        if self.jac_fun is None:
-            return super().jacobian(t, x, L, v)
-        return np.asarray(self.jac_fun(t, x, L, v), dtype=float)
-
-    def orbit(self, length, t):
-        if self.orbit_fun is None:
-            return super().orbit(length, t)
-        return np.asarray(self.orbit_fun(length, t), dtype=float)
-
-
-class OutputMap(abc.ABC):
-    """A nonlinear force of a linear mode's output: ``F = map(y, L, v)``.
-
-    ``kind`` names the force function the Taichi batch compiles for it and ``constants``
-    its (name, value) pairs, handed to the kernel in its frozen config (kernels import
-    nothing from the package).
-    """
-
-    kind: str
-    constants: tuple = ()
-
-    @abc.abstractmethod
-    def __call__(self, y: ArrayLike, length: ArrayLike, velocity: ArrayLike) -> np.ndarray:
-        """The force."""
-
-
-@dataclass(frozen=True, eq=False)
-class LinearMode(Mode):
-    """``dx/dt = A x + B u`` and output ``y = C·x + D·u`` with ``u = [1, L, v]``.
-
-    The force is ``y`` itself, or ``output(y, L, v)`` for a nonlinear output map (the Hill
-    force of the activation). ``rest`` is the periodic orbit when ``A`` is singular and the
-    state is meant to stay constant (instantaneous activation). Taichi batches accept
-    exactly these modes.
-    """
-
-    name: str
-    A: np.ndarray
-    B: np.ndarray
-    C: np.ndarray
-    D: np.ndarray
-    output: OutputMap | None = None
-    rest: np.ndarray | None = None
-
-    def __post_init__(self) -> None:
-        A = np.atleast_2d(np.asarray(self.A, dtype=float))
-        n = A.shape[0]
-        object.__setattr__(self, "A", A)
-        object.__setattr__(self, "B", np.asarray(self.B, dtype=float).reshape(n, 3))
-        object.__setattr__(self, "C", np.asarray(self.C, dtype=float).reshape(n))
-        object.__setattr__(self, "D", np.asarray(self.D, dtype=float).reshape(3))
-        if self.rest is not None:
-            object.__setattr__(self, "rest", np.asarray(self.rest, dtype=float).reshape(n))
-
-    @property
-    def dim(self) -> int:  # type: ignore[override]
-        return self.A.shape[0]
-
-    @property
-    def output_kind(self) -> str:
-        return "linear" if self.output is None else self.output.kind
-
-    @property
-    def output_constants(self) -> tuple:
-        return () if self.output is None else self.output.constants
-
-    def rhs(self, t, x, L, v):
-        return self.A @ x + self.B @ np.array([1.0, L, v])
-
-    def jacobian(self, t, x, L, v):
-        return self.A
-
-    def output_value(self, x: np.ndarray, L: float, v: float) -> float:
-        """y = C·x + D·u (the force of a linear mode, the activation of a Hill mode)."""
-        return float(self.C @ x + self.D @ np.array([1.0, L, v]))
-
-    def force(self, t, x, L, v):
-        y = self.output_value(x, L, v)
-        return y if self.output is None else float(self.output(y, L, v))
-
-    def orbit(self, length: Length, t: float) -> np.ndarray:
-        """Closed form of the periodic response to ``L = offset + ΔL sin ωt``.
-
-        ``x = x_dc + Re(X e^{iωt})`` with ``A x_dc = −B u_dc`` and ``(iωI − A) X = B U``,
-        ``u_dc = [1, offset, 0]``, ``U = [0, −iΔL, ΔLω]``; singular ``A`` takes the
-        least-squares ``x_dc`` (state directions the force does not see).
-        """
-        if self.rest is not None:
-            return self.rest.copy()
-        if not isinstance(length, SineLength | IsometricLength):
-            raise HybridloopError("a projection jump needs a sinusoidal or isometric length")
-        amp = getattr(length, "amplitude", 0.0)
-        omega = length.omega or 0.0
-        x_dc = np.linalg.lstsq(self.A, -self.B @ np.array([1.0, length.offset, 0.0]),
-                               rcond=None)[0]
-        if amp == 0.0 or omega == 0.0:
-            return x_dc
-        U = np.array([0.0, -1j * amp, amp * omega])
-        X = np.linalg.solve(1j * omega * np.eye(self.dim) - self.A, self.B @ U)
-        return x_dc + np.real(X * np.exp(1j * omega * t))
-
-
-# --------------------------------------------------------------------------- jumps
-
-
-class Jump(abc.ABC):
-    """A reset ``x⁺ = R(t, x⁻)`` applied at a crossing."""
-
-    @abc.abstractmethod
-    def __call__(self, t: float, x: np.ndarray) -> np.ndarray:
-        """x⁺."""
-
-    def jacobian(self, t: float, x: np.ndarray) -> np.ndarray:
-        """∂R/∂x (central differences unless known)."""
-        return _fd_jacobian(lambda y: self(t, y), x)
-
-    def time_derivative(self, t: float, x: np.ndarray) -> np.ndarray:
-        """∂R/∂t, needed by the saltation matrix of a state guard."""
-        h = _FD * max(1.0, abs(t))
-        return (self(t + h, x) - self(t - h, x)) / (2 * h)
-
-    def affine(self, t: float, n: int) -> tuple[np.ndarray, np.ndarray] | None:
-        """(J, c) with ``R(t, x) = J x + c`` when the map is affine in x, else None."""
-        return None
-
-
-class Identity(Jump):
-    def __call__(self, t, x):
-        return np.array(x, dtype=float)
-
-    def jacobian(self, t, x):
-        return np.eye(np.size(x))
-
-    def time_derivative(self, t, x):
-        return np.zeros(np.size(x))
-
-    def affine(self, t, n):
-        return np.eye(n), np.zeros(n)
-
-
-IDENTITY = Identity()
-
-
-@dataclass(frozen=True, eq=False)
-class AffineJump(Jump):
-    """x⁺ = J x + c."""
-
-    J: np.ndarray
-    c: np.ndarray
-
-    def __call__(self, t, x):
-        return np.asarray(self.J) @ x + np.asarray(self.c)
-
-    def jacobian(self, t, x):
-        return np.asarray(self.J, dtype=float)
-
-    def time_derivative(self, t, x):
-        return np.zeros(np.size(x))
-
-    def affine(self, t, n):
-        return np.asarray(self.J, dtype=float), np.asarray(self.c, dtype=float)
-
-
-@dataclass(frozen=True, eq=False)
-class Impulse(Jump):
-    """x⁺ = x + δ: an impulse such as a stimulus spike kicking an activation cascade."""
-
-    delta: np.ndarray
-
-    def __call__(self, t, x):
-        return np.asarray(x, dtype=float) + np.asarray(self.delta, dtype=float)
-
-    def jacobian(self, t, x):
-        return np.eye(np.size(x))
-
-    def time_derivative(self, t, x):
-        return np.zeros(np.size(x))
-
-    def affine(self, t, n):
-        return np.eye(n), np.asarray(self.delta, dtype=float).reshape(n)
-
-
-@dataclass(frozen=True, eq=False)
-class Projection(Jump):
-    """x⁺ = the target mode's periodic-orbit state at the same time: the instantaneous splice.
-
-    The Jacobian is zero: every pre-jump state lands on the same point, so a cycle with a
-    projection has a zero multiplier in that direction.
-    """
-
-    target: Mode
-    length: Length
-
-    def __call__(self, t, x):
-        return self.target.orbit(self.length, t)
-
-    def jacobian(self, t, x):
-        return np.zeros((np.size(x), np.size(x)))
-
-    def affine(self, t, n):
-        return np.zeros((n, n)), self.target.orbit(self.length, t)
-
-
-@dataclass(frozen=True, eq=False)
-class UserJump(Jump):
-    """A user map ``fun(t, x)`` with an optional Jacobian ``jac(t, x)``."""
-
-    fun: Callable
-    jac: Callable | None = None
-
-    def __call__(self, t, x):
-        return np.asarray(self.fun(t, x), dtype=float)
-
-    def jacobian(self, t, x):
-        return super().jacobian(t, x) if self.jac is None else np.asarray(self.jac(t, x))
-
+from .jumps import IDENTITY, Impulse, Jump, Projection
+from .modes import _FD, Mode, fd_jacobian, inputs
 
 # --------------------------------------------------------------------------- guards
 
@@ -378,7 +96,7 @@ class StateGuard:
     def grad(self, t: float, y: np.ndarray) -> np.ndarray:
         if self.gradient is not None:
             return np.asarray(self.gradient(t, y), dtype=float)
-        return _fd_jacobian(lambda z: np.array([self(t, z)]), y)[0]
+        return fd_jacobian(lambda z: np.array([self(t, z)]), y)[0]
 
     def dtime(self, t: float, y: np.ndarray) -> float:
         h = _FD * max(1.0, abs(t))

@@ -12,8 +12,6 @@ activations, and the loops' places in the shape space.
 
 from __future__ import annotations
 
-import csv
-
 import numpy as np
 
 from ..core.errors import DegenerateProtocolError
@@ -128,19 +126,17 @@ def _write_table(ctx: RunContext, data: loo.LoopSet, folds, full: loo.Fit) -> No
         return [f"{params[n]:.6g}" for n in names] + [
             f"{params[n] * (1.0 if n.startswith('F_') else dl) / scale:.5g}" for n in scaled]
 
-    (ctx.folder / "tables").mkdir(exist_ok=True)
-    with open(ctx.folder / "tables" / "loo_folds.csv", "w", newline="") as fh:
-        writer = csv.writer(fh)
-        writer.writerow(["loop", "stimulus_phase_deg", "pearson_r", "work_measured_J",
-                         "work_predicted_J", "baseline_mean_r", "baseline_shifted_r", *names,
-                         *(f"{n}/F_max" for n in scaled)])
-        for f in folds:
-            lp = data.loops[f.held_out]
-            writer.writerow([lp.name, f"{np.degrees(lp.stimulus_phase):.3f}", f"{f.r:.5f}",
-                             f"{f.work_measured:.6e}", f"{f.work_predicted:.6e}",
-                             f"{f.baseline['mean']['r']:.5f}",
-                             f"{f.baseline['shifted']['r']:.5f}", *values(f.fit.params)])
-        writer.writerow(["all loops", "", "", "", "", "", "", *values(full.params)])
+    header = ["loop", "stimulus_phase_deg", "pearson_r", "work_measured_J", "work_predicted_J",
+              "baseline_mean_r", "baseline_shifted_r", *names, *(f"{n}/F_max" for n in scaled)]
+    rows = []
+    for f in folds:
+        lp = data.loops[f.held_out]
+        rows.append([lp.name, f"{np.degrees(lp.stimulus_phase):.3f}", f"{f.r:.5f}",
+                     f"{f.work_measured:.6e}", f"{f.work_predicted:.6e}",
+                     f"{f.baseline['mean']['r']:.5f}", f"{f.baseline['shifted']['r']:.5f}",
+                     *values(f.fit.params)])
+    rows.append(["all loops", "", "", "", "", "", "", *values(full.params)])
+    ctx.write_table("tables/loo_folds.csv", header, rows)
 
 
 def _shape_points(data: loo.LoopSet, full: loo.Fit, options) -> list[dict]:

@@ -12,7 +12,7 @@ import numpy as np
 from ..core.errors import HybridloopError
 from ..core.random import replica_seed
 from ..core.trace import Loop, Trace
-from ..figures import axes as figs
+from ..figures.loops import loops_figure
 from ..scenario.load import Scenario
 from .runner import RunContext
 
@@ -35,7 +35,9 @@ def loops(scenario: Scenario, ctx: RunContext) -> None:
         "net_work_sem": float(replica_means.std(ddof=1) / np.sqrt(replica_means.size))
         if replica_means.size > 1 else None,
     })
-    _loops_figure(scenario, ctx, traces, mean_loop, sem_loop, kept)
+    ctx.save_figure("loops", loops_figure(scenario.name, scenario.length_protocol().omega,
+                                          traces, mean_loop, sem_loop, kept,
+                                          ctx.metrics["net_work_mean"]))
 
 
 def simulate_replicas(scenario: Scenario, ctx: RunContext) -> list[Trace]:
@@ -71,35 +73,3 @@ def steady_cycles(scenario: Scenario, traces: list[Trace]) -> tuple[list[int], i
     return list(range(discard, available)), int(discard)
 
 
-def _loops_figure(scenario: Scenario, ctx: RunContext, traces: list[Trace], mean_loop: Loop,
-                  sem_loop: Loop, kept: list[int]) -> None:
-    extra_names = [k for k in traces[0].extra if k != "stimulus"]
-    fig, axes = figs.subplots(1, 2 + len(extra_names), size=3.4)
-    ax = axes[0, 0]
-    figs.plot_loop(ax, mean_loop.length, mean_loop.force, shade=True, color="k", lw=1.2,
-                   label="mean loop")
-    band = 2 * sem_loop.force
-    for sign in (-1, 1):
-        figs.plot_loop(ax, mean_loop.length, mean_loop.force + sign * band, arrow=False,
-                       color="0.5", lw=0.6, label="±2 SEM" if sign > 0 else None)
-    figs.label_loop_axes(ax)
-    ax.legend(fontsize=7)
-    ax = axes[0, 1]
-    phase_deg = np.degrees(mean_loop.phase)
-    ax.plot(phase_deg, mean_loop.force, color="k", lw=1.0, label="mean over cycles")
-    ax.fill_between(phase_deg, mean_loop.force - band, mean_loop.force + band, color="0.6",
-                    alpha=0.5, lw=0, label="±2 SEM")
-    ax.set_xlabel("phase ωt (degrees)")
-    ax.set_ylabel("force F (model force)")
-    ax.legend(fontsize=7)
-    period = 2 * np.pi / scenario.length_protocol().omega
-    show = traces[0].window(0.0, (kept[-1] + 1) * period)
-    for ax, name in zip(axes[0, 2:], extra_names, strict=True):
-        ax.plot(show.t, show.extra[name], lw=0.8)
-        if kept[0] > 0:
-            ax.axvspan(0, kept[0] * period, color="0.9", label="transient (dropped)")
-            ax.legend(fontsize=7)
-        ax.set_xlabel("time t (model time)")
-        ax.set_ylabel(name)
-    fig.suptitle(f"{scenario.name}: W = {ctx.metrics['net_work_mean']:.4g} per cycle")
-    ctx.save_figure("loops", fig)

@@ -12,7 +12,7 @@ import math
 import numpy as np
 
 from ..core.work import net_work, pearson_r
-from ..figures import axes as figs
+from ..figures import paper as paper_figs
 from ..loops.shape import (
     Protocol,
     from_coordinates,
@@ -61,22 +61,9 @@ def splice_figure(scenario: Scenario, ctx: RunContext) -> None:
     ctx.compare("time-domain switching vs instantaneous splice",
                 pearson_r(simulated.force, spliced.force), simulated.net_work, spliced.net_work)
     _record_closed_form(ctx, basis_a, basis_b, phi_a, phi_b, net_work(fine.length, fine.force))
-    decompose = scenario["analysis"]["decompose"]
-    fig, axes = figs.subplots(1, 2 if decompose else 1, size=3.6)
-    if decompose:
-        _draw_decomposition(axes[0, 0], basis_a, length.offset)
-    ax = axes[0, -1]
-    for basis, style, label in ((basis_a, "--", "basis A"), (basis_b, ":", "basis B")):
-        lp = basis.loop(n, length.offset)
-        figs.plot_loop(ax, lp.length, lp.force, ls=style, color="0.4", lw=1, label=label)
-    figs.plot_loop(ax, spliced.length, spliced.force, shade=True, color="k", lw=1.4,
-                   label=f"spliced, W = {spliced.net_work:.3g}")
-    _mark_junctions(ax, spliced, phi_a, phi_b, basis_a, basis_b, length.offset)
-    figs.label_loop_axes(ax, note=False)
-    ax.set_title("c: splice of A and B", fontsize=9)
-    ax.legend(fontsize=7)
-    figs.footnote(fig)
-    ctx.save_figure("splice", fig)
+    ctx.save_figure("splice", paper_figs.splice_figure(
+        basis_a, basis_b, spliced, phi_a, phi_b, length.offset, n,
+        decompose=scenario["analysis"]["decompose"]))
 
 
 def _record_closed_form(ctx: RunContext, basis_a, basis_b, phi_a, phi_b, numeric: float) -> None:
@@ -92,30 +79,6 @@ def _record_closed_form(ctx: RunContext, basis_a, basis_b, phi_a, phi_b, numeric
     ctx.metrics["shape_space"] = record
 
 
-def _draw_decomposition(ax, basis, offset: float) -> None:
-    phi = np.linspace(0, 2 * np.pi, 256, endpoint=False)
-    L = offset + basis.amplitude * np.sin(phi)
-    elastic, viscous, ideal = basis.parts(phi)
-    ax.plot(L, elastic, color="tab:blue", label="elastic line ΔL E′ sin φ")
-    figs.plot_loop(ax, L, viscous, color="tab:orange", label="viscous ellipse ΔL E″ cos φ")
-    ax.axhline(ideal, color="tab:green", label="ideal force F0")
-    figs.plot_loop(ax, L, elastic + viscous + ideal, color="k", lw=1.4, label="sum: basis A")
-    figs.label_loop_axes(ax, note=False)
-    ax.set_title("b: sheared ellipse = line + ellipse + force", fontsize=9)
-    ax.legend(fontsize=6)
-
-
-def _mark_junctions(ax, loop, phi_a, phi_b, basis_a, basis_b, offset) -> None:
-    for phi, src, dst, name in ((phi_a, basis_b, basis_a, "φ_A"), (phi_b, basis_a, basis_b,
-                                                                    "φ_B")):
-        L = offset + basis_a.amplitude * np.sin(phi)
-        f0, f1 = float(src.force(phi)), float(dst.force(phi))
-        ax.annotate("", xy=(L, f1), xytext=(L, f0),
-                    arrowprops={"arrowstyle": "->", "color": "tab:purple", "lw": 1.2})
-        ax.plot([L], [f1], "o", color="gold", ms=5, mec="k", zorder=5)
-        ax.text(L, f1, f" {name}", fontsize=7, color="tab:purple")
-
-
 _ELEMENT_PANELS = (
     ("spring: stiffness and neutral length", ("stiffness", "neutral_length")),
     ("damper: viscosity", ("viscosity",)),
@@ -129,7 +92,7 @@ def elements_gallery(scenario: Scenario, ctx: RunContext) -> None:
     m, length = scenario["model"], scenario.length_protocol()
     phi_a, phi_b = _phases(scenario)
     n = scenario["run"]["samples_per_cycle"]
-    fig, axes = figs.subplots(1, len(_ELEMENT_PANELS), size=3.0)
+    panels = []
     for k, (title, keys) in enumerate(_ELEMENT_PANELS):
         a = ElementState(**{key: m["A"][key] for key in keys})
         b = ElementState(**{key: m["B"][key] for key in keys})
@@ -142,18 +105,10 @@ def elements_gallery(scenario: Scenario, ctx: RunContext) -> None:
         ctx.compare(title, _safe_r(simulated.force, spliced.force), simulated.net_work,
                     spliced.net_work, W_n_closed_form=closed,
                     W_numeric_fine=net_work(fine.length, fine.force))
-        ax = axes[0, k]
-        for basis, style in ((basis_a, "--"), (basis_b, ":")):
-            lp = basis.loop(n, length.offset)
-            figs.plot_loop(ax, lp.length, lp.force, ls=style, color="0.5", lw=0.9, arrow=False)
-        figs.plot_loop(ax, spliced.length, spliced.force, shade=True, color="k", lw=1.3)
-        _mark_junctions(ax, spliced, phi_a, phi_b, basis_a, basis_b, length.offset)
-        ax.set_title(f"{title}\nW = {fine.net_work:.3g}", fontsize=8)
-        figs.label_loop_axes(ax, note=False)
-    fig.suptitle("Fig 2a: idealized tunable elements switched between A (dashed) and B (dotted)",
-                 fontsize=9)
-    figs.footnote(fig)
-    ctx.save_figure("elements", fig)
+        panels.append({"title": title, "bases": (basis_a, basis_b), "spliced": spliced,
+                       "net_work": fine.net_work})
+    ctx.save_figure("elements", paper_figs.elements_figure(panels, phi_a, phi_b,
+                                                           length.offset, n))
 
 
 def _safe_r(a, b) -> float | None:
@@ -166,38 +121,18 @@ def shape_grid(scenario: Scenario, ctx: RunContext) -> None:
     phi_a, phi_b = _phases(scenario)
     xs = np.linspace(an["x_min"], an["x_max"], an["n"])
     ys = np.linspace(an["y_min"], an["y_max"], an["n"])
-    fig, axes = figs.subplots(1, 1, size=6.5)
-    ax = axes[0, 0]
-    gx, gy = np.meshgrid(np.linspace(xs[0], xs[-1], 200), np.linspace(ys[0], ys[-1], 200))
     w0 = shape_coordinates(0.0, 0.0, phi_a, phi_b).w0
-    cs = ax.contour(gx, gy, w0 * (1 + gx + gy), levels=11, colors="0.6", linewidths=0.7)
-    ax.clabel(cs, fontsize=6, fmt="w_n=%.2g")
-    cell = 0.42 * min(np.diff(xs)[0], np.diff(ys)[0])
-    errors = []
+    errors, glyphs = [], []
     for x in xs:
         for y in ys:
             point = from_coordinates(x, y, phi_a, phi_b)
             lp = point.loop(FINE)
             errors.append(abs(net_work(lp.length, lp.force) - point.w_net))
-            _draw_glyph(ax, point.loop(256), x, y, cell)
+            glyphs.append((x, y, point.loop(256)))
     ctx.metrics["max_abs_w_net_error"] = float(max(errors))
     ctx.metrics["w0"] = w0
-    ax.set_xlabel("w′/w0: work by switching the storage modulus (per ideal work)")
-    ax.set_ylabel("w″/w0: work by switching the loss modulus (per ideal work)")
-    ax.set_title(f"Fig 3b: φ_A = {math.degrees(phi_a):.0f}°, φ_B = {math.degrees(phi_b):.0f}°; "
-                 "loops scaled to equal width and height", fontsize=9)
-    figs.footnote(fig)
-    ctx.save_figure("shape_grid", fig)
-
-
-def _draw_glyph(ax, loop, x: float, y: float, half: float) -> None:
-    L, f = loop.length, loop.force
-    sx = half / (0.5 * np.ptp(L) or 1.0)
-    sy = half / (0.5 * np.ptp(f) or 1.0)
-    gl = x + sx * (L - 0.5 * (L.max() + L.min()))
-    gf = y + sy * (f - 0.5 * (f.max() + f.min()))
-    figs.shade_work(ax, gl, gf, resolution=50, alpha=0.45)
-    figs.plot_loop(ax, gl, gf, color="k", lw=0.7, arrow=False)
+    ctx.save_figure("shape_grid", paper_figs.shape_grid_figure(xs, ys, glyphs, w0, phi_a,
+                                                               phi_b))
 
 
 def maxwell_traversal(scenario: Scenario, ctx: RunContext) -> None:
@@ -216,45 +151,7 @@ def maxwell_traversal(scenario: Scenario, ctx: RunContext) -> None:
          "w_net": p.w_net, "W_n": p.w_net * length.amplitude * force_scale}
         for w, s, lo, p in zip(omegas, e_s, e_l, points, strict=True)]
     ctx.metrics["force_scale"] = force_scale
-    fig = _traversal_figure(omegas, e_s, e_l, points, an["stiffness"])
+    fig = paper_figs.traversal_figure(omegas, e_s, e_l, points, an["stiffness"])
     ctx.save_figure("maxwell_traversal", fig)
 
 
-def _traversal_figure(omegas, e_s, e_l, points, stiffness):
-    import matplotlib.pyplot as plt
-
-    n = len(points)
-    fig = plt.figure(figsize=(2.0 * n, 7.0), constrained_layout=True)
-    grid = fig.add_gridspec(2, n)
-    ax = fig.add_subplot(grid[0, : n // 2])
-    theta = np.linspace(0, np.pi, 200)
-    ax.plot(stiffness * (0.5 + 0.5 * np.cos(theta)), stiffness * 0.5 * np.sin(theta), color="0.7")
-    ax.scatter(e_s, e_l, c=range(n), cmap="viridis", zorder=3)
-    for w, s, lo in zip(omegas, e_s, e_l, strict=True):
-        ax.annotate(f"ω={w:.2g}", (s, lo), fontsize=7, xytext=(3, 3), textcoords="offset points")
-    ax.set_xlabel("storage modulus E′ (stiffness units)")
-    ax.set_ylabel("loss modulus E″ (stiffness units)")
-    ax.set_title("Nyquist plot of the Maxwell body", fontsize=9)
-    ax.set_aspect("equal")
-    ax = fig.add_subplot(grid[0, n // 2:])
-    xs, ys = [p.x for p in points], [p.y for p in points]
-    gx, gy = np.meshgrid(np.linspace(min(xs) - 0.2, max(xs) + 0.2, 100),
-                         np.linspace(min(ys) - 0.2, max(ys) + 0.2, 100))
-    cs = ax.contour(gx, gy, points[0].w0 * (1 + gx + gy), levels=8, colors="0.7",
-                    linewidths=0.7)
-    ax.clabel(cs, fontsize=6, fmt="w_n=%.2g")
-    ax.plot(xs, ys, "-", color="0.5")
-    ax.scatter(xs, ys, c=range(n), cmap="viridis", zorder=3)
-    ax.set_xlabel("w′/w0")
-    ax.set_ylabel("w″/w0")
-    ax.set_title("path through the shape space as ω grows", fontsize=9)
-    for k, p in enumerate(points):
-        ax = fig.add_subplot(grid[1, k])
-        lp = p.loop(512)
-        figs.plot_loop(ax, lp.length, lp.force, shade=True, color="k", lw=1)
-        ax.set_title(f"ω = {omegas[k]:.2g}\nw_n = {p.w_net:.3g}", fontsize=8)
-        ax.set_xlabel("ℓ = L/ΔL")
-        if k == 0:
-            ax.set_ylabel("f = (F − F_B)/(F_A0 − F_B0)")
-    figs.footnote(fig)
-    return fig

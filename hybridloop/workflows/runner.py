@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+import csv
 import json
 import os
 import shutil
 import tempfile
 import time
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -42,6 +44,21 @@ class RunContext:
         (self.folder / "traces").mkdir(exist_ok=True)
         trace.to_csv(self.folder / rel)
         self.runs.append({"name": name, "csv": rel, "net_work": net_work, **extra})
+        return rel
+
+    def write_table(self, rel: str, header: Sequence[str], rows: Iterable[Sequence[Any]], *,
+                    line_end: str = "\r\n") -> str:
+        """Write a CSV table at ``rel`` (e.g. ``tables/x.csv``) from already formatted rows.
+
+        ``line_end`` is the csv module's default (RFC 4180) unless a table has always been
+        written with plain newlines (the work maps): output files do not change.
+        """
+        path = self.folder / rel
+        path.parent.mkdir(parents=True, exist_ok=True)
+        with open(path, "w", newline="") as fh:
+            writer = csv.writer(fh, lineterminator=line_end)
+            writer.writerow(header)
+            writer.writerows(rows)
         return rel
 
     def compare(self, name: str, pearson_r: float, net_work_reference: float,

@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
 
 import numpy as np
 
@@ -24,29 +23,16 @@ from ..core.phase import TWO_PI, phase_grid
 from ..core.protocol import ConstantStimulus, PulseTrain, SineLength
 from ..core.trace import Loop, Trace
 from ..core.work import pearson_r
-from ..figures import axes as figs
+from ..figures.switched import orbit_figure, work_map_figure
 from ..loops.basis import SampledBasis
 from ..loops.shape import splice_net_work
 from ..loops.splice import splice
+from ..models.base import SwitchedModel
 from ..scenario.load import Scenario
-from ..switched.integrate import Event, integrate
-from ..switched.poincare import PoincareResult, find_orbit, section_time
+from ..switched.integrate import integrate
+from ..switched.poincare import OrbitStudy, PoincareResult, find_orbit, section_time
 from ..switched.system import SwitchedSystem
 from .runner import RunContext
-
-
-@dataclass
-class OrbitStudy:
-    """Everything the orbit figure shows; phases in radians."""
-
-    system: SwitchedSystem
-    result: PoincareResult
-    loop: Loop  # the spliced periodic orbit on the phase grid (extra: state_i)
-    trace: Trace  # the same cycle as a trace from t = 0
-    jumps: list[tuple[Event, float, float]]  # switch events with force before/after
-    bases: dict[str, Loop]  # basis orbits by mode name ("A", "B")
-    transient: tuple[np.ndarray, np.ndarray]  # (phase unwrapped, state 0) from the start
-    switch_phases: dict[str, float]
 
 
 def _cycle_samples(system: SwitchedSystem, x: np.ndarray, t0: float, n: int):
@@ -149,127 +135,6 @@ def orbit(scenario: Scenario, ctx: RunContext) -> None:
     ctx.save_figure("orbit", orbit_figure(study, scenario.name))
 
 
-# ------------------------------------------------------------------ the orbit figure
-
-_COLORS = {"A": "#1f77b4", "B": "#ff7f0e"}
-
-
-def orbit_figure(study: OrbitStudy, title: str):
-    """2×2: phase space (L, dL/dt, F); loops; state vs phase with iterates; convergence."""
-    import matplotlib.pyplot as plt
-
-    fig = plt.figure(figsize=(10.5, 8.6), constrained_layout=True)
-    ax3 = fig.add_subplot(2, 2, 1, projection="3d")
-    _draw_phase_space(ax3, study)
-    _draw_loops(fig.add_subplot(2, 2, 2), study)
-    _draw_state(fig.add_subplot(2, 2, 3), study)
-    _draw_convergence(fig.add_subplot(2, 2, 4), study)
-    r = study.result
-    fig.suptitle(f"{title}: spliced periodic orbit, W = {r.work:.4g} per cycle; "
-                 f"max|μ| = {r.max_abs_multiplier:.3g}, slowest τ = "
-                 f"{r.slowest_time_constant:.3g} (model time)", fontsize=10)
-    figs.footnote(fig)
-    return fig
-
-
-def _draw_phase_space(ax, study: OrbitStudy) -> None:
-    lp = study.loop
-    for name, basis in study.bases.items():
-        ax.plot(*_closed(basis.length, basis.extra["velocity"], basis.force), ls="--", lw=1.0,
-                color=_COLORS.get(name, "0.5"), label=f"basis orbit {name}")
-    ax.plot(*_closed(lp.length, lp.extra["velocity"], lp.force), color="k", lw=1.6,
-            label="spliced orbit")
-    length = study.system.length
-    amp = getattr(length, "amplitude", 0.0)
-    center, vmax = float(getattr(length, "offset", 0.0)), amp * study.system.omega
-    forces = [lp.force] + [b.force for b in study.bases.values()]
-    zlo, zhi = min(f.min() for f in forces), max(f.max() for f in forces)
-    r = np.array([0.0, 1.2])
-    for name, phi in study.switch_phases.items():
-        xs = center + amp * r * np.sin(phi)
-        ys = vmax * r * np.cos(phi)
-        X, Z = np.meshgrid(xs, [zlo, zhi])
-        Y, _ = np.meshgrid(ys, [zlo, zhi])
-        ax.plot_surface(X, Y, Z, alpha=0.15, color="0.4")
-        ax.text(xs[1], ys[1], zhi, f"{name}: {math.degrees(phi):.1f}°", fontsize=7)
-    for ev, f0, f1 in study.jumps:
-        L, v = float(length(ev.t)), float(length.velocity(ev.t))
-        ax.plot([L, L], [v, v], [f0, f1], color="#d62728", lw=2.0)
-        ax.scatter([L], [v], [f1], color="#d62728", s=12)
-    ax.set_xlabel("L (model length)", fontsize=8)
-    ax.set_ylabel("dL/dt (length/time)", fontsize=8)
-    ax.set_zlabel("F (model force)", fontsize=8)
-    ax.set_title("phase space: switching planes (grey), jumps (red)", fontsize=9)
-    ax.legend(fontsize=7, loc="upper left")
-
-
-def _closed(*arrays):
-    return [np.append(a, a[0]) for a in arrays]
-
-
-def _draw_loops(ax, study: OrbitStudy) -> None:
-    for name, basis in study.bases.items():
-        figs.plot_loop(ax, basis.length, basis.force, ls="--", lw=1.0,
-                       color=_COLORS.get(name, "0.5"), label=f"basis {name}: W = "
-                       f"{basis.net_work:.3g}")
-    lp = study.loop
-    figs.plot_loop(ax, lp.length, lp.force, shade=True, color="k", lw=1.5,
-                   label=f"spliced: W = {study.result.work:.3g}")
-    for ev, f0, f1 in study.jumps:
-        L = float(study.system.length(ev.t))
-        ax.plot([L, L], [f0, f1], color="#d62728", lw=1.5)
-        ax.annotate(ev.name, (L, f1), fontsize=7, color="#d62728", xytext=(3, 3),
-                    textcoords="offset points")
-    figs.label_loop_axes(ax, note=False)
-    ax.set_title("work loops (green: W > 0, red: W < 0)", fontsize=9)
-    ax.legend(fontsize=7)
-
-
-def _draw_state(ax, study: OrbitStudy) -> None:
-    phase, x = study.transient
-    r = study.result
-    deg = np.degrees(phase - phase[0]) + math.degrees(r.section_phase)
-    ax.plot(deg, x, color="0.6", lw=0.8, label="from the initial state")
-    cycles = int(np.ceil((deg[-1] - deg[0]) / 360.0)) + 1
-    base = math.degrees(r.section_phase) // 360 * 360
-    for k in range(cycles):
-        ax.plot(np.degrees(study.loop.phase) + base + 360 * k, study.loop.extra["state_1"],
-                color="k", lw=1.0, label="periodic orbit" if k == 0 else None)
-        for name, phi in study.switch_phases.items():
-            at = math.degrees(phi) + base + 360 * k
-            ax.axvline(at, color="0.4", ls=":", lw=0.8)
-            if deg[0] <= at <= deg[-1]:
-                ax.text(at, 1.0, f" {name}", fontsize=7, va="top",
-                        transform=ax.get_xaxis_transform())
-    it = r.iterates[:, 0]
-    ax.scatter(math.degrees(r.section_phase) + 360 * np.arange(it.size), it, color="#d62728",
-               s=14, zorder=3, label="return-map iterates")
-    ax.set_xlim(deg[0], deg[-1])
-    ax.set_xlabel("phase ωt (degrees)")
-    ax.set_ylabel("internal state x₁ (model units)")
-    ax.set_title("state on the section: iterates converge to the fixed point", fontsize=9)
-    ax.legend(fontsize=7)
-
-
-def _draw_convergence(ax, study: OrbitStudy) -> None:
-    r = study.result
-    k = np.arange(r.distances.size)
-    scale = max(1.0, float(np.linalg.norm(r.fixed_point)))
-    floor = 1e-17 * scale
-    ax.semilogy(k, np.maximum(r.distances, floor), "o-", color="#d62728", ms=3,
-                label="|x_k − x*|")
-    mu = r.max_abs_multiplier
-    if 0 < mu < 1 and r.distances[0] > 0:
-        ax.semilogy(k, np.maximum(r.distances[0] * mu**k, floor), "--", color="0.4",
-                    label=f"max|μ|^k, μ = {mu:.3g}")
-    ax.axhline(r.tolerance * scale, color="0.6", ls=":", label="tolerance")
-    ax.set_xlabel("cycle k (return-map iteration)")
-    ax.set_ylabel("distance to the fixed point (model units)")
-    conv = r.cycles_to_converge
-    ax.set_title(f"converged after {conv if conv is not None else '>max'} cycles", fontsize=9)
-    ax.legend(fontsize=7)
-
-
 # ------------------------------------------------------------------ work maps
 
 
@@ -323,72 +188,24 @@ def work_map(scenario: Scenario, ctx: RunContext) -> None:
         "frequency_sweep": {"omega": omegas.tolist(), "net_work": sweep_sim.tolist(),
                             "net_work_splice": sweep_pred},
     })
-    fig = _work_map_figure(phases, grid_sim, grid_pred, omegas, sweep_sim, sweep_pred,
+    fig = work_map_figure(phases, grid_sim, grid_pred, omegas, sweep_sim, sweep_pred,
                            scenario, stim)
     ctx.save_figure("work_map", fig)
 
 
-def _level_bases(model, length, stim):
+def _level_bases(model: SwitchedModel, length, stim):
     """Basis loops of the two stimulus levels (exact closed forms where the model has them)."""
-    if hasattr(model, "state"):  # viscoelastic: exact ellipses at the levels high and low
-        return model.state(stim.high).basis(length), model.state(stim.low).basis(length)
-    if hasattr(model, "level"):  # Hill: F(a, L(φ), v(φ)) at the two levels
-        from dataclasses import replace
-
-        from ..models.hill import HillState
-
-        at = replace(model, A=HillState(model.level(stim.high)),
-                     B=HillState(model.level(stim.low)))
-        return at.bases(length)
-    return model.bases(length)
-
-
+    return model.level_bases(length, stim.high, stim.low)
 
 
 def _write_csvs(ctx, pa, pb, sim, pred, omegas, sweep_sim, sweep_pred) -> None:
-    header = "phi_a_deg,phi_b_deg,net_work,net_work_splice"
-    np.savetxt(ctx.folder / "work_map.csv", np.column_stack(
-        [np.degrees(pa), np.degrees(pb), sim, pred]), delimiter=",", header=header,
-        comments="", fmt="%.10g")
-    np.savetxt(ctx.folder / "frequency_sweep.csv", np.column_stack(
-        [omegas, sweep_sim, sweep_pred]), delimiter=",", header="omega,net_work,net_work_splice",
-        comments="", fmt="%.10g")
+    def rows(*columns):
+        return ([f"{v:.10g}" for v in row] for row in np.column_stack(columns))
+
+    ctx.write_table("work_map.csv", ["phi_a_deg", "phi_b_deg", "net_work", "net_work_splice"],
+                    rows(np.degrees(pa), np.degrees(pb), sim, pred), line_end="\n")
+    ctx.write_table("frequency_sweep.csv", ["omega", "net_work", "net_work_splice"],
+                    rows(omegas, sweep_sim, sweep_pred), line_end="\n")
     ctx.metrics["files"] = ["work_map.csv", "frequency_sweep.csv"]
 
 
-def _work_map_figure(phases, grid_sim, grid_pred, omegas, sweep_sim, sweep_pred, scenario,
-                     stim):
-    from matplotlib.colors import TwoSlopeNorm
-
-    fig, axes = figs.subplots(1, 4, size=3.4)
-    lim = float(np.nanmax(np.abs(np.concatenate([grid_sim.ravel(), grid_pred.ravel()]))))
-    norm = TwoSlopeNorm(vcenter=0.0, vmin=-lim, vmax=lim)
-    deg = np.degrees(phases)
-    diff = grid_sim - grid_pred
-    dlim = float(np.nanmax(np.abs(diff))) or 1e-16
-    label = "net work W (force·length)"
-    panels = ((grid_sim, "simulated periodic orbit", norm, "RdYlGn", label),
-              (grid_pred, "instantaneous splice (eq. 9)", norm, "RdYlGn", label),
-              (diff, "simulated − splice", TwoSlopeNorm(0.0, -dlim, dlim), "PuOr",
-               "W_simulated − W_splice (force·length)"))
-    for ax, (data, title, nrm, cmap, label) in zip(axes[0, :3], panels, strict=True):
-        im = ax.pcolormesh(deg, deg, data.T, norm=nrm, cmap=cmap, shading="nearest")
-        ax.plot(math.degrees(stim.phi_on), math.degrees(stim.phi_off), "k*", ms=9)
-        ax.set_xlabel("φ_A, switch on (degrees)")
-        ax.set_ylabel("φ_B, switch off (degrees)")
-        ax.set_title(title, fontsize=9)
-        fig.colorbar(im, ax=ax, shrink=0.8, label=label)
-    ax = axes[0, 3]
-    if omegas.size:
-        ax.semilogx(omegas, sweep_sim, "k-", label="simulated")
-        ax.semilogx(omegas, sweep_pred, "--", color="#1f77b4", label="splice (eq. 9)")
-        ax.axhline(0.0, color="0.6", lw=0.6)
-        ax.legend(fontsize=7)
-    ax.set_xlabel("ω (rad per model time)")
-    ax.set_ylabel("net work W (force·length)")
-    ax.set_title(f"at φ_A = {math.degrees(stim.phi_on):.1f}°, "
-                 f"φ_B = {math.degrees(stim.phi_off):.1f}°", fontsize=9)
-    fig.suptitle(f"{scenario.name}: net work per cycle (green: W > 0, the muscle does work)",
-                 fontsize=10)
-    figs.footnote(fig)
-    return fig

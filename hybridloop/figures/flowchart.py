@@ -1,0 +1,114 @@
+"""Figures of the Fig 6 flow chart: per period, the basis loops, the activation a(φ) and the
+work loop with its spliced and predicted loops; and the small-amplitude variant.
+
+``setup`` is the flow chart's ``Setup`` (stimulus levels ``high``/``low``, junctions
+``phi_a``/``phi_b`` in radians, ``n_phase``, ``amplitude``, ``dt``); each column is one
+period's ``{"period", "measured", "curves", "summary"}`` as the workflow computed them.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..core.phase import phase_grid
+from ..core.work import net_work
+from ..loops.fourier import fourier_moduli
+from . import axes as figs
+
+
+def flowchart_figure(name: str, setup, columns: list[dict], n: int, replicas: int):
+    """Fig 6c: per period, basis loops; a(φ) with the pulse; work, spliced, predicted loops."""
+    fig, axes = figs.subplots(3, len(columns), size=3.3)
+    phase_deg = np.degrees(phase_grid(setup.n_phase))
+    for col, c in enumerate(columns):
+        m, cur, period = c["measured"], c["curves"], c["period"]
+        L = m["work_loop"].length
+        ax = axes[0, col]
+        for key, color, label in (("basis_A", "tab:blue", f"A: ε = {setup.high:.3g}"),
+                                  ("basis_B", "tab:orange", f"B: ε = {setup.low:.3g}")):
+            _band(ax, m[key].length, m[key].mean, m[key].sem, color, label)
+        ax.set_title(f"T = {period:g}/k_a: basis loops", fontsize=9)
+        figs.label_loop_axes(ax, "power strokes d", "k·d per crossbridge", note=False)
+        ax.legend(fontsize=6)
+        ax = axes[1, col]
+        on = np.degrees([setup.phi_a, setup.phi_b]) % 360
+        _shade_window(ax, *on)
+        a = cur["activation"]
+        ax.plot(phase_deg, a.mean(axis=0), color="k", lw=1.2, label="a(φ): range → 0..1")
+        ax.plot(phase_deg, cur["activation_levels"].mean(axis=0), color="0.5", lw=0.9,
+                ls="--", label="a(φ): isometric levels of B, A → 0, 1")
+        ax.set_xlabel("phase φ = ωt (degrees)")
+        ax.set_ylabel("a (normalised isometric force)")
+        ax.set_ylim(-0.05, 1.1)
+        ax.legend(fontsize=6, loc="lower right")
+        ax = axes[2, col]
+        work = m["work_loop"]
+        figs.plot_loop(ax, L, work.mean, shade=True, color="k", lw=1.4,
+                       label=f"work loop, W = {net_work(L, work.mean):.3g}")
+        s = c["summary"]
+        figs.plot_loop(ax, L, cur["spliced"].mean(axis=0), color="tab:green", ls="--",
+                       lw=1.0, label=f"spliced (r = {s['spliced']['r']:.3f})")
+        figs.plot_loop(ax, L, cur["predicted"].mean(axis=0), color="tab:red", lw=1.0,
+                       label=f"predicted (r = {s['predicted']['r']:.3f}, "
+                             f"W/W = {s['predicted']['work_ratio']:.2f})")
+        pl = s["predicted_levels"]
+        figs.plot_loop(ax, L, cur["predicted_levels"].mean(axis=0), color="tab:purple",
+                       lw=0.8, ls=":", arrow=False,
+                       label=f"predicted, a by levels (r = {pl['r']:.3f}, "
+                             f"W/W = {pl['work_ratio']:.2f})")
+        figs.label_loop_axes(ax, "power strokes d", "k·d per crossbridge", note=False)
+        ax.legend(fontsize=6)
+    fig.suptitle(f"{name}: N = {n:,}, dt = {setup.dt:g}/k_a, "
+                 f"{replicas} replicas (bands ±2 SEM)", fontsize=9)
+    figs.footnote(fig)
+    return fig
+
+
+def small_amplitude_figure(setup, spec: dict, columns: list[dict]):
+    """Fig 6 supplement: small-amplitude basis loops scaled up, and their prediction."""
+    fig, axes = figs.subplots(2, len(columns), size=3.3)
+    phase = phase_grid(setup.n_phase)
+    for col, c in enumerate(columns):
+        m, cur, s = c["measured"], c["curves"], c["summary"]
+        L = m["work_loop"].length
+        ax = axes[0, col]
+        for key, color in (("A", "tab:blue"), ("B", "tab:orange")):
+            big = m[f"basis_{key}"]
+            ax.plot(np.append(big.length, big.length[0]), np.append(big.mean, big.mean[0]),
+                    color=color, lw=1.2, label=f"{key} at ΔL = {setup.amplitude:g}")
+            mod = fourier_moduli(phase, m[f"small_{key}"].mean, spec["small_amplitude"],
+                                 spec["harmonics"]).scaled(setup.amplitude)
+            f = mod.force(phase)
+            ax.plot(np.append(L, L[0]), np.append(f, f[0]), color=color, ls=":", lw=1.2,
+                    label=f"{key} from ΔL = {spec['small_amplitude']:g}, scaled")
+        ax.set_title(f"T = {c['period']:g}/k_a: basis loops", fontsize=9)
+        figs.label_loop_axes(ax, "power strokes d", "k·d per crossbridge", note=False)
+        ax.legend(fontsize=6)
+        ax = axes[1, col]
+        figs.plot_loop(ax, L, m["work_loop"].mean, shade=True, color="k", lw=1.4,
+                       label="work loop")
+        figs.plot_loop(ax, L, cur["predicted"].mean(axis=0), color="tab:red", lw=1.0,
+                       label=f"predicted, large ΔL (r = {s['predicted']['r']:.3f})")
+        figs.plot_loop(ax, L, cur["predicted_small"].mean(axis=0), color="tab:purple",
+                       ls="--", lw=1.0,
+                       label=f"predicted, small ΔL (r = {s['predicted_small']['r']:.3f})")
+        figs.label_loop_axes(ax, "power strokes d", "k·d per crossbridge", note=False)
+        ax.legend(fontsize=6)
+    figs.footnote(fig)
+    return fig
+
+
+def _band(ax, length, force, sem, color, label) -> None:
+    figs.plot_loop(ax, length, force, color=color, lw=1.2, label=label)
+    for sign in (-2, 2):
+        ax.plot(np.append(length, length[0]), np.append(force + sign * sem, force[0]
+                + sign * sem[0]), color=color, lw=0.4, alpha=0.6)
+
+
+def _shade_window(ax, on: float, off: float) -> None:
+    if on < off:
+        ax.axvspan(on, off, color="0.9", label="ε = high (pulse)")
+    else:
+        ax.axvspan(on, 360, color="0.9", label="ε = high (pulse)")
+        ax.axvspan(0, off, color="0.9")
+    ax.set_xlim(0, 360)

@@ -1,0 +1,43 @@
+"""Figure of the ``loops`` workflow: the mean loop with its error band, force against phase,
+and the model's observables in time with the dropped transient marked."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..core.trace import Loop, Trace
+from . import axes as figs
+
+
+def loops_figure(name: str, omega: float, traces: list[Trace], mean_loop: Loop,
+                 sem_loop: Loop, kept: list[int], net_work_mean: float):
+    extra_names = [k for k in traces[0].extra if k != "stimulus"]
+    fig, axes = figs.subplots(1, 2 + len(extra_names), size=3.4)
+    ax = axes[0, 0]
+    figs.plot_loop(ax, mean_loop.length, mean_loop.force, shade=True, color="k", lw=1.2,
+                   label="mean loop")
+    band = 2 * sem_loop.force
+    for sign in (-1, 1):
+        figs.plot_loop(ax, mean_loop.length, mean_loop.force + sign * band, arrow=False,
+                       color="0.5", lw=0.6, label="±2 SEM" if sign > 0 else None)
+    figs.label_loop_axes(ax)
+    ax.legend(fontsize=7)
+    ax = axes[0, 1]
+    phase_deg = np.degrees(mean_loop.phase)
+    ax.plot(phase_deg, mean_loop.force, color="k", lw=1.0, label="mean over cycles")
+    ax.fill_between(phase_deg, mean_loop.force - band, mean_loop.force + band, color="0.6",
+                    alpha=0.5, lw=0, label="±2 SEM")
+    ax.set_xlabel("phase ωt (degrees)")
+    ax.set_ylabel("force F (model force)")
+    ax.legend(fontsize=7)
+    period = 2 * np.pi / omega
+    show = traces[0].window(0.0, (kept[-1] + 1) * period)
+    for ax, name in zip(axes[0, 2:], extra_names, strict=True):
+        ax.plot(show.t, show.extra[name], lw=0.8)
+        if kept[0] > 0:
+            ax.axvspan(0, kept[0] * period, color="0.9", label="transient (dropped)")
+            ax.legend(fontsize=7)
+        ax.set_xlabel("time t (model time)")
+        ax.set_ylabel(name)
+    fig.suptitle(f"{name}: W = {net_work_mean:.4g} per cycle")
+    return fig
