@@ -201,7 +201,7 @@ def test_domain_cut_does_not_change_the_run(monkeypatch, domain_sites):
     the NumPy twin bit for bit."""
     import hybridloop.kernels.crossbridge as kc
 
-    import hybridloop.models.crossbridge_engine as ce
+    import hybridloop.models.crossbridge as ce
 
     monkeypatch.setattr(kc, "DOMAIN_SITES", domain_sites)
     ce._ENGINES.clear()  # engines are cached by config; the cut is a module constant

@@ -62,8 +62,7 @@ def _timed(engine, params, dt: float, first: int, steps: int) -> float:
 def measure(n: int, steps: int, numpy_steps: int, repeat: int, threads: int | None,
             arch: str | None, dt: float) -> dict:
     from ..core.random import seed_key
-    from ..models.crossbridge import CrossbridgeParams
-    from ..models.crossbridge_engine import make_engine
+    from ..models.crossbridge import CrossbridgeParams, make_engine
     from ..models.crossbridge_numpy import NumpyEngine
 
     params = CrossbridgeParams(n=n)

@@ -80,11 +80,35 @@ def main(args: argparse.Namespace) -> int:
     return 0
 
 
+def _time_taichi(args: argparse.Namespace, systems: list, exact: np.ndarray,
+                 scipy_err: float) -> tuple[float, int, float, np.ndarray]:
+    """(compile s, steps per cycle reaching SciPy's accuracy, best of 3 s, works)."""
+    from ..switched.batch import periodic_orbits
+
+    def works(steps: int) -> np.ndarray:
+        return periodic_orbits(systems, 0.0, steps_per_cycle=steps, arch=args.arch,
+                               threads=args.threads)[1]
+
+    started = time.perf_counter()
+    periodic_orbits(systems[:1], 0.0, steps_per_cycle=32, arch=args.arch, threads=args.threads)
+    compile_s = time.perf_counter() - started
+    steps, w_taichi = 32, None
+    for steps in 2 ** np.arange(5, 13):
+        w_taichi = works(int(steps))
+        if np.abs(w_taichi - exact).max() <= scipy_err:
+            break
+    times = []
+    for _ in range(3):
+        started = time.perf_counter()
+        w_taichi = works(int(steps))
+        times.append(time.perf_counter() - started)
+    return compile_s, int(steps), min(times), w_taichi
+
+
 def _measure(args: argparse.Namespace) -> tuple[dict, float]:
     from ..core.errors import HybridloopError
     from ..core.runtime import init_taichi
     from ..models.viscoelastic import exact_cycle_work
-    from ..switched.batch import periodic_orbits
 
     if args.grid < 2:
         raise HybridloopError("--grid needs at least 2 phases per axis")
@@ -100,22 +124,7 @@ def _measure(args: argparse.Namespace) -> tuple[dict, float]:
     scipy_s = (time.perf_counter() - started) * len(systems) / chosen.size
     scipy_err = float(np.abs(w_scipy - exact[chosen]).max())
 
-    started = time.perf_counter()
-    periodic_orbits(systems[:1], 0.0, steps_per_cycle=32, arch=args.arch, threads=args.threads)
-    compile_s = time.perf_counter() - started
-    steps, w_taichi = None, None
-    for steps in 2 ** np.arange(5, 13):
-        w_taichi = periodic_orbits(systems, 0.0, steps_per_cycle=int(steps), arch=args.arch,
-                                   threads=args.threads)[1]
-        if np.abs(w_taichi - exact).max() <= scipy_err:
-            break
-    times = []
-    for _ in range(3):
-        started = time.perf_counter()
-        w_taichi = periodic_orbits(systems, 0.0, steps_per_cycle=int(steps), arch=args.arch,
-                                   threads=args.threads)[1]
-        times.append(time.perf_counter() - started)
-    taichi_s = min(times)
+    compile_s, steps, taichi_s, w_taichi = _time_taichi(args, systems, exact, scipy_err)
     from ..core.runtime import taichi_config
 
     config = taichi_config()

@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import argparse
 import importlib
-import importlib.util
 import sys
 from pathlib import Path
 
@@ -19,10 +18,6 @@ from ..core.errors import HybridloopError
 PLUGIN_COMMANDS = {"poincare": "hybridloop.cli.poincare", "analyze": "hybridloop.cli.analyze"}
 BENCHMARKS = {"crossbridge": "hybridloop.cli.bench_crossbridge",
               "switched": "hybridloop.cli.bench_switched"}
-
-
-def _available(table: dict[str, str]) -> dict[str, str]:
-    return {k: m for k, m in table.items() if importlib.util.find_spec(m) is not None}
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -51,10 +46,10 @@ def build_parser() -> argparse.ArgumentParser:
 
     bench = sub.add_parser("bench", help="measure kernel throughput against NumPy/SciPy")
     targets = bench.add_subparsers(dest="target", required=True)
-    for name, module in _available(BENCHMARKS).items():
+    for name, module in BENCHMARKS.items():
         mod = importlib.import_module(module)
         mod.add_arguments(targets.add_parser(name, help=mod.HELP))
-    for name, module in _available(PLUGIN_COMMANDS).items():
+    for name, module in PLUGIN_COMMANDS.items():
         mod = importlib.import_module(module)
         mod.add_arguments(sub.add_parser(name, help=mod.HELP))
     return parser

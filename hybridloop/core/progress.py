@@ -1,4 +1,4 @@
-"""Progress display for long runs (rich, a dependency of Taichi); silent when quiet."""
+"""Progress display for long runs (rich, a declared dependency); silent when quiet."""
 
 from __future__ import annotations
 

@@ -316,15 +316,7 @@ def read_csv(path: str | Path, *, time_unit: str = "s", length_unit: str = "mm",
             rows = list(csv.reader(fh))
     except OSError as exc:
         raise DataFileError(f"cannot read file ({exc.strerror})", file=str(path)) from None
-    if not rows:
-        raise DataFileError("empty file: expected a header row time,length,force[,stimulus]",
-                            file=str(path), line=1)
-    names = [_ALIASES.get(h.strip().lower()) for h in rows[0]]
-    missing = [c for c in ("time", "length", "force") if c not in names]
-    if missing:
-        raise DataFileError(f"header lacks column(s) {', '.join(missing)} (found "
-                            f"{', '.join(h.strip() for h in rows[0])}); expected "
-                            "time,length,force[,stimulus]", file=str(path), line=1)
+    names = _column_names(path, rows)
     numbered = [(i, row) for i, row in enumerate(rows[1:], start=2)
                 if any(cell.strip() for cell in row)]  # blank lines (a trailing one) are skipped
     table = np.empty((len(numbered), len(names)))
@@ -351,6 +343,20 @@ def read_csv(path: str | Path, *, time_unit: str = "s", length_unit: str = "mm",
                      {"time": "s", "length": length_unit, "force": force_unit},
                      cycle_frequency=cycle_frequency, file=str(path),
                      mtime=path.stat().st_mtime)
+
+
+def _column_names(path: Path, rows: list[list[str]]) -> list[str | None]:
+    """The canonical name of each header cell (None: a column that is not read)."""
+    if not rows:
+        raise DataFileError("empty file: expected a header row time,length,force[,stimulus]",
+                            file=str(path), line=1)
+    names = [_ALIASES.get(h.strip().lower()) for h in rows[0]]
+    missing = [c for c in ("time", "length", "force") if c not in names]
+    if missing:
+        raise DataFileError(f"header lacks column(s) {', '.join(missing)} (found "
+                            f"{', '.join(h.strip() for h in rows[0])}); expected "
+                            "time,length,force[,stimulus]", file=str(path), line=1)
+    return names
 
 
 def warn_units(file: str, line: int | None, length_unit: str, force_unit: str) -> None:

@@ -25,8 +25,8 @@ _EPS = 1e-12
 
 
 @dataclass(frozen=True)
-class Protocol:
-    """The stimulus protocol's shape factors: ℓ_A = sin φ_A, ℓ_B = sin φ_B and β."""
+class SwitchingWindow:
+    """The switching window [φ_A, φ_B) and its shape factors ℓ_A = sin φ_A, ℓ_B = sin φ_B, β."""
 
     phi_a: float
     phi_b: float
@@ -35,7 +35,7 @@ class Protocol:
     beta: float
 
     @classmethod
-    def of(cls, phi_a: float, phi_b: float) -> Protocol:
+    def of(cls, phi_a: float, phi_b: float) -> SwitchingWindow:
         start, stop = window_bounds(phi_a, phi_b)
         if np.isclose(np.mod(phi_a - phi_b + np.pi, 2 * np.pi) - np.pi, 0.0, atol=1e-12):
             raise DegenerateProtocolError(
@@ -91,7 +91,7 @@ def shape_coordinates(de_storage: float, de_loss: float, phi_a: float,
     Raises ``DegenerateProtocolError`` for φ_A = φ_B (β = 0), ℓ_A = ℓ_B (w0 = 0) and
     ℓ_A + ℓ_B = 0 (the storage axis is singular).
     """
-    p = Protocol.of(phi_a, phi_b)
+    p = SwitchingWindow.of(phi_a, phi_b)
     p.require_coordinates()
     w_storage = 0.5 * de_storage * (p.l_a**2 - p.l_b**2)
     w_loss = -de_loss * p.beta
@@ -103,7 +103,7 @@ def shape_coordinates(de_storage: float, de_loss: float, phi_a: float,
 def moduli_from_coordinates(x: float, y: float, phi_a: float,
                             phi_b: float) -> tuple[float, float]:
     """The inverse map: (w′/w0, w″/w0) plus the protocol → (Δe′, Δe″)."""
-    p = Protocol.of(phi_a, phi_b)
+    p = SwitchingWindow.of(phi_a, phi_b)
     p.require_coordinates()
     return 2.0 * x / (p.l_a + p.l_b), -y * p.w0 / p.beta
 
@@ -160,7 +160,7 @@ class HarmonicShape:
 
 def harmonic_factors(phi_a: float, phi_b: float, harmonics: int) -> tuple[np.ndarray, np.ndarray]:
     """α_k = ∫ sin kφ cos φ dφ and β_k = ∫ cos kφ cos φ dφ over the window, k = 1..K."""
-    Protocol.of(phi_a, phi_b)
+    SwitchingWindow.of(phi_a, phi_b)
     start, stop = window_bounds(phi_a, phi_b)
     k = np.arange(1, harmonics + 1, dtype=float)
     return (0.5 * (_int_sin(k + 1, start, stop) + _int_sin(k - 1, start, stop)),
@@ -185,7 +185,7 @@ def harmonic_shape(de_storage: ArrayLike, de_loss: ArrayLike, phi_a: float,
     if des.shape != del_.shape:
         raise ValueError("de_storage and de_loss need one value per harmonic each")
     alpha, beta = harmonic_factors(phi_a, phi_b, des.size)
-    w0 = Protocol.of(phi_a, phi_b).w0
+    w0 = SwitchingWindow.of(phi_a, phi_b).w0
     w_s, w_l = -des * alpha, -del_ * beta
     return HarmonicShape(alpha, beta, w0, w_s, w_l, float(w0 + w_s.sum() + w_l.sum()))
 
@@ -203,6 +203,6 @@ def splice_net_work(moduli_a: Moduli, moduli_b: Moduli, phi_a: float, phi_b: flo
     alpha, beta = harmonic_factors(phi_a, phi_b, moduli_a.harmonics)
     d_storage = moduli_a.storage - moduli_b.storage
     d_loss = moduli_a.loss - moduli_b.loss
-    return float(dL * (moduli_a.f0 - moduli_b.f0) * Protocol.of(phi_a, phi_b).w0
+    return float(dL * (moduli_a.f0 - moduli_b.f0) * SwitchingWindow.of(phi_a, phi_b).w0
                  - dL**2 * np.sum(d_storage * alpha + d_loss * beta)
                  - np.pi * dL**2 * moduli_b.loss[0])

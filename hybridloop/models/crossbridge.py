@@ -29,9 +29,10 @@ from ..core.phase import step_count
 from ..core.progress import QUIET, Progress
 from ..core.protocol import ConstantStimulus, IsometricLength, Length, Stimulus
 from ..core.random import seed_key
+from ..core.runtime import KernelCache, init_taichi, taichi_config
 from ..core.trace import Trace
 from .base import Model
-from .crossbridge_engine import make_engine
+from .crossbridge_engine import CrossbridgeEngine, TaichiEngine
 
 BLOCK = 256  # steps whose tables travel to the engine at once
 
@@ -193,6 +194,23 @@ def _observables(sums: np.ndarray, lengths: np.ndarray, n: int):
     with np.errstate(invalid="ignore", divide="ignore"):
         strain = np.where(count > 0, sa / np.maximum(count, 1), np.nan) + lengths
     return (sa + (lengths + 1.0) * count) / n, count / n, strain
+
+
+def make_engine(config, engine: str = "taichi", *, arch: str | None = None,
+                threads: int | None = None) -> CrossbridgeEngine:
+    """The Taichi engine (default) or the NumPy twin for a ``KernelConfig``."""
+    if engine == "numpy":
+        from .crossbridge_numpy import NumpyEngine
+
+        return NumpyEngine(config)
+    current = taichi_config()
+    if current is None or (arch and arch != current.arch) or (
+            threads and threads != current.threads):
+        init_taichi(arch=arch, threads=threads, default_fp="f64")
+    return _ENGINES.get(config, TaichiEngine)
+
+
+_ENGINES = KernelCache(keep=4)  # fields are never freed: a few configs at most
 
 
 class CrossbridgeModel(Model):

@@ -13,8 +13,6 @@ import abc
 
 import numpy as np
 
-from ..core.runtime import KernelCache, init_taichi, taichi_config
-
 
 class CrossbridgeEngine(abc.ABC):
     """Contract of a crossbridge engine.
@@ -47,23 +45,6 @@ class CrossbridgeEngine(abc.ABC):
     def run(self, first_step: int, p_att: np.ndarray, length: np.ndarray,
             rate: np.ndarray) -> np.ndarray:
         """Advance and return the per-step, per-group sums."""
-
-
-def make_engine(config, engine: str = "taichi", *, arch: str | None = None,
-                threads: int | None = None) -> CrossbridgeEngine:
-    """The Taichi engine (default) or the NumPy twin for a ``KernelConfig``."""
-    if engine == "numpy":
-        from .crossbridge_numpy import NumpyEngine
-
-        return NumpyEngine(config)
-    current = taichi_config()
-    if current is None or (arch and arch != current.arch) or (
-            threads and threads != current.threads):
-        init_taichi(arch=arch, threads=threads, default_fp="f64")
-    return _ENGINES.get(config, TaichiEngine)
-
-
-_ENGINES = KernelCache(keep=4)  # fields are never freed: a few configs at most
 
 
 class TaichiEngine(CrossbridgeEngine):

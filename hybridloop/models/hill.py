@@ -142,9 +142,6 @@ def cascade_matrix(k: int, tau: float) -> np.ndarray:
 
 # --------------------------------------------------------------------------- the model
 
-DYNAMICS = ("instant", "first-order", "twitch")
-
-
 @dataclass(frozen=True)
 class HillState:
     """Activation level ``a`` of a rheological state and its activation time constant τ."""

@@ -207,6 +207,12 @@ def exact_cycle_work(model: ViscoelasticModel, length: SineLength, stimulus: Pul
         b = cycle(0.0)
         a = cycle(1.0) - b
         e_start[i] = b / (1 - a)
+    return _quadrature_work(length, pieces, evolve, e_start, nodes, panels)
+
+
+def _quadrature_work(length: SineLength, pieces, evolve, e_start: np.ndarray, nodes: int,
+                     panels: int) -> float:
+    """``−∮F v dt`` over the pieces (t_a, t_b, state) by composite Gauss–Legendre."""
     x_gl, w_gl = np.polynomial.legendre.leggauss(nodes)
     work, e = 0.0, e_start
     for ta, tb, state in pieces:

@@ -8,7 +8,6 @@ the variants it adds there.
 from __future__ import annotations
 
 import importlib
-import importlib.util
 
 from .schema import SECTIONS, TypedSection
 
@@ -28,10 +27,9 @@ def sections() -> dict[str, TypedSection]:
     global _loaded
     if not _loaded:
         for name in SPEC_MODULES:
-            if importlib.util.find_spec(name) is not None:
-                for section, variants in importlib.import_module(name).VARIANTS.items():
-                    for variant in variants:
-                        SECTIONS[section].add(variant)
+            for section, variants in importlib.import_module(name).VARIANTS.items():
+                for variant in variants:
+                    SECTIONS[section].add(variant)
         _loaded = True
     return SECTIONS
 

@@ -244,31 +244,15 @@ def _samples(spec: dict[str, Any], base_dir: Path, section: str) -> tuple[np.nda
 
 
 def dump_toml(data: dict[str, Any]) -> str:
-    """Minimal TOML writer for resolved scenarios (scalars, lists, nested tables)."""
-    lines: list[str] = []
-    _dump_table(data, [], lines)
-    return "\n".join(lines).strip() + "\n"
+    """The resolved scenario as TOML (tomli-w; ``None`` — an unset optional — becomes "")."""
+    import tomli_w
+
+    return tomli_w.dumps(_plain(data))
 
 
-def _dump_table(table: dict[str, Any], path: list[str], lines: list[str]) -> None:
-    scalars = {k: v for k, v in table.items() if not isinstance(v, dict)}
-    tables = {k: v for k, v in table.items() if isinstance(v, dict)}
-    if path and (scalars or not tables):
-        lines.append(f"\n[{'.'.join(path)}]")
-    lines.extend(f"{k} = {_toml_value(v)}" for k, v in scalars.items())
-    for key, sub in tables.items():
-        _dump_table(sub, [*path, key], lines)
-
-
-def _toml_value(value: Any) -> str:
-    if isinstance(value, bool):
-        return "true" if value else "false"
-    if isinstance(value, int | float):
-        return repr(value)
-    if isinstance(value, str):
-        return '"' + value.replace("\\", "\\\\").replace('"', '\\"') + '"'
+def _plain(value: Any) -> Any:
+    if isinstance(value, dict):
+        return {k: _plain(v) for k, v in value.items()}
     if isinstance(value, list | tuple):
-        return "[" + ", ".join(_toml_value(v) for v in value) + "]"
-    if value is None:
-        return '""'
-    raise TypeError(f"cannot write {type(value).__name__} to TOML")
+        return [_plain(v) for v in value]
+    return "" if value is None else value

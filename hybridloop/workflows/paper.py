@@ -14,7 +14,7 @@ import numpy as np
 from ..core.work import net_work, pearson_r
 from ..figures import paper as paper_figs
 from ..loops.shape import (
-    Protocol,
+    SwitchingWindow,
     from_coordinates,
     shape_coordinates,
     shape_from_moduli,
@@ -141,7 +141,7 @@ def maxwell_traversal(scenario: Scenario, ctx: RunContext) -> None:
     phi_a, phi_b = _phases(scenario)
     omegas = nyquist_frequencies(an["frequencies"], an["stiffness"], an["viscosity"])
     e_s, e_l = maxwell_moduli(omegas, an["stiffness"], an["viscosity"])
-    w0 = Protocol.of(phi_a, phi_b).w0  # validation ensured w0 != 0
+    w0 = SwitchingWindow.of(phi_a, phi_b).w0  # validation ensured w0 != 0
     force_scale = an["ideal_work"] / (length.amplitude * w0)
     points = [shape_coordinates(length.amplitude * s / force_scale,
                                 length.amplitude * lo / force_scale, phi_a, phi_b)

@@ -140,8 +140,6 @@ def orbit(scenario: Scenario, ctx: RunContext) -> None:
 
 def work_map(scenario: Scenario, ctx: RunContext) -> None:
     """The ``work-map`` analysis: one batch for the grid and the sweep; CSVs, metrics, a figure."""
-    from ..switched.batch import periodic_orbits
-
     an, model = scenario["analysis"], scenario.model()
     length, stim = scenario.length_protocol(), scenario.stimulus_protocol()
     n = an["grid"]
@@ -150,19 +148,8 @@ def work_map(scenario: Scenario, ctx: RunContext) -> None:
     off_diag = pa != pb
     pa, pb = pa[off_diag], pb[off_diag]
     omegas = np.geomspace(an["omega_min"], an["omega_max"], an["frequencies"])
-    systems = [model.system(length, PulseTrain(stim.high, stim.low, a, b, length.omega))
-               for a, b in zip(pa, pb, strict=True)]
     sweep_lengths = [SineLength(length.amplitude, w, length.offset) for w in omegas]
-    systems += [model.system(sl, PulseTrain(stim.high, stim.low, stim.phi_on, stim.phi_off,
-                                            sl.omega)) for sl in sweep_lengths]
-    ctx.progress.note(f"work map: {len(systems)} periodic orbits in one Taichi batch")
-    started = time.perf_counter()
-    try:
-        _, works = periodic_orbits(systems, 0.0, steps_per_cycle=an["steps_per_cycle"],
-                                   arch=scenario.taichi_arch, threads=ctx.threads)
-    except np.linalg.LinAlgError as exc:  # a singular return map (multiplier exactly 1)
-        raise HybridloopError(f"work map: a periodic orbit could not be solved ({exc})") from None
-    batch_s = time.perf_counter() - started
+    works, batch_s, count = _work_map_orbits(scenario, ctx, model, pa, pb, sweep_lengths)
     K = an["harmonics"]
     ma, mb = (b.moduli(K) for b in _level_bases(model, length, stim))
     pred = np.array([splice_net_work(ma, mb, a, b) for a, b in zip(pa, pb, strict=True)])
@@ -179,7 +166,7 @@ def work_map(scenario: Scenario, ctx: RunContext) -> None:
     diff = works[:pa.size] - pred
     best = int(np.argmax(works[:pa.size]))
     ctx.metrics.update({
-        "grid": n, "orbits": len(systems), "steps_per_cycle": an["steps_per_cycle"],
+        "grid": n, "orbits": count, "steps_per_cycle": an["steps_per_cycle"],
         "batch_seconds": round(batch_s, 3),
         "net_work_max": float(works[best]), "phi_a_deg_at_max": math.degrees(pa[best]),
         "phi_b_deg_at_max": math.degrees(pb[best]), "net_work_min": float(works[:pa.size].min()),
@@ -189,8 +176,28 @@ def work_map(scenario: Scenario, ctx: RunContext) -> None:
                             "net_work_splice": sweep_pred},
     })
     fig = work_map_figure(phases, grid_sim, grid_pred, omegas, sweep_sim, sweep_pred,
-                           scenario, stim)
+                          scenario, stim)
     ctx.save_figure("work_map", fig)
+
+
+def _work_map_orbits(scenario: Scenario, ctx: RunContext, model: SwitchedModel, pa, pb,
+                     sweep_lengths) -> tuple[np.ndarray, float, int]:
+    """Net work of every grid and sweep orbit in one Taichi batch: (works, seconds, count)."""
+    from ..switched.batch import periodic_orbits
+
+    length, stim = scenario.length_protocol(), scenario.stimulus_protocol()
+    systems = [model.system(length, PulseTrain(stim.high, stim.low, a, b, length.omega))
+               for a, b in zip(pa, pb, strict=True)]
+    systems += [model.system(sl, PulseTrain(stim.high, stim.low, stim.phi_on, stim.phi_off,
+                                            sl.omega)) for sl in sweep_lengths]
+    ctx.progress.note(f"work map: {len(systems)} periodic orbits in one Taichi batch")
+    started = time.perf_counter()
+    try:
+        _, works = periodic_orbits(systems, 0.0, steps_per_cycle=scenario["analysis"][
+            "steps_per_cycle"], arch=scenario.taichi_arch, threads=ctx.threads)
+    except np.linalg.LinAlgError as exc:  # a singular return map (multiplier exactly 1)
+        raise HybridloopError(f"work map: a periodic orbit could not be solved ({exc})") from None
+    return works, time.perf_counter() - started, len(systems)
 
 
 def _level_bases(model: SwitchedModel, length, stim):

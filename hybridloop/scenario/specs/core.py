@@ -178,7 +178,7 @@ def _junctions(scenario: dict, analysis: str, coordinates: bool) -> None:
     import math
 
     from ...core.errors import DegenerateProtocolError
-    from ...loops.shape import Protocol
+    from ...loops.shape import SwitchingWindow
 
     stim = scenario["stimulus"]
     if stim["type"] != "pulse-train":
@@ -186,7 +186,8 @@ def _junctions(scenario: dict, analysis: str, coordinates: bool) -> None:
                      f"stimulus, got type '{stim['type']}'", "stimulus.type")
     if coordinates:
         try:
-            Protocol.of(math.radians(stim["on"]), math.radians(stim["off"])).require_coordinates()
+            window = SwitchingWindow.of(math.radians(stim["on"]), math.radians(stim["off"]))
+            window.require_coordinates()
         except DegenerateProtocolError as exc:
             raise _error(f"degenerate protocol: {exc}", "stimulus.off") from None
 

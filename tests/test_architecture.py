@@ -1,0 +1,148 @@
+"""The layout's rules, checked on the source with ``ast`` (see ARCHITECTURE.md).
+
+Layers, lowest first; a module may import from its own layer's package and from strictly
+lower layers, never upwards and never sideways between two packages of one rank:
+
+    core → loops, switched → models, data → figures → scenario → workflows → cli
+
+``hybridloop.kernels`` (the top-level ``kernels/`` folder) imports nothing from the package
+(constants travel in the kernels' frozen configs), so any layer may use it. The package's
+``__init__`` (re-exports), ``__main__`` and ``_version`` stand outside the layers. Every
+import counts, also those inside functions, and the module graph has no cycle.
+"""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+RANK = {"core": 0, "loops": 1, "switched": 1, "models": 2, "data": 2, "figures": 3,
+        "scenario": 4, "workflows": 5, "cli": 6}
+OUTSIDE = {"hybridloop", "hybridloop.__main__", "hybridloop._version"}
+LIMITS = {"module_lines": 400, "modules_per_folder": 12, "function_lines": 50}
+
+
+def _modules() -> dict[str, Path]:
+    found = {}
+    for path in sorted((ROOT / "hybridloop").rglob("*.py")):
+        parts = path.relative_to(ROOT).with_suffix("").parts
+        name = ".".join(parts[:-1] if parts[-1] == "__init__" else parts)
+        found[name] = path
+    for path in sorted((ROOT / "kernels").glob("*.py")):
+        stem = path.stem
+        found["hybridloop.kernels" + ("" if stem == "__init__" else f".{stem}")] = path
+    return found
+
+
+MODULES = _modules()
+
+
+def _is_package(name: str) -> bool:
+    return MODULES[name].name == "__init__.py"
+
+
+def _imports(name: str) -> set[str]:
+    """Every hybridloop module ``name`` imports (relative imports resolved)."""
+    tree = ast.parse(MODULES[name].read_text())
+    package = name if _is_package(name) else name.rpartition(".")[0]
+    out = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            out |= {a.name for a in node.names if a.name.startswith("hybridloop")}
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = package.split(".")
+                base = base[: len(base) - (node.level - 1)]
+                target = ".".join(base + ([node.module] if node.module else []))
+            else:
+                target = node.module or ""
+            if not target.startswith("hybridloop"):
+                continue
+            for alias in node.names:  # `from pkg import module` names a module
+                sub = f"{target}.{alias.name}"
+                out.add(sub if sub in MODULES else target)
+    return {m for m in out if m in MODULES and m != name}
+
+
+def _layer(name: str) -> str | None:
+    parts = name.split(".")
+    if name in OUTSIDE or len(parts) < 2:
+        return None
+    return parts[1]
+
+
+def test_every_subpackage_has_a_rank():
+    layers = {_layer(m) for m in MODULES} - {None, "kernels"}
+    assert layers == set(RANK)
+
+
+@pytest.mark.parametrize("name", sorted(m for m in MODULES if _layer(m) == "kernels"))
+def test_kernels_import_nothing_from_the_package(name):
+    assert _imports(name) - {"hybridloop.kernels"} == set()
+
+
+@pytest.mark.parametrize("name", sorted(m for m in MODULES if _layer(m) in RANK))
+def test_imports_run_one_way(name):
+    mine = _layer(name)
+    bad = []
+    for target in _imports(name):
+        theirs = _layer(target)
+        if theirs in (None, "kernels", mine) and target not in ("hybridloop",):
+            if theirs is None and target != "hybridloop._version":
+                bad.append(target)
+            continue
+        if theirs is None or RANK[theirs] >= RANK[mine]:
+            bad.append(target)
+    assert not bad, f"{name} ({mine}, rank {RANK[mine]}) imports against the direction: {bad}"
+
+
+def test_no_import_cycles():
+    graph = {m: _imports(m) - {"hybridloop"} for m in MODULES if m not in OUTSIDE}
+    state: dict[str, int] = {}
+
+    def visit(node: str, path: list[str]) -> list[str] | None:
+        state[node] = 1
+        for nxt in sorted(graph.get(node, ())):
+            if state.get(nxt) == 1:
+                return path + [node, nxt]
+            if nxt not in state and (cycle := visit(nxt, path + [node])):
+                return cycle
+        state[node] = 2
+        return None
+
+    for start in sorted(graph):
+        if start not in state:
+            cycle = visit(start, [])
+            assert cycle is None, "import cycle: " + " -> ".join(cycle)
+
+
+def test_the_rule_catches_an_upward_import(tmp_path):
+    """The checker itself: a core module importing a workflow is reported."""
+    fake = "hybridloop.core.fake"
+    MODULES[fake] = tmp_path / "fake.py"
+    MODULES[fake].write_text("from ..workflows import runner\n")
+    try:
+        with pytest.raises(AssertionError, match="against the direction"):
+            test_imports_run_one_way(fake)
+    finally:
+        del MODULES[fake]
+
+
+@pytest.mark.parametrize("name", sorted(m for m in MODULES if _layer(m) != "kernels"))
+def test_sizes(name):
+    """Modules under ~400 lines, functions under ~50 (kernels are exempt)."""
+    text = MODULES[name].read_text()
+    assert text.count("\n") <= LIMITS["module_lines"]
+    long = [f"{node.name} ({node.end_lineno - node.lineno + 1} lines)"
+            for node in ast.walk(ast.parse(text))
+            if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef)
+            and node.end_lineno - node.lineno + 1 > LIMITS["function_lines"]]
+    assert not long
+
+
+def test_folders_stay_small():
+    for folder in {p.parent for p in MODULES.values()}:
+        assert len(list(folder.glob("*.py"))) <= LIMITS["modules_per_folder"], folder
