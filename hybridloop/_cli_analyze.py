@@ -10,23 +10,28 @@ from __future__ import annotations
 
 import argparse
 import json
-import sys
-import warnings
 from pathlib import Path
 
+import numpy as np
+
+from ._cli_analyze_dir import add_workloopr_arguments
 from ._errors import HybridloopError
 
+FIGURE_CYCLES = 12
 HELP = "work (J), net power (W) and stimulus phase per cycle of recorded work loops"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("files", nargs="+", metavar="FILE", help=".ddf (Aurora Scientific "
-                        "DMC) or CSV with a header time,length,force[,stimulus]")
-    parser.add_argument("--cycles", choices=("lo", "p2p"), default="lo",
-                        help="cycle definition: rest length to rest length (lo, default) or "
-                        "peak to peak (p2p)")
-    parser.add_argument("--keep", default="", metavar="FIRST:LAST",
-                        help="cycles to keep, 1-based and inclusive, e.g. 2:4 (default: all)")
+                        "DMC) or CSV with a header time,length,force[,stimulus]; a folder "
+                        "stands for its files matching --pattern")
+    parser.add_argument("--cycles", choices=("lo", "p2p", "t2t"), default="lo",
+                        help="cycle definition: rest length to rest length (lo, default), "
+                        "peak to peak (p2p) or trough to trough (t2t)")
+    parser.add_argument("--keep", default="", metavar="CYCLES",
+                        help="cycles to keep, 1-based: 2:4, 2,4 or 1,3:5 (default: every whole "
+                        "cycle; cycles named here are kept even when not whole)")
+    add_workloopr_arguments(parser)
     parser.add_argument("--gear-ratio", type=float, default=1.0, metavar="G",
                         help="lever gear ratio: length / G, force × G (default 1)")
     parser.add_argument("--contiguous", action="store_true",
@@ -49,58 +54,33 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def main(args: argparse.Namespace) -> int:
-    from ._recording import fatigue_drift, read_recording
-    from ._spec_data import parse_keep
+    from ._cli_analyze_dir import analyze_all, check_options, print_metadata
+    from ._trials import order, time_correct
 
-    keep = parse_keep(args.keep, key="--keep")
-    if not args.gear_ratio > 0:
-        raise HybridloopError(f"--gear-ratio must be > 0, got {args.gear_ratio:g}")
-    results = []
-    for name in args.files:
-        options = {} if args.format == "ddf" or name.lower().endswith(".ddf") else {
-            "time_unit": args.time_unit, "length_unit": args.length_unit,
-            "force_unit": args.force_unit, "cycle_frequency": args.frequency}
-        with warnings.catch_warnings(record=True) as caught:
-            warnings.simplefilter("always")
-            try:
-                rec = read_recording(name, args.format, **options)
-                rec = rec.with_gear_ratio(args.gear_ratio)
-                cycles = rec.analyze(args.cycles, keep, args.contiguous)
-            finally:  # warnings first: they may explain an error
-                for w in caught:
-                    print(f"hybridloop: warning: {w.message}", file=sys.stderr)
-        results.append((rec, cycles))
-    times = _run_times(args.run_times, [rec for rec, _ in results])
-    entries = [_entry(rec, cycles, args) for rec, cycles in results]
-    order = sorted(range(len(entries)), key=lambda i: times[i])
-    for rank, i in enumerate(order):
-        entries[i]["run_index"] = rank
-        entries[i]["time"] = times[i]
-    drift = None
-    if len(entries) >= 2 and times[order[-1]] > times[order[0]]:  # drift needs a time span
-        drift = fatigue_drift([entries[i]["mean_work"] for i in order],
-                              [times[i] for i in order])
-        for rank, i in enumerate(order):
-            entries[i]["time_corrected_mean_work"] = drift["corrected"][rank]
-    if not args.no_figures:
-        out = Path(args.out)
-        out.mkdir(parents=True, exist_ok=True)
-        for index, ((rec, cycles), entry) in enumerate(zip(results, entries, strict=True)):
-            entry["figure"] = str(_figure(rec, cycles, args.cycles, out, index))
+    keep = check_options(args)
+    if args.metadata:
+        return print_metadata(args)
+    entries, summaries = analyze_all(args, keep, _run_times)
+    ranked = sorted(range(len(entries)), key=lambda i: entries[i]["time"])
+    for rank, i in enumerate(ranked):
+        entries[i]["run_index"] = summaries[i]["run_index"] = rank
+    drift = time_correct(summaries)  # needs two trials at different times
+    for entry, row in zip(entries, summaries, strict=True):
+        for key in ("time_corrected_mean_work", "time_corrected_mean_net_power"):
+            if key in row:
+                entry[key] = row[key]
+    run_order = [entries[i]["file"] for i in ranked]
+    shown = order([e["file"] for e in entries], [e["time"] for e in entries], args.sort_by)
+    entries, summaries = [entries[i] for i in shown], [summaries[i] for i in shown]
     if args.json:
         print(json.dumps(entries, indent=2))
     else:
-        _print_table(entries, [entries[i]["file"] for i in order], drift)
+        _print_table(entries, run_order, drift)
+        if len(summaries) > 1:
+            from ._cli_analyze_dir import print_summary
+
+            print_summary(summaries)
     return 0
-
-
-def _entry(rec, cycles, args) -> dict:
-    works = [c.work for c in cycles]
-    return {"file": rec.file, "cycles": [c.to_dict() for c in cycles],
-            "mean_work": sum(works) / len(works),
-            "mean_net_power": sum(c.net_power for c in cycles) / len(cycles),
-            "cycle_definition": args.cycles, "gear_ratio": args.gear_ratio,
-            "units": {"work": "J", "net_power": "W", "stimulus_phase": "degrees"}}
 
 
 def _run_times(path: str | None, recs) -> list[float]:
@@ -130,8 +110,13 @@ def _print_table(entries: list[dict], order: list[str], drift: dict | None) -> N
             phase = "-" if c["stimulus_phase_deg"] is None else f"{c['stimulus_phase_deg']:.1f}"
             print(f"{name:32s} {c['index']:5d} {c['work']:13.9f} {c['net_power']:14.6f} "
                   f"{phase:>15s}")
-        print(f"{name:32s} {'mean':>5s} {e['mean_work']:13.9f} {e['mean_net_power']:14.6f}")
+        print(f"{name:32s} {'mean':>5s} {e['mean_work']:13.9f} {e['mean_net_power']:14.6f}"
+              f"  ({e['power_definition']} power)")
+        for c in e["excluded_cycles"]:
+            print(f"{name:32s} {c['index']:5d} {c['work']:13.9f} {c['net_power']:14.6f}  "
+                  f"not whole ({c['samples']} samples): not in the mean")
     if drift:
+        drift = drift["work"]
         print("run order: " + ", ".join(Path(f).name for f in order))
         print(f"first → last mean work: {drift['change']:+.3e} J "
               f"({100 * drift['relative_change']:+.1f} %), {drift['rate_per_s']:+.3e} J/s "
@@ -148,6 +133,8 @@ def _figure(rec, cycles, definition: str, out: Path, index: int) -> Path:
 
     fig, axes = figs.subplots(1, 1, size=4.2)
     ax = axes[0, 0]
+    if len(cycles) > FIGURE_CYCLES:  # thousands of loops: draw a dozen spread over the run
+        cycles = [cycles[int(k)] for k in np.linspace(0, len(cycles) - 1, FIGURE_CYCLES)]
     colours = plt.get_cmap("viridis")(range(0, 256, max(1, 256 // max(len(cycles), 1))))
     for c, colour in zip(cycles, colours, strict=False):
         x, F = rec.length[c.start:c.stop], rec.force[c.start:c.stop]

@@ -11,6 +11,8 @@ reproduced to the printed digits):
 * ``"p2p"`` cycles run from one length peak to the next, ``"lo"`` cycles from rest length
   L0 on the rising edge (the index midway between a trough and the following peak) to the
   next; the first and last partial pieces belong to no cycle; cycles are numbered from 1;
+  ``"t2t"`` cycles run from trough to trough (the start of each peak's rise, then the end
+  of the last peak's fall); which cycles are whole: ``hybridloop._cycles``;
 * the work of a cycle is ``W = −Σ ½(F_i + F_{i+1})(x_{i+1} − x_i)`` over its samples
   (open path, trapezoid; x in m and F in N, so W in J; positive when the muscle does work);
 * the net power of a cycle is its work divided by its duration ``n_samples / fs`` (W): the
@@ -22,7 +24,6 @@ Time follows workloopR: sample k (0-based) is at ``(k + 1)/fs``.
 
 from __future__ import annotations
 
-import csv
 import re
 import warnings
 from dataclasses import dataclass, field, replace
@@ -37,7 +38,7 @@ LENGTH_UNITS = {"m": 1.0, "cm": 1e-2, "mm": 1e-3, "um": 1e-6, "µm": 1e-6, "inch
                 "in": 0.0254}
 FORCE_UNITS = {"N": 1.0, "mN": 1e-3, "uN": 1e-6, "µN": 1e-6, "kN": 1e3}
 TIME_UNITS = {"s": 1.0, "ms": 1e-3}
-CYCLE_DEFINITIONS = ("lo", "p2p")
+CYCLE_DEFINITIONS = ("lo", "p2p", "t2t")
 
 
 @dataclass(frozen=True)
@@ -144,11 +145,15 @@ class Recording:
 
         step = self.sample_rate / x.size
 
+        from ._sinefit import sine_coefficients  # normal equations: no n × 3 lstsq
+
+        # a long recording is fitted on every stride-th sample (at most ~200 000 samples,
+        # at least 20 per cycle): the estimate rests on the duration, not the sample count
+        stride = max(1, min(-(-x.size // 200_000), int(x.size / (20 * (k + 1)))))
+        t, y = self.time[::stride], self.length[::stride]
+
         def residual(f: float) -> float:
-            w = 2 * np.pi * f * self.time
-            design = np.column_stack([np.ones_like(w), np.sin(w), np.cos(w)])
-            coef, *_ = np.linalg.lstsq(design, self.length, rcond=None)
-            return float(np.sum((self.length - design @ coef) ** 2))
+            return sine_coefficients(t, y, 2 * np.pi * f)[3]
 
         best = minimize_scalar(residual, bounds=((k - 1) * step, (k + 1) * step),
                                method="bounded", options={"xatol": 1e-6 * step})
@@ -157,7 +162,8 @@ class Recording:
     def cycle_bounds(self, definition: str = "lo") -> list[tuple[int, int]]:
         """Sample ranges ``(start, stop)`` (stop exclusive) of complete cycles 1, 2, ..."""
         if definition not in CYCLE_DEFINITIONS:
-            raise ValueError(f"cycle definition must be 'lo' or 'p2p', got {definition!r}")
+            raise ValueError(f"cycle definition must be 'lo', 'p2p' or 't2t', got "
+                             f"{definition!r}")
         from scipy import signal
 
         if self.time.size < 16:
@@ -172,6 +178,8 @@ class Recording:
                                 file=self.file)
         if definition == "p2p":
             splits = [p for p, _, _ in peaks]
+        elif definition == "t2t":  # troughs: each rise's start, then the last fall's end
+            splits = [s for _, s, _ in peaks] + [peaks[-1][2]]
         else:  # rest length on the rising edge, midway trough → peak; the rounding (half to
             # even) is done on 1-based indices, as workloopR does, so ties fall the same way
             splits = [int(round((s + p + 2) / 2)) - 1 for p, s, _ in peaks]
@@ -210,11 +218,11 @@ class Recording:
     def sine_fit(self, start: int, stop: int) -> tuple[float, float, float]:
         """``(offset, amplitude, psi)`` of ``L ≈ offset + amplitude·sin(2πf t + psi)`` on the
         samples ``start:stop``, so the length phase at time t is ``2πf t + psi``."""
-        w = 2 * np.pi * self.frequency()
-        t = self.time[start:stop]
-        design = np.column_stack([np.ones_like(t), np.sin(w * t), np.cos(w * t)])
-        (c, s, co), *_ = np.linalg.lstsq(design, self.length[start:stop], rcond=None)
-        return float(c), float(np.hypot(s, co)), float(np.arctan2(co, s))
+        from ._sinefit import sine_coefficients
+
+        c, s, co, _ = sine_coefficients(self.time[start:stop], self.length[start:stop],
+                                        2 * np.pi * self.frequency())
+        return c, float(np.hypot(s, co)), float(np.arctan2(co, s))
 
     def stimulus_onsets(self, start: int = 0, stop: int | None = None) -> np.ndarray:
         """Times (s) where the stimulus channel rises above 0.5 within ``start:stop``."""
@@ -227,6 +235,12 @@ class Recording:
     def train_starts(self) -> np.ndarray:
         """Times (s) of the first pulse of each stimulus train: an onset more than a quarter
         cycle after the previous one (every onset when the frequency is unknown)."""
+        cached = self.__dict__.get("_train_starts")
+        if cached is None:  # computed once: every cycle asks (cost linear, not quadratic)
+            cached = self.__dict__["_train_starts"] = self._train_starts()
+        return cached
+
+    def _train_starts(self) -> np.ndarray:
         onsets = self.stimulus_onsets()
         if onsets.size == 0:
             return onsets
@@ -261,8 +275,8 @@ def find_peaks_runs(x: np.ndarray, runs: int) -> list[tuple[int, int, int]]:
     """Peaks as (peak, start, end) indices: at least ``runs`` rising steps then at least
     ``runs`` falling steps (greedy, left to right, non-overlapping); a flat step breaks a
     run; the peak is the first maximum on ``x[start:end + 1]``."""
-    steps = np.sign(np.diff(x))
-    text = "".join("+" if s > 0 else "-" if s < 0 else "0" for s in steps)
+    steps = np.sign(np.diff(x)).astype(np.int8) + 1  # one byte per step: linear and fast
+    text = np.frombuffer(b"-0+", dtype=np.uint8)[steps].tobytes().decode("ascii")
     found = []
     for m in re.finditer(rf"\+{{{runs},}}-{{{runs},}}", text):
         start, end = m.start(), m.end()
@@ -311,33 +325,16 @@ def read_csv(path: str | Path, *, time_unit: str = "s", length_unit: str = "mm",
         raise DataFileError(f"time unit must be one of {', '.join(TIME_UNITS)}, "
                             f"got {time_unit!r}", file=str(path))
     _warn_units(str(path), None, length_unit, force_unit)
-    try:
-        with open(path, newline="") as fh:
-            rows = list(csv.reader(fh))
-    except OSError as exc:
-        raise DataFileError(f"cannot read file ({exc.strerror})", file=str(path)) from None
-    if not rows:
-        raise DataFileError("empty file: expected a header row time,length,force[,stimulus]",
-                            file=str(path), line=1)
-    names = [_ALIASES.get(h.strip().lower()) for h in rows[0]]
+    from ._csvread import read_header, read_rows  # fast C parser, line-numbered errors
+
+    header = read_header(path)
+    names = [_ALIASES.get(h.strip().lower()) for h in header]
     missing = [c for c in ("time", "length", "force") if c not in names]
     if missing:
         raise DataFileError(f"header lacks column(s) {', '.join(missing)} (found "
-                            f"{', '.join(h.strip() for h in rows[0])}); expected "
+                            f"{', '.join(h.strip() for h in header)}); expected "
                             "time,length,force[,stimulus]", file=str(path), line=1)
-    numbered = [(i, row) for i, row in enumerate(rows[1:], start=2)
-                if any(cell.strip() for cell in row)]  # blank lines (a trailing one) are skipped
-    table = np.empty((len(numbered), len(names)))
-    for k, (i, row) in enumerate(numbered):
-        if len(row) != len(names):
-            raise DataFileError(f"expected {len(names)} cells, got {len(row)}",
-                                file=str(path), line=i)
-        for j, cell in enumerate(row):
-            try:
-                table[k, j] = float(cell)
-            except ValueError:
-                raise DataFileError(f"column '{rows[0][j].strip()}': expected a number, got "
-                                    f"{cell!r}", file=str(path), line=i) from None
+    table = read_rows(path, header)
     if table.shape[0] < 2:
         raise DataFileError("fewer than two samples", file=str(path))
     col = {n: table[:, j] for j, n in enumerate(names) if n}
