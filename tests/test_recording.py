@@ -229,8 +229,9 @@ def test_cli_analyze_table_run_order_and_errors(tmp_path, capsys):
     assert cli(["analyze", str(DATA / "bad" / "invalid_exp.ddf"), "--no-figures"]) == 2
     err = capsys.readouterr().err
     assert "invalid_exp.ddf:17: unknown stimulus action" in err and "Traceback" not in err
-    assert cli(["analyze", str(DATA / "workloop.ddf"), "--keep", "4"]) == 2
-    assert "key '--keep': expected \"first:last\"" in capsys.readouterr().err
+    assert cli(["analyze", str(DATA / "workloop.ddf"), "--keep", "4-6"]) == 2
+    assert "--keep: expected cycle numbers and ranges such as 2:4 or 2,4, got '4-6'" in (
+        capsys.readouterr().err)
 
 
 def test_csv_recording_without_protocol_finds_its_frequency(tmp_path):
