@@ -17,7 +17,7 @@ import numpy as np
 from ._cli_analyze_dir import add_workloopr_arguments
 from ._errors import HybridloopError
 
-FIGURE_CYCLES = 12
+FIGURE_CYCLES = 6
 HELP = "work (J), net power (W) and stimulus phase per cycle of recorded work loops"
 
 
@@ -133,7 +133,7 @@ def _figure(rec, cycles, definition: str, out: Path, index: int) -> Path:
 
     fig, axes = figs.subplots(1, 1, size=4.2)
     ax = axes[0, 0]
-    if len(cycles) > FIGURE_CYCLES:  # thousands of loops: draw a dozen spread over the run
+    if len(cycles) > FIGURE_CYCLES:  # thousands of loops: draw a few spread over the run
         cycles = [cycles[int(k)] for k in np.linspace(0, len(cycles) - 1, FIGURE_CYCLES)]
     colours = plt.get_cmap("viridis")(range(0, 256, max(1, 256 // max(len(cycles), 1))))
     for c, colour in zip(cycles, colours, strict=False):

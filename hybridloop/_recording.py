@@ -275,7 +275,8 @@ def find_peaks_runs(x: np.ndarray, runs: int) -> list[tuple[int, int, int]]:
     """Peaks as (peak, start, end) indices: at least ``runs`` rising steps then at least
     ``runs`` falling steps (greedy, left to right, non-overlapping); a flat step breaks a
     run; the peak is the first maximum on ``x[start:end + 1]``."""
-    steps = np.sign(np.diff(x)).astype(np.int8) + 1  # one byte per step: linear and fast
+    steps = np.diff(x)
+    steps = np.sign(steps, out=steps).astype(np.int8) + 1  # one byte per step: fast, lean
     text = np.frombuffer(b"-0+", dtype=np.uint8)[steps].tobytes().decode("ascii")
     found = []
     for m in re.finditer(rf"\+{{{runs},}}-{{{runs},}}", text):
@@ -338,7 +339,7 @@ def read_csv(path: str | Path, *, time_unit: str = "s", length_unit: str = "mm",
     if table.shape[0] < 2:
         raise DataFileError("fewer than two samples", file=str(path))
     col = {n: table[:, j] for j, n in enumerate(names) if n}
-    t = col["time"] * TIME_UNITS[time_unit]
+    t = col["time"] if time_unit == "s" else col["time"] * TIME_UNITS[time_unit]
     if not np.all(np.diff(t) > 0):
         bad = int(np.flatnonzero(np.diff(t) <= 0)[0]) + 3
         raise DataFileError("time must increase from row to row", file=str(path), line=bad)

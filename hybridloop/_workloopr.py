@@ -106,7 +106,9 @@ def net_powers_workloopr(rec: Recording, bounds: list[tuple[int, int]], *,
     for i, (start, stop) in enumerate(bounds):
         groups.setdefault(stop - start, []).append(i)
     out = np.empty(len(bounds))
-    for n, members in groups.items():
+    blocks = [(n, members[k:k + 256]) for n, members in groups.items()
+              for k in range(0, len(members), 256)]  # 256 cycles at a time: little memory
+    for n, members in blocks:
         if n < 3:
             raise ValueError(f"a cycle needs at least 3 samples, got {n}")
         rows = np.array([bounds[i][0] for i in members])[:, None] + np.arange(n)
