@@ -29,9 +29,6 @@ from .core.random import replica_seed
 from .core.trace import Loop, Trace
 from .core.work import net_work, pearson_r, relative_rms_error
 from .data.ddf import read_ddf
-from .data.loo import FitOptions, LoopData, LoopSet
-from .data.loo import fit as fit_basis_loops
-from .data.loo import leave_one_out as leave_one_out_fit
 from .data.read import read_recording
 from .data.recording import (
     CycleResult,
@@ -40,7 +37,10 @@ from .data.recording import (
     read_csv,
     run_order,
 )
-from .data.twitch import Twitch, TwitchFit, activations, fit_twitch, periodic_response
+from .fitting.loo import FitOptions, LoopData, LoopSet
+from .fitting.loo import fit as fit_basis_loops
+from .fitting.loo import leave_one_out as leave_one_out_fit
+from .fitting.twitch import Twitch, TwitchFit, activations, fit_twitch, periodic_response
 from .loops.basis import BasisLoop, EllipticBasis, HarmonicBasis, SampledBasis
 from .loops.fourier import Moduli, fourier_moduli
 from .loops.shape import (

@@ -3,7 +3,7 @@
 Layers, lowest first; a module may import from its own layer's package and from strictly
 lower layers, never upwards and never sideways between two packages of one rank:
 
-    core → loops, switched → models, data → figures → scenario → workflows → cli
+    core → loops, switched → models, data → fitting → figures → scenario → workflows → cli
 
 ``hybridloop.kernels`` (the top-level ``kernels/`` folder) imports nothing from the package
 (constants travel in the kernels' frozen configs), so any layer may use it. The package's
@@ -19,8 +19,8 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
-RANK = {"core": 0, "loops": 1, "switched": 1, "models": 2, "data": 2, "figures": 3,
-        "scenario": 4, "workflows": 5, "cli": 6}
+RANK = {"core": 0, "loops": 1, "switched": 1, "models": 2, "data": 2, "fitting": 3,
+        "figures": 4, "scenario": 5, "workflows": 6, "cli": 7}
 OUTSIDE = {"hybridloop", "hybridloop.__main__", "hybridloop._version"}
 LIMITS = {"module_lines": 400, "modules_per_folder": 12, "function_lines": 50}
 

@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 
 from hybridloop import load_scenario, run_scenario
-from hybridloop.data import loo
-from hybridloop.data.twitch import Twitch, activations
+from hybridloop.fitting import loo
+from hybridloop.fitting.twitch import Twitch, activations
 from hybridloop.workflows.data import build_loopset, options_from
 
 ROOT = Path(__file__).resolve().parents[1]

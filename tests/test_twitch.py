@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from hybridloop.data.ddf import read_ddf
-from hybridloop.data.twitch import (
+from hybridloop.fitting.twitch import (
     Twitch,
     activations,
     fit_recording,

@@ -1,4 +1,4 @@
-"""Command line: ``hybridloop run|validate|list|schema|bench|poincare|analyze``.
+"""Command line: ``hybridloop run|validate|list|schema|bench|poincare|analyze|isometric``.
 
 A thin ``cli(argv=None)``: parse, call the library, turn the project's errors into one
 line on stderr and exit status 2 (no traceback).
@@ -15,9 +15,11 @@ from .._version import __version__
 from ..core.errors import HybridloopError
 
 # Commands that live with the code they drive: module → must define HELP, add_arguments, main.
-PLUGIN_COMMANDS = {"poincare": "hybridloop.cli.poincare", "analyze": "hybridloop.cli.analyze"}
+PLUGIN_COMMANDS = {"poincare": "hybridloop.cli.poincare", "analyze": "hybridloop.cli.analyze",
+                   "isometric": "hybridloop.cli.isometric"}
 BENCHMARKS = {"crossbridge": "hybridloop.cli.bench_crossbridge",
-              "switched": "hybridloop.cli.bench_switched"}
+              "switched": "hybridloop.cli.bench_switched",
+              "analyze": "hybridloop.cli.bench_analyze"}
 
 
 def build_parser() -> argparse.ArgumentParser:

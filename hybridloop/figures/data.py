@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..data import loo as loo
+from ..fitting import loo
 from . import axes as figs
 
 MEASURED, PREDICTED, BASIS = "k", "#1f77b4", "0.6"

@@ -17,15 +17,15 @@ import numpy as np
 from ..core.errors import DegenerateProtocolError
 from ..core.phase import TWO_PI
 from ..core.trace import Trace
-from ..data import loo as loo
-from ..data.loopsets import loopset_from_files, synthetic_sculpin
-from ..data.twitch import offset_shift
 from ..figures.data import (
     activation_figure,
     loops_figure,
     scores_figure,
     shape_figure,
 )
+from ..fitting import loo
+from ..fitting.loopsets import loopset_from_files, synthetic_sculpin
+from ..fitting.twitch import offset_shift
 from ..scenario.load import Scenario
 from .runner import RunContext
 
