@@ -22,10 +22,16 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ._twitch import Twitch, activations
+from ._activation_sources import spectral
+from ._twitch import Twitch, activations, saturate
 from ._work import net_work, pearson_r
 
 SUMMATIONS = ("linear", "saturating")
+# λ of the saturating summation and the lag τ are fitted as logarithms within wide bounds
+# (λ: 1e-3 is linear to 0.05 %, 1e3 is a step; τ: 1e-4 T is none, 10 T filters everything),
+# so a bound is reached only when the data ask for that limit; it is then reported.
+SATURATION_BOUNDS = (1e-3, 1e3)
+LAG_BOUNDS = (1e-4, 10.0)  # × the period
 
 
 @dataclass(frozen=True)
@@ -53,6 +59,7 @@ class LoopSet:
     work_factor: float = 1.0
     force_unit: str = "mN"
     length_unit: str = "mm"
+    measured: tuple[np.ndarray, ...] | None = None  # a measured source's s_i(φ), else None
 
 
 @dataclass(frozen=True)
@@ -65,6 +72,8 @@ class FitOptions:
     delay: float = 0.0
     summation: str = "linear"
     saturation: float = 1.0
+    fit_lag: bool = False
+    lag: float = 0.0  # s: the first-order lag τ (the starting value when fitted)
 
     def __post_init__(self) -> None:
         if self.summation not in SUMMATIONS:
@@ -82,6 +91,7 @@ class Fit:
     stderr: dict[str, float]
     activation: list[np.ndarray]
     rss: float
+    at_bound: dict[str, str] = field(default_factory=dict)  # fitted name → "lower"/"upper"
 
 
 @dataclass
@@ -116,12 +126,17 @@ def _columns(loop: LoopData, a: np.ndarray, options: FitOptions) -> np.ndarray:
     return np.hstack(blocks)
 
 
-def _activations(data: LoopSet, options: FitOptions, delay: float, lam: float
-                 ) -> list[np.ndarray]:
+def _activations(data: LoopSet, options: FitOptions, delay: float, lam: float,
+                 lag: float = 0.0) -> list[np.ndarray]:
+    """source → saturating summation → delay (measured sources) → first-order lag."""
     omega = 2 * np.pi / data.period
+    lam = lam if options.summation == "saturating" else 0.0
+    if data.measured is not None:
+        return [spectral(saturate(s, lam), omega, lag, delay) for s in data.measured]
     t = data.loops[0].phase / omega
-    return activations(data.twitch, [lp.spikes + delay for lp in data.loops], data.period, t,
-                       data.method, lam if options.summation == "saturating" else 0.0)
+    acts = activations(data.twitch, [lp.spikes + delay for lp in data.loops], data.period, t,
+                       data.method, lam)
+    return [spectral(a, omega, lag) for a in acts] if lag > 0 else acts
 
 
 def fit(data: LoopSet, use: list[int], options: FitOptions) -> Fit:
@@ -131,17 +146,19 @@ def fit(data: LoopSet, use: list[int], options: FitOptions) -> Fit:
     y = np.concatenate([data.loops[i].force for i in use])
 
     def solve(theta: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, list]:
-        delay, lam = _unpack(theta, options)
-        acts = _activations(data, options, delay, lam)
+        delay, lam, lag = _unpack(theta, options)
+        acts = _activations(data, options, delay, lam, lag)
         X = np.vstack([_columns(data.loops[i], acts[i], options) for i in use])
         beta, *_ = np.linalg.lstsq(X, y, rcond=None)
         return y - X @ beta, beta, X, acts
 
     theta0, lo, hi = _start(data, options)
+    at_bound: dict[str, str] = {}
     if theta0.size:
         res = least_squares(lambda th: solve(th)[0], theta0, bounds=(lo, hi), x_scale="jac",
                             diff_step=1e-4)
         theta = res.x
+        at_bound = _at_bounds(theta, lo, hi, options)
     else:
         theta = theta0
     resid, beta, X, acts = solve(theta)
@@ -150,18 +167,37 @@ def fit(data: LoopSet, use: list[int], options: FitOptions) -> Fit:
     cov = np.linalg.pinv(X.T @ X) * float(resid @ resid) / dof
     params = dict(zip(names, map(float, beta), strict=True))
     stderr = dict(zip(names, map(float, np.sqrt(np.clip(np.diag(cov), 0, None))), strict=True))
-    delay, lam = _unpack(theta, options)
+    delay, lam, lag = _unpack(theta, options)
     params["delay"] = float(delay)
     if options.summation == "saturating":
         params["saturation"] = float(lam)
-    return Fit(params, stderr, acts, float(resid @ resid))
+    if options.fit_lag or options.lag > 0:
+        params["lag"] = float(lag)
+    return Fit(params, stderr, acts, float(resid @ resid), at_bound)
 
 
-def _unpack(theta: np.ndarray, options: FitOptions) -> tuple[float, float]:
+def _fitted_names(options: FitOptions) -> list[str]:
+    return ([*(["delay"] if options.fit_delay else []),
+             *(["saturation"] if options.summation == "saturating" else []),
+             *(["lag"] if options.fit_lag else [])])
+
+
+def _at_bounds(theta: np.ndarray, lo: list, hi: list, options: FitOptions) -> dict[str, str]:
+    """Fitted non-linear parameters that end within 1e-6 of the span at a bound."""
+    out = {}
+    for name, x, a, b in zip(_fitted_names(options), theta, lo, hi, strict=True):
+        tol = 1e-6 * (b - a)
+        if x - a <= tol or b - x <= tol:
+            out[name] = "lower" if x - a <= tol else "upper"
+    return out
+
+
+def _unpack(theta: np.ndarray, options: FitOptions) -> tuple[float, float, float]:
     it = iter(theta)
     delay = float(next(it)) if options.fit_delay else options.delay
-    lam = float(next(it)) if options.summation == "saturating" else 0.0
-    return delay, lam
+    lam = float(np.exp(next(it))) if options.summation == "saturating" else 0.0
+    lag = float(np.exp(next(it))) if options.fit_lag else options.lag
+    return delay, lam, lag
 
 
 def _start(data: LoopSet, options: FitOptions) -> tuple[np.ndarray, list, list]:
@@ -170,10 +206,15 @@ def _start(data: LoopSet, options: FitOptions) -> tuple[np.ndarray, list, list]:
         theta.append(options.delay)
         lo.append(-0.25 * data.period)
         hi.append(0.25 * data.period)
-    if options.summation == "saturating":
-        theta.append(max(options.saturation, 1e-3))
-        lo.append(0.0)
-        hi.append(50.0)
+    if options.summation == "saturating":  # ln λ
+        lo.append(np.log(SATURATION_BOUNDS[0]))
+        hi.append(np.log(SATURATION_BOUNDS[1]))
+        theta.append(np.clip(np.log(max(options.saturation, 1e-300)), lo[-1], hi[-1]))
+    if options.fit_lag:  # ln τ; from 5 % of the period unless a lag is given
+        lo.append(np.log(LAG_BOUNDS[0] * data.period))
+        hi.append(np.log(LAG_BOUNDS[1] * data.period))
+        start = options.lag if options.lag > 0 else 0.05 * data.period
+        theta.append(np.clip(np.log(start), lo[-1], hi[-1]))
     return np.asarray(theta, dtype=float), lo, hi
 
 

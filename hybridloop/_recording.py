@@ -31,12 +31,10 @@ from pathlib import Path
 import numpy as np
 
 from ._errors import DataFileError
+from ._units import FORCE_UNITS, LENGTH_UNITS, TIME_UNITS
 
-# Factors to SI (m, N) of the units a lab file may name; others warn and assume mm / mN.
-LENGTH_UNITS = {"m": 1.0, "cm": 1e-2, "mm": 1e-3, "um": 1e-6, "µm": 1e-6, "inch": 0.0254,
-                "in": 0.0254}
-FORCE_UNITS = {"N": 1.0, "mN": 1e-3, "uN": 1e-6, "µN": 1e-6, "kN": 1e3}
-TIME_UNITS = {"s": 1.0, "ms": 1e-3}
+# Factors to SI (s, m, N) of the units a file may name: ``_units`` (TIME_UNITS, ...); a
+# .ddf naming another unit warns and is taken as mm / mN.
 CYCLE_DEFINITIONS = ("lo", "p2p")
 
 
@@ -92,6 +90,7 @@ class Recording:
     file: str | None = None
     mtime: float | None = None
     gear_ratio: float = 1.0
+    extra: dict[str, np.ndarray] = field(default_factory=dict)  # other CSV columns, by name
 
     def __post_init__(self) -> None:
         n = np.asarray(self.time).size
@@ -156,6 +155,10 @@ class Recording:
 
     def cycle_bounds(self, definition: str = "lo") -> list[tuple[int, int]]:
         """Sample ranges ``(start, stop)`` (stop exclusive) of complete cycles 1, 2, ..."""
+        if definition == "sine":  # phase 0 of the fitted sine, whole cycles (_cycles_sine)
+            from ._cycles_sine import sine_cycle_bounds
+
+            return sine_cycle_bounds(self)
         if definition not in CYCLE_DEFINITIONS:
             raise ValueError(f"cycle definition must be 'lo' or 'p2p', got {definition!r}")
         from scipy import signal
@@ -237,9 +240,11 @@ class Recording:
         return onsets[np.concatenate([[True], np.diff(onsets) > gap])]
 
     def stimulus_phase(self, start: int, stop: int) -> float | None:
-        """Length phase (degrees in [0, 360)) of the first train that starts in the cycle."""
-        starts = self.train_starts()
-        inside = starts[(starts >= self.time[start]) & (starts <= self.time[stop - 1])]
+        """Length phase (degrees in [0, 360)) of the first train that drives the cycle
+        (``_cycles_sine.trains_in``: a train just before the boundary drives the next one)."""
+        from ._cycles_sine import trains_in
+
+        inside = trains_in(self, start, stop)
         if inside.size == 0:
             return None
         _, _, psi = self.sine_fit(start, stop)
@@ -307,10 +312,12 @@ def read_csv(path: str | Path, *, time_unit: str = "s", length_unit: str = "mm",
     Raises ``DataFileError`` naming the file and line for a bad header or cell.
     """
     path = Path(path)
-    if time_unit not in TIME_UNITS:
-        raise DataFileError(f"time unit must be one of {', '.join(TIME_UNITS)}, "
-                            f"got {time_unit!r}", file=str(path))
-    _warn_units(str(path), None, length_unit, force_unit)
+    for kind, unit, units in (("time", time_unit, TIME_UNITS),
+                              ("length", length_unit, LENGTH_UNITS),
+                              ("force", force_unit, FORCE_UNITS)):
+        if unit not in units:
+            raise DataFileError(f"{kind} unit must be one of {', '.join(units)}, "
+                                f"got {unit!r}", file=str(path))
     try:
         with open(path, newline="") as fh:
             rows = list(csv.reader(fh))
@@ -347,10 +354,12 @@ def read_csv(path: str | Path, *, time_unit: str = "s", length_unit: str = "mm",
         raise DataFileError("time must increase from row to row", file=str(path), line=bad)
     rate = float((t.size - 1) / (t[-1] - t[0]))
     stim = col.get("stimulus", np.zeros_like(t))
+    extra = {h.strip(): table[:, j] for j, (h, n) in enumerate(zip(rows[0], names,
+                                                                     strict=True)) if not n}
     return Recording(t, col["length"], col["force"], stim, rate,
                      {"time": "s", "length": length_unit, "force": force_unit},
                      cycle_frequency=cycle_frequency, file=str(path),
-                     mtime=path.stat().st_mtime)
+                     mtime=path.stat().st_mtime, extra=extra)
 
 
 def _warn_units(file: str, line: int | None, length_unit: str, force_unit: str) -> None:
@@ -359,11 +368,11 @@ def _warn_units(file: str, line: int | None, length_unit: str, force_unit: str) 
         odd.append(f"length in {length_unit!r}")
     if force_unit != "mN":
         odd.append(f"force in {force_unit!r}")
-    if odd:
-        unknown = [u for u, table in ((length_unit, LENGTH_UNITS), (force_unit, FORCE_UNITS))
-                   if u not in table]
+    unknown = [u for u, table in ((length_unit, LENGTH_UNITS), (force_unit, FORCE_UNITS))
+               if u not in table]
+    if unknown:  # a unit of the table (_units) is converted exactly and says nothing
         how = (f"unknown unit(s) {', '.join(map(repr, unknown))} are taken as mm and mN for "
-               "work and power" if unknown else "work and power are converted to J and W")
+               "work and power")
         where = f"{file}:{line}" if line else file
         warnings.warn(f"{where}: non-standard units ({', '.join(odd)}; expected mm and mN): "
                       f"{how}", UserWarning, stacklevel=3)

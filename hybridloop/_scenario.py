@@ -251,7 +251,8 @@ def dump_toml(data: dict[str, Any]) -> str:
 
 
 def _dump_table(table: dict[str, Any], path: list[str], lines: list[str]) -> None:
-    scalars = {k: v for k, v in table.items() if not isinstance(v, dict)}
+    # an unset optional key (None) is left out: reading the file back leaves it unset
+    scalars = {k: v for k, v in table.items() if not isinstance(v, dict) and v is not None}
     tables = {k: v for k, v in table.items() if isinstance(v, dict)}
     if path and (scalars or not tables):
         lines.append(f"\n[{'.'.join(path)}]")

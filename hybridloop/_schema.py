@@ -73,6 +73,8 @@ class Field:
         return noun + (" " + " and ".join(bounds) if bounds else "")
 
     def check(self, value: Any, key: str) -> Any:
+        if value is None and self.default is None:  # an optional key left unset
+            return None
         checker = getattr(self, f"_check_{self.kind}")
         return checker(value, key)
 

@@ -12,26 +12,48 @@ import re
 from ._errors import ScenarioError
 from ._schema import POSITIVE as _POS
 from ._schema import Field, Variant
+from ._units import choices as _unit_choices
 
 _KEEP = re.compile(r"^\s*(\d+)\s*:\s*(\d+)\s*$")
 
 
+# Keys that apply to some sources only default to unset (None, the default named in the
+# doc): set explicitly for another source they are refused (_activation_sources.check).
 ACTIVATION = {
-    "source": Field("str", "parameters", "where the twitch comes from: a recorded isometric "
-                    "twitch (\"twitch-file\", fitted) or the constants below (\"parameters\")",
-                    choices=("twitch-file", "parameters")),
-    "twitch": Field("path", "", "twitch recording (.ddf or .csv), relative to the scenario "
-                    "file; needed when source = \"twitch-file\""),
-    "fit_latency": Field("bool", False, "also fit a latency before the twitch rises "
-                         "(twitch-file only)"),
-    "c": Field("float", 3.39e-4, "twitch scale c of c·t^k·e^(−t/τ) (normalised twitch, t in "
-               "ms; the paper's sculpin value)", "ms^-k", **_POS),
-    "k": Field("float", 2.99, "twitch exponent k", "", **_POS),
-    "tau": Field("float", 13.2, "twitch decay time τ", "ms", **_POS),
-    "latency": Field("float", 0.0, "twitch latency before the rise", "ms", lo=0.0),
-    "periodic": Field("str", "offset", "periodic activation: the paper's shift δ with "
-                      "a*(δ) = a*(T+δ) (\"offset\") or the exact sum of earlier cycles' tails "
-                      "(\"sum\")", choices=("offset", "sum")),
+    "source": Field("str", "parameters", "where the activation comes from: a recorded "
+                    "isometric twitch (\"twitch-file\", fitted), the twitch constants below "
+                    "(\"parameters\"), a column of each recording (\"column\") or isometric "
+                    "recordings under the same stimulus (\"isometric-file\")",
+                    choices=("twitch-file", "parameters", "column", "isometric-file")),
+    "twitch": Field("path", None, "twitch recording (.ddf or .csv, in data's units), "
+                    "relative to the scenario file; source = \"twitch-file\""),
+    "fit_latency": Field("bool", None, "also fit a latency before the twitch rises "
+                         "(twitch-file only; unset: false)"),
+    "c": Field("float", None, "twitch scale c of c·t^k·e^(−t/τ) (normalised twitch, t in "
+               "ms; unset: 3.39e-4, the paper's sculpin value; parameters only)", "ms^-k",
+               **_POS),
+    "k": Field("float", None, "twitch exponent k (unset: 2.99; parameters only)", "", **_POS),
+    "tau": Field("float", None, "twitch decay time τ (unset: 13.2; parameters only)", "ms",
+                 **_POS),
+    "latency": Field("float", None, "twitch latency before the rise (unset: 0; parameters "
+                     "only)", "ms", lo=0.0),
+    "periodic": Field("str", None, "periodic activation of twitch sources: the paper's shift "
+                      "δ with a*(δ) = a*(T+δ) (\"offset\", the unset default) or the exact sum "
+                      "of earlier cycles' tails (\"sum\")", choices=("offset", "sum")),
+    "spike_interval": Field("float", None, "twitch sources: a stimulus pulse of duration d "
+                            "is ceil(d/Δ) spikes, one every Δ from its rising edge; unset or "
+                            "0: one spike per pulse", "ms", lo=0.0),
+    "column": Field("str", None, "source = \"column\": the recordings' column holding the "
+                    "activation (normalised by its maximum over the set)"),
+    "isometric": Field("str_list", None, "source = \"isometric-file\": isometric "
+                       "recordings under the loops' stimulus, one per loop or one for all "
+                       "(shifted to each loop's stimulus phase), relative to the scenario "
+                       "file"),
+    "lag": Field("float", None, "first-order lag τ of τ·da/dt = s − a applied to the source "
+                 "(its periodic steady solution); the starting value when fitted (unset: "
+                 "0, none)", "ms", lo=0.0),
+    "fit_lag": Field("bool", None, "fit the lag τ inside each leave-one-out fold (unset: "
+                     "false)"),
 }
 
 
@@ -44,14 +66,16 @@ FILES = Variant("files", {
                           "each (the mean of the kept cycles)"),
     "format": Field("str", "auto", "file format; \"auto\" goes by extension (.ddf, else CSV)",
                     choices=("auto", "ddf", "csv")),
-    "cycles": Field("str", "lo", "cycle definition: rest length to rest length (\"lo\") or "
-                    "peak to peak (\"p2p\")", choices=("lo", "p2p")),
+    "cycles": Field("str", "lo", "cycle definition: rest length to rest length (\"lo\"), "
+                    "peak to peak (\"p2p\") or phase 0 of the least-squares sine fit of the "
+                    "length, whole cycles only (\"sine\")", choices=("lo", "p2p", "sine")),
     "keep": Field("str", "", "cycles kept, \"first:last\" (1-based, inclusive); \"\" keeps "
                   "every complete cycle"),
     "gear_ratio": Field("float", 1.0, "lever gear ratio: length / G, force × G", "", **_POS),
-    "time_unit": Field("str", "s", "CSV time unit", choices=("s", "ms")),
-    "length_unit": Field("str", "mm", "CSV length unit"),
-    "force_unit": Field("str", "mN", "CSV force unit"),
+    "time_unit": Field("str", "s", "time unit of every CSV the scenario reads (recordings, "
+                       "twitch, isometric)", choices=_unit_choices("time")),
+    "length_unit": Field("str", "mm", "CSV length unit", choices=_unit_choices("length")),
+    "force_unit": Field("str", "mN", "CSV force unit", choices=_unit_choices("force")),
     "frequency": Field("float", 0.0, "cycle frequency; 0 takes it from the file's protocol "
                        "or the length spectrum", "Hz", lo=0.0),
     "activation": _activation_table("how the activation a(t) is built from a twitch"),
@@ -112,20 +136,19 @@ def parse_keep(text: str, key: str = "data.keep") -> tuple[int, int] | None:
 
 
 def check_files(section: dict, scenario: dict) -> None:
+    from ._activation_sources import check
+
     parse_keep(section["keep"])
-    act = section["activation"]
-    if act["source"] == "twitch-file" and not act["twitch"]:
-        raise ScenarioError("source = \"twitch-file\" needs the twitch file name",
-                            key="data.activation.twitch")
-    if act["source"] == "parameters" and act["fit_latency"]:
-        raise ScenarioError("fit_latency needs a twitch file (source = \"twitch-file\")",
-                            key="data.activation.fit_latency")
+    check(section["activation"])
 
 
 def check_synthetic(section: dict, scenario: dict) -> None:
+    from ._activation_sources import check
+
     if section["activation"]["source"] != "parameters":
         raise ScenarioError("the synthetic set is generated from twitch constants: use "
                             "source = \"parameters\"", key="data.activation.source")
+    check(section["activation"])
     period_ms = 1000.0 / section["frequency"]
     train = section["interval"] * (section["spikes"] - 1)
     if train >= period_ms:

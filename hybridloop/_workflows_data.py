@@ -33,19 +33,29 @@ from ._twitch import Twitch, TwitchFit, activations, fit_recording, offset_shift
 TWO_PI = 2 * np.pi
 
 
-def twitch_from_config(act: dict, base_dir: Path) -> tuple[Twitch, TwitchFit | None]:
-    """The normalised twitch (time in s) named by an ``activation`` table."""
+def twitch_from_config(act: dict, base_dir: Path, csv_options: dict | None = None
+                       ) -> tuple[Twitch, TwitchFit | None]:
+    """The normalised twitch (time in s) named by an ``activation`` table; a CSV twitch
+    file is read in the data section's units (``csv_options``)."""
+    from ._activation_sources import effective
+
+    act = effective(act)
     if act["source"] == "parameters":
         ms = Twitch(act["c"], act["k"], act["tau"], act["latency"])
         return ms.rescaled_time(1e-3), None
     from ._recording import read_recording
 
-    fit = fit_recording(read_recording(base_dir / act["twitch"]), latency=act["fit_latency"])
+    rec = read_recording(base_dir / act["twitch"], **(csv_options or {}))
+    fit = fit_recording(rec, latency=act["fit_latency"])
     return fit.twitch, fit
 
 
-def loop_from_recording(rec, definition: str, keep, n_phase: int) -> loo.LoopData:
-    """The mean of the kept cycles on the phase grid, with its spikes and amplitude."""
+def loop_from_recording(rec, definition: str, keep, n_phase: int,
+                        spike_interval: float = 0.0) -> loo.LoopData:
+    """The mean of the kept cycles on the phase grid, with its spikes (``spike_interval``
+    s > 0: pulses are trains, ``_cycles_sine.train_spikes``) and amplitude."""
+    from ._cycles_sine import train_spikes, trains_in
+
     bounds = rec.cycle_bounds(definition)
     lo, hi = keep or (1, len(bounds))
     if hi > len(bounds):
@@ -61,14 +71,13 @@ def loop_from_recording(rec, definition: str, keep, n_phase: int) -> loo.LoopDat
         order = np.argsort(ph)
         forces.append(np.interp(grid, ph[order], rec.force[s:e][order], period=TWO_PI))
         lengths.append(np.interp(grid, ph[order], rec.length[s:e][order], period=TWO_PI))
-    starts = rec.train_starts()
-    starts = starts[(starts >= rec.time[start]) & (starts <= rec.time[stop - 1])]
+    starts = trains_in(rec, start, stop)  # the trains that drive the kept cycles
     if starts.size == 0:
         raise DataFileError(f"no stimulus in cycles {lo}:{hi}", file=rec.file)
-    onsets = rec.stimulus_onsets(start, stop)
     period = TWO_PI / omega
     end = starts[1] if starts.size > 1 else starts[0] + period
-    pulses = onsets[(onsets >= starts[0]) & (onsets < min(end, starts[0] + period))] - starts[0]
+    pulses = train_spikes(rec, starts[0], min(end, starts[0] + period),
+                          spike_interval) - starts[0]
     phase0 = float(np.angle(np.mean(np.exp(1j * (omega * starts + psi)))) % TWO_PI)
     return loo.LoopData(rec.name, grid, np.mean(lengths, axis=0), np.mean(forces, axis=0),
                         amplitude, phase0 / omega + pulses, phase0)
@@ -76,13 +85,15 @@ def loop_from_recording(rec, definition: str, keep, n_phase: int) -> loo.LoopDat
 
 def loopset_from_files(section: dict, base_dir: Path, n_phase: int
                        ) -> tuple[loo.LoopSet, dict]:
+    from . import _activation_sources as sources
     from ._recording import read_recording
     from ._spec_data import parse_keep
 
     keep = parse_keep(section["keep"])
-    csv_options = {"time_unit": section["time_unit"], "length_unit": section["length_unit"],
-                   "force_unit": section["force_unit"],
-                   "cycle_frequency": section["frequency"] or None}
+    act = sources.effective(section["activation"])
+    units = {"time_unit": section["time_unit"], "length_unit": section["length_unit"],
+             "force_unit": section["force_unit"]}
+    csv_options = {**units, "cycle_frequency": section["frequency"] or None}
     loops, freqs, recs = [], [], []
     for name in section["files"]:
         path = base_dir / name
@@ -94,17 +105,26 @@ def loopset_from_files(section: dict, base_dir: Path, n_phase: int
         if section["frequency"]:
             rec.cycle_frequency = section["frequency"]
         rec = rec.with_gear_ratio(section["gear_ratio"])
-        loops.append(loop_from_recording(rec, section["cycles"], keep, n_phase))
+        loops.append(loop_from_recording(rec, section["cycles"], keep, n_phase,
+                                         1e-3 * act["spike_interval"]))
         freqs.append(rec.frequency())
         recs.append(rec)
     if max(freqs) > 1.01 * min(freqs):
         raise DataFileError(f"the recordings differ in cycle frequency ({min(freqs):g} to "
                             f"{max(freqs):g} Hz); one basis loop needs one frequency")
-    twitch, twitch_fit = twitch_from_config(section["activation"], base_dir)
+    twitch, twitch_fit, measured = None, None, None
+    if act["source"] in sources.TWITCH_SOURCES:
+        sources.warn_long_pulses(recs, act)
+        twitch, twitch_fit = twitch_from_config(act, base_dir, units)
+    else:
+        measured = sources.measured_activations(act, recs, loops, section, keep, base_dir,
+                                                n_phase, lambda path: read_recording(
+                                                    path, section["format"], **csv_options))
     mx, nf = recs[0].si_factors()
-    data = loo.LoopSet(tuple(loops), 1.0 / freqs[0], twitch, section["activation"]["periodic"],
+    data = loo.LoopSet(tuple(loops), 1.0 / freqs[0], twitch,
+                       act["periodic"] if twitch else act["source"],
                        work_factor=mx * nf, force_unit=recs[0].units["force"],
-                       length_unit=recs[0].units["length"])
+                       length_unit=recs[0].units["length"], measured=measured)
     cycles = {rec.name: [c.to_dict() for c in rec.analyze(section["cycles"], keep)]
               for rec in recs}
     return data, {"twitch_fit": twitch_fit, "cycles": cycles}
@@ -112,7 +132,9 @@ def loopset_from_files(section: dict, base_dir: Path, n_phase: int
 
 def synthetic_sculpin(section: dict, seed: int, n_phase: int) -> tuple[loo.LoopSet, dict]:
     """Loops of a known basis loop under a three-spike protocol at evenly spaced phases."""
-    act = section["activation"]
+    from ._activation_sources import effective
+
+    act = effective(section["activation"])
     twitch, _ = twitch_from_config(act, Path.cwd())
     freq = section["frequency"]
     omega, period = TWO_PI * freq, 1.0 / freq
@@ -148,16 +170,21 @@ def build_loopset(scenario: Scenario) -> tuple[loo.LoopSet, dict]:
     return loopset_from_files(section, scenario.base_dir, n_phase)
 
 
-def options_from(analysis: dict) -> loo.FitOptions:
+def options_from(analysis: dict, activation: dict | None = None) -> loo.FitOptions:
+    """Fit options of the analysis table, and the lag of the data's activation table."""
+    from ._activation_sources import effective
+
+    act = effective(activation or {"lag": None, "fit_lag": None})
     return loo.FitOptions(passive=analysis["passive"], harmonics=analysis["harmonics"],
                           fit_delay=analysis["fit_delay"], delay=1e-3 * analysis["delay"],
-                          summation=analysis["summation"], saturation=analysis["saturation"])
+                          summation=analysis["summation"], saturation=analysis["saturation"],
+                          fit_lag=act["fit_lag"], lag=1e-3 * act["lag"])
 
 
 def leave_one_out(scenario: Scenario, ctx: RunContext) -> None:
     """The ``leave-one-out`` analysis: folds, comparisons, tables, metrics and figures."""
     data, meta = build_loopset(scenario)
-    options = options_from(scenario["analysis"])
+    options = options_from(scenario["analysis"], scenario["data"].get("activation"))
     with ctx.progress.task("leave-one-out folds", total=len(data.loops)) as advance:
         folds = loo.leave_one_out(data, options, progress=advance)
     full = loo.fit(data, list(range(len(data.loops))), options)
@@ -185,8 +212,11 @@ def leave_one_out(scenario: Scenario, ctx: RunContext) -> None:
 
 
 def _metrics(data: loo.LoopSet, folds, full: loo.Fit, meta: dict, options) -> dict:
+    from ._activation_sources import fit_report
+
     t = data.twitch
     out = {
+        **fit_report(data, folds, full),
         "work_unit": "J",
         "pearson_r": {data.loops[f.held_out].name: f.r for f in folds},
         "pearson_r_mean": float(np.mean([f.r for f in folds])),
@@ -194,13 +224,14 @@ def _metrics(data: loo.LoopSet, folds, full: loo.Fit, meta: dict, options) -> di
         "baseline_shifted_r_mean": float(np.nanmean([f.baseline["shifted"]["r"]
                                                      for f in folds])),
         "fit_all": full.params, "fit_all_stderr": full.stderr,
-        "twitch": {"c_per_s^k": t.c, "k": t.k, "tau_s": t.tau, "latency_s": t.latency},
+        "twitch": ({"c_per_s^k": t.c, "k": t.k, "tau_s": t.tau, "latency_s": t.latency}
+                   if t is not None else None),
         "activation_peak": {lp.name: float(np.max(a))
                             for lp, a in zip(data.loops, full.activation, strict=True)},
         "force_peak_relative": _relative_peaks(data),
         "periodic": data.method,
     }
-    if data.method == "offset":
+    if data.method == "offset" and t is not None:
         out["offset_delta_s"] = {lp.name: offset_shift(t, lp.spikes, data.period)
                                  for lp in data.loops}
     fit = meta.get("twitch_fit")

@@ -7,6 +7,7 @@ row DMC writes after the last sample, so the sums are taken with ``drop_artefact
 
 from __future__ import annotations
 
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -131,7 +132,8 @@ def test_csv_without_time_and_length_names_line_1():
 def test_csv_units_are_options(tmp_path):
     path = tmp_path / "loop.csv"
     path.write_text("time,length,force,stimulus\n0,0.0,1.0,0\n2,0.1,2.0,1\n4,0.2,3.0,0\n")
-    with pytest.warns(UserWarning, match="length in 'cm'"):
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # a unit of the table is converted without a word
         rec = read_csv(path, time_unit="ms", length_unit="cm", force_unit="N")
     assert np.allclose(rec.time, [0.0, 0.002, 0.004]) and rec.sample_rate == pytest.approx(500)
     assert rec.si_factors() == (1e-2, 1.0)
