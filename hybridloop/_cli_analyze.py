@@ -16,13 +16,14 @@ from pathlib import Path
 
 from ._errors import HybridloopError
 
+TIME_UNITS = ("s", "ms", "us", "µs", "μs", "ns")  # _units.choices("time"), without importing
 HELP = "work (J), net power (W) and stimulus phase per cycle of recorded work loops"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("files", nargs="+", metavar="FILE", help=".ddf (Aurora Scientific "
                         "DMC) or CSV with a header time,length,force[,stimulus]")
-    parser.add_argument("--cycles", choices=("lo", "p2p"), default="lo",
+    parser.add_argument("--cycles", choices=("lo", "p2p", "sine"), default="lo",
                         help="cycle definition: rest length to rest length (lo, default) or "
                         "peak to peak (p2p)")
     parser.add_argument("--keep", default="", metavar="FIRST:LAST",
@@ -38,13 +39,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--no-figures", action="store_true", help="write no PNG")
     parser.add_argument("--format", choices=("auto", "ddf", "csv"), default="auto",
                         help="file format (default: by extension)")
-    parser.add_argument("--time-unit", choices=("s", "ms"), default="s", help="CSV time unit")
+    parser.add_argument("--time-unit", choices=TIME_UNITS, default="s",
+                        help="time unit of CSV files and of the --run-times table")
     parser.add_argument("--length-unit", default="mm", help="CSV length unit (default mm)")
     parser.add_argument("--force-unit", default="mN", help="CSV force unit (default mN)")
     parser.add_argument("--frequency", type=float, default=None, metavar="HZ",
                         help="cycle frequency for CSV files (default: from the spectrum)")
     parser.add_argument("--run-times", metavar="CSV",
-                        help="recording times (columns File_ID, mtime in s) for run order "
+                        help="recording times (columns File_ID, mtime in --time-unit) for run order "
                         "and drift; default: the files' modification times")
 
 
@@ -70,7 +72,7 @@ def main(args: argparse.Namespace) -> int:
                 for w in caught:
                     print(f"hybridloop: warning: {w.message}", file=sys.stderr)
         results.append((rec, cycles))
-    times = _run_times(args.run_times, [rec for rec, _ in results])
+    times = _run_times(args.run_times, [rec for rec, _ in results], args.time_unit)
     entries = [_entry(rec, cycles, args) for rec, cycles in results]
     order = sorted(range(len(entries)), key=lambda i: times[i])
     for rank, i in enumerate(order):
@@ -103,15 +105,19 @@ def _entry(rec, cycles, args) -> dict:
             "units": {"work": "J", "net_power": "W", "stimulus_phase": "degrees"}}
 
 
-def _run_times(path: str | None, recs) -> list[float]:
-    """Recording times: from a File_ID,mtime CSV if given, else file modification times."""
+def _run_times(path: str | None, recs, unit: str = "s") -> list[float]:
+    """Recording times (s): from a File_ID,mtime CSV if given (mtime in ``unit``), else
+    file modification times."""
     if path is None:
         return [rec.mtime if rec.mtime is not None else float(i) for i, rec in enumerate(recs)]
     import csv
 
+    from ._units import si_factor
+
     try:
         with open(path, newline="") as fh:
-            table = {row["File_ID"]: float(row["mtime"]) for row in csv.DictReader(fh)}
+            scale = si_factor("time", unit)
+            table = {row["File_ID"]: scale * float(row["mtime"]) for row in csv.DictReader(fh)}
     except (OSError, KeyError, ValueError) as exc:
         raise HybridloopError(f"{path}: cannot read run times (expected columns File_ID, "
                               f"mtime): {exc}") from None

@@ -204,6 +204,9 @@ def _frequency(ctx: RunContext, model, setup: Setup, spec: dict, states,
                "steady_reached": {k: m.reached for k, m in measured.items()}}
     summary.update(_compare(ctx, period, measured["work_loop"], curves))
     _write_loops(ctx, period, setup, measured, curves)
+    from ._flowchart_export import export_recordings  # analysis.export.recordings
+
+    export_recordings(ctx, spec["export"], setup, period, measured, levels)
     return {"period": period, "measured": measured, "curves": curves, "summary": summary}
 
 

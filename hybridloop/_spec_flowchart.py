@@ -10,6 +10,25 @@ from __future__ import annotations
 
 from ._errors import ScenarioError
 from ._schema import Field, Variant
+from ._units import choices
+
+# ``[analysis.export]``: the protocols written as recordings (hybridloop._flowchart_export)
+EXPORT_FIELDS = {
+    "recordings": Field("bool", False, "write each period's protocols as CSV recordings "
+                        "under recordings/T<period>/, with a recorded-flowchart scenario"),
+    "cycles": Field("int", 3, "steady cycles written per recording", lo=1),
+    "time_unit": Field("str", "s", "time unit of the written files", choices=choices("time")),
+    "length_unit": Field("str", "m", "length unit of the written files",
+                         choices=choices("length")),
+    "force_unit": Field("str", "N", "force unit of the written files",
+                        choices=choices("force")),
+    "time_scale": Field("float", 1.0, "one model time unit (1/k_a) in time_unit", "",
+                        lo=0.0, lo_open=True),
+    "length_scale": Field("float", 1.0, "one model length unit (d) in length_unit", "",
+                          lo=0.0, lo_open=True),
+    "force_scale": Field("float", 1.0, "one model force unit (k·d) in force_unit", "",
+                         lo=0.0, lo_open=True),
+}
 
 FIELDS = {
     "periods": Field("float_list", [10.0, 40.0, 100.0], "length-cycle periods 2π/ω, one "
@@ -23,6 +42,8 @@ FIELDS = {
                              "amplitude; 0 skips them", "d", lo=0.0),
     "harmonics": Field("int", 1, "harmonics kept in the small-amplitude moduli", lo=1, hi=8),
     "trace_samples": Field("int", 512, "samples per cycle kept in the written traces", lo=16),
+    "export": Field("table", doc="write the protocols as recordings (CSV time, length, "
+                    "force, stimulus) for recorded-flowchart", fields=EXPORT_FIELDS),
 }
 
 

@@ -1,0 +1,59 @@
+"""Schema of ``[analysis] type = "recorded-flowchart"``: the paper's Fig 6 flow chart on
+recordings (basis loops A and B, the isometric response, work loops); the workflow is
+``hybridloop._recorded_flowchart``. Paths are relative to the scenario file and are read
+in the units given here (``_units``)."""
+
+from __future__ import annotations
+
+from ._errors import ScenarioError
+from ._schema import POSITIVE as _POS
+from ._schema import Field, Variant
+from ._spec_data import parse_keep
+from ._units import choices
+
+FIELDS = {
+    "basis_A": Field("path", doc="basis loop A: the sinusoid under constant high stimulation"),
+    "basis_B": Field("path", doc="basis loop B: the sinusoid unstimulated (or at low "
+                     "stimulation)"),
+    "isometric": Field("str_list", doc="isometric response to the pulse train: one file "
+                       "per work loop, or one for all (aligned by each loop's stimulus "
+                       "phase)"),
+    "work_loops": Field("str_list", doc="work loops under pulse trains, each predicted"),
+    "isometric_A": Field("path", "", "isometric recording at constant high stimulation "
+                         "(with isometric_B: the predicted_levels comparison); \"\" skips"),
+    "isometric_B": Field("path", "", "isometric recording at constant low stimulation"),
+    "format": Field("str", "auto", "file format; \"auto\" goes by extension (.ddf, else CSV)",
+                    choices=("auto", "ddf", "csv")),
+    "cycles": Field("str", "sine", "cycle definition of the sinusoidal records (see "
+                    "data.cycles)", choices=("lo", "p2p", "sine")),
+    "keep": Field("str", "", "cycles kept, \"first:last\"; \"\" keeps every whole cycle"),
+    "time_unit": Field("str", "s", "CSV time unit", choices=choices("time")),
+    "length_unit": Field("str", "mm", "CSV length unit", choices=choices("length")),
+    "force_unit": Field("str", "mN", "CSV force unit", choices=choices("force")),
+    "frequency": Field("float", 0.0, "cycle frequency; 0 takes it from the file's protocol "
+                       "or the length", "Hz", lo=0.0),
+    "gear_ratio": Field("float", 1.0, "lever gear ratio: length / G, force × G", "", **_POS),
+}
+
+
+def check(section: dict, scenario: dict) -> None:
+    parse_keep(section["keep"], key="analysis.keep")
+    n_iso, n_work = len(section["isometric"]), len(section["work_loops"])
+    if n_iso not in (1, n_work):
+        raise ScenarioError(f"expected one isometric file or one per work loop ({n_work}), "
+                            f"got {n_iso}", key="analysis.isometric")
+    if bool(section["isometric_A"]) != bool(section["isometric_B"]):
+        raise ScenarioError("the isometric levels need both isometric_A and isometric_B "
+                            "(or neither)", key="analysis.isometric_B")
+
+
+ANALYSIS = Variant(
+    "recorded-flowchart", FIELDS,
+    "Fig 6 flow chart on recordings: basis loops A and B, the isometric response to the "
+    "pulse train (→ a(φ)) and work loops; the spliced and predicted loops compared with "
+    "each work loop",
+    factory="hybridloop._recorded_flowchart:recorded_flowchart",
+    check="hybridloop._spec_recorded_flowchart:check",
+)
+
+VARIANTS = {"analysis": (ANALYSIS,)}

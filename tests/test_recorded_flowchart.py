@@ -1,0 +1,107 @@
+"""The flow chart on recordings: the Monte Carlo flow chart writes its protocols as CSV
+recordings (ms, nm, pN) and ``recorded-flowchart`` on them reproduces its comparisons.
+
+Scale: N = 2,000 crossbridges, one replica (groups = 1), T = 20, 128 phases: the written
+records are the replica's phase-averaged steady cycles, so the recorded flow chart sees the
+flow chart's own data and must give the same numbers up to the 12 digits written.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from hybridloop._runner import run_scenario
+from hybridloop._scenario import load_scenario, validate
+
+ROOT = Path(__file__).resolve().parents[1]
+EXAMPLE = ROOT / "scenarios" / "examples" / "recorded_flowchart.toml"
+SCALES = {"time_unit": "ms", "length_unit": "nm", "force_unit": "pN", "time_scale": 2.0,
+          "length_scale": 10.0, "force_scale": 3.0}
+
+
+def _raw():
+    return {
+        "name": "fc_export",
+        "model": {"type": "crossbridge", "n": 2000, "groups": 1, "equilibrate": 20.0},
+        "length": {"type": "sine", "amplitude": 1.0},
+        "stimulus": {"type": "pulse-train", "high": 0.15, "low": math.exp(-5), "on": 45.0,
+                     "off": 180.0},
+        "run": {"dt": 0.05, "samples_per_cycle": 128},
+        "analysis": {"type": "flowchart", "periods": [20.0], "small_amplitude": 0.0,
+                     "max_cycles": 4, "steady_cycles": 1,
+                     "export": {"recordings": True, **SCALES}},
+    }
+
+
+@pytest.fixture(scope="module")
+def runs(tmp_path_factory):
+    base = tmp_path_factory.mktemp("rfc")
+    folder = run_scenario(validate(_raw()), base / "flowchart")
+    recorded = base / "flowchart" / "recordings" / "T20"
+    again = run_scenario(load_scenario(recorded / "recorded_flowchart.toml"), base / "rec")
+    return {"flowchart": json.loads((folder / "summary.json").read_text()),
+            "recorded": json.loads((again / "summary.json").read_text()),
+            "folder": folder, "recorded_folder": again, "files": recorded}
+
+
+def test_recorded_flowchart_reproduces_the_flowchart_comparisons(runs):
+    mc = runs["flowchart"]["metrics"]["frequencies"][0]
+    rec = runs["recorded"]["metrics"]["loops"]["work_loop.csv"]
+    for kind in ("predicted", "spliced", "predicted_levels", "basis_A_alone"):
+        assert rec[kind]["r"] == pytest.approx(mc[kind]["r"], abs=1e-3), kind
+        assert rec[kind]["work_ratio"] == pytest.approx(mc[kind]["work_ratio"], rel=0.01), kind
+        assert rec[kind]["rms_relative"] == pytest.approx(mc[kind]["rms_relative"], rel=0.01)
+    # net work in the recording's units: 10 nm × 3 pN per model unit (k·d·d)
+    assert rec["predicted"]["net_work_recording_units"] == pytest.approx(
+        30.0 * mc["predicted"]["net_work"], rel=1e-6)
+    assert runs["recorded"]["metrics"]["work_recording_unit"] == "pN·nm (zJ)"
+    assert rec["predicted"]["net_work"] == pytest.approx(
+        1e-21 * rec["predicted"]["net_work_recording_units"], rel=1e-12)
+    assert rec["stimulus_phase_deg"] == pytest.approx(45.0, abs=360 / 128)
+    assert (runs["recorded_folder"] / "figures" / "recorded_flowchart.png").exists()
+    with open(runs["recorded_folder"] / "tables" / "recorded_flowchart.csv") as fh:
+        assert len(list(csv.DictReader(fh))) == 4
+
+
+def test_isometric_file_activation_equals_the_flowchart_a(runs):
+    """data.activation.source = "isometric-file" on the written work loop and isometric
+    response gives the flow chart's a(φ) (traces/T20_loops.csv, column stimulus)."""
+    from hybridloop._workflows_data import build_loopset
+
+    files = runs["files"]
+    raw = {"name": "iso", "data": {
+        "type": "files", "files": [str(files / "work_loop.csv")] * 3, "cycles": "sine",
+        "time_unit": "ms", "length_unit": "nm", "force_unit": "pN",
+        "activation": {"source": "isometric-file", "isometric": [str(files / "isometric.csv")]}},
+        "analysis": {"type": "leave-one-out"}, "run": {"samples_per_cycle": 128}}
+    data, _ = build_loopset(validate(raw))
+    with open(runs["folder"] / "traces" / "T20_loops.csv") as fh:
+        rows = [r for r in csv.reader(fh) if r and not r[0].startswith("#")]
+    head = rows[0]
+    a_mc = np.array([float(r[head.index("stimulus")]) for r in rows[1:]])
+    assert data.method == "isometric-file"
+    np.testing.assert_allclose(data.measured[0], a_mc, atol=2e-6)  # the trace prints 7 digits
+
+
+def test_written_records_hold_whole_sine_cycles_in_the_chosen_units(runs):
+    from hybridloop._recording import read_csv
+
+    rec = read_csv(runs["files"] / "basis_A.csv", time_unit="ms", length_unit="nm",
+                   force_unit="pN")
+    assert len(rec.cycle_bounds("sine")) == 3
+    assert rec.frequency() == pytest.approx(1.0 / (20.0 * 2e-3), rel=1e-6)  # T·2 ms
+    assert rec.si_factors() == (1e-9, 1e-12)
+
+
+def test_shipped_example_runs_on_its_files(tmp_path):
+    folder = run_scenario(load_scenario(EXAMPLE), tmp_path / "example")
+    summary = json.loads((folder / "summary.json").read_text())
+    loop = summary["metrics"]["loops"]["work_loop.csv"]
+    assert set(loop) >= {"predicted", "spliced", "predicted_levels", "basis_A_alone"}
+    assert loop["predicted"]["r"] > loop["basis_A_alone"]["r"]
