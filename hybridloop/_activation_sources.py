@@ -46,7 +46,7 @@ LONG_PULSE = 5e-3  # s: longer than any electrical stimulus pulse; counted as on
 
 def effective(act: dict) -> dict:
     """The activation table with the defaults of every unset (None) option filled in."""
-    return {k: (DEFAULTS[k] if v is None and k in DEFAULTS else v) for k, v in act.items()}
+    return {**DEFAULTS, **{k: v for k, v in act.items() if v is not None}}
 
 
 def check(act: dict, prefix: str = "data.activation") -> None:
@@ -54,7 +54,7 @@ def check(act: dict, prefix: str = "data.activation") -> None:
     file or column a source needs."""
     source = act["source"]
     for key, sources in APPLIES.items():
-        if act.get(key) is not None and source not in sources:
+        if act.get(key) not in (None, "", []) and source not in sources:  # "" clears
             which = " or ".join(f'"{s}"' for s in sources)
             raise ScenarioError(f"applies to source = {which} only, not to source = "
                                 f"\"{source}\": drop {prefix}.{key}", key=f"{prefix}.{key}")

@@ -46,7 +46,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--frequency", type=float, default=None, metavar="HZ",
                         help="cycle frequency for CSV files (default: from the spectrum)")
     parser.add_argument("--run-times", metavar="CSV",
-                        help="recording times (columns File_ID, mtime in --time-unit) for run order "
+                        help="recording times (columns File_ID, mtime in --time-unit) for run "
+                        "order "
                         "and drift; default: the files' modification times")
 
 
