@@ -15,6 +15,7 @@ from pathlib import Path
 from ..core.errors import HybridloopError
 from .analyze_dir import add_workloopr_arguments
 
+TIME_UNITS = ("s", "ms", "us", "µs", "μs", "ns")  # _units.choices("time"), without importing
 HELP = "work (J), net power (W) and stimulus phase per cycle of recorded work loops"
 
 
@@ -22,9 +23,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("files", nargs="+", metavar="FILE", help=".ddf (Aurora Scientific "
                         "DMC) or CSV with a header time,length,force[,stimulus]; a folder "
                         "stands for its files matching --pattern")
-    parser.add_argument("--cycles", choices=("lo", "p2p", "t2t"), default="lo",
+    parser.add_argument("--cycles", choices=("lo", "p2p", "t2t", "sine"), default="lo",
                         help="cycle definition: rest length to rest length (lo, default), "
-                        "peak to peak (p2p) or trough to trough (t2t)")
+                        "peak to peak (p2p), trough to trough (t2t) or phase 0 of the "
+                        "length's sine fit (sine)")
     parser.add_argument("--keep", default="", metavar="CYCLES",
                         help="cycles to keep, 1-based: 2:4, 2,4 or 1,3:5 (default: every whole "
                         "cycle; cycles named here are kept even when not whole)")
@@ -40,13 +42,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--no-figures", action="store_true", help="write no PNG")
     parser.add_argument("--format", choices=("auto", "ddf", "csv"), default="auto",
                         help="file format (default: by extension)")
-    parser.add_argument("--time-unit", choices=("s", "ms"), default="s", help="CSV time unit")
+    parser.add_argument("--time-unit", choices=TIME_UNITS, default="s",
+                        help="time unit of CSV files and of the --run-times table")
     parser.add_argument("--length-unit", default="mm", help="CSV length unit (default mm)")
     parser.add_argument("--force-unit", default="mN", help="CSV force unit (default mN)")
     parser.add_argument("--frequency", type=float, default=None, metavar="HZ",
                         help="cycle frequency for CSV files (default: from the spectrum)")
     parser.add_argument("--run-times", metavar="CSV",
-                        help="recording times (columns File_ID, mtime in s) for run order "
+                        help="recording times (columns File_ID, mtime in --time-unit) for run "
+                        "order "
                         "and drift; default: the files' modification times")
 
 
@@ -57,7 +61,8 @@ def main(args: argparse.Namespace) -> int:
     keep = check_options(args)
     if args.metadata:
         return print_metadata(args)
-    entries, summaries = analyze_all(args, keep, _run_times)
+    entries, summaries = analyze_all(
+        args, keep, lambda path, recs: _run_times(path, recs, args.time_unit))
     ranked = sorted(range(len(entries)), key=lambda i: entries[i]["time"])
     for rank, i in enumerate(ranked):
         entries[i]["run_index"] = summaries[i]["run_index"] = rank
@@ -80,15 +85,19 @@ def main(args: argparse.Namespace) -> int:
     return 0
 
 
-def _run_times(path: str | None, recs) -> list[float]:
-    """Recording times: from a File_ID,mtime CSV if given, else file modification times."""
+def _run_times(path: str | None, recs, unit: str = "s") -> list[float]:
+    """Recording times (s): from a File_ID,mtime CSV if given (mtime in ``unit``), else
+    file modification times."""
     if path is None:
         return [rec.mtime if rec.mtime is not None else float(i) for i, rec in enumerate(recs)]
     import csv
 
+    from ..data.units import si_factor
+
     try:
         with open(path, newline="") as fh:
-            table = {row["File_ID"]: float(row["mtime"]) for row in csv.DictReader(fh)}
+            scale = si_factor("time", unit)
+            table = {row["File_ID"]: scale * float(row["mtime"]) for row in csv.DictReader(fh)}
     except (OSError, KeyError, ValueError) as exc:
         raise HybridloopError(f"{path}: cannot read run times (expected columns File_ID, "
                               f"mtime): {exc}") from None

@@ -17,6 +17,7 @@ SPEC_MODULES = (
     "hybridloop.scenario.specs.switched",
     "hybridloop.scenario.specs.data",
     "hybridloop.scenario.specs.flowchart",
+    "hybridloop.scenario.specs.recorded_flowchart",
 )
 
 _loaded = False

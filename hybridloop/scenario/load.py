@@ -244,7 +244,8 @@ def _samples(spec: dict[str, Any], base_dir: Path, section: str) -> tuple[np.nda
 
 
 def dump_toml(data: dict[str, Any]) -> str:
-    """The resolved scenario as TOML (tomli-w; ``None`` — an unset optional — becomes "")."""
+    """The resolved scenario as TOML (tomli-w); an unset optional key (None) is left out, so
+    reading the file back leaves it unset."""
     import tomli_w
 
     return tomli_w.dumps(_plain(data))
@@ -252,7 +253,7 @@ def dump_toml(data: dict[str, Any]) -> str:
 
 def _plain(value: Any) -> Any:
     if isinstance(value, dict):
-        return {k: _plain(v) for k, v in value.items()}
+        return {k: _plain(v) for k, v in value.items() if v is not None}
     if isinstance(value, list | tuple):
         return [_plain(v) for v in value]
-    return "" if value is None else value
+    return value

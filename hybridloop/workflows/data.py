@@ -37,16 +37,21 @@ def build_loopset(scenario: Scenario) -> tuple[loo.LoopSet, dict]:
     return loopset_from_files(section, scenario.base_dir, n_phase)
 
 
-def options_from(analysis: dict) -> loo.FitOptions:
+def options_from(analysis: dict, activation: dict | None = None) -> loo.FitOptions:
+    """Fit options of the analysis table, and the lag of the data's activation table."""
+    from ..fitting.activation_sources import effective
+
+    act = effective(activation or {"lag": None, "fit_lag": None})
     return loo.FitOptions(passive=analysis["passive"], harmonics=analysis["harmonics"],
                           fit_delay=analysis["fit_delay"], delay=1e-3 * analysis["delay"],
-                          summation=analysis["summation"], saturation=analysis["saturation"])
+                          summation=analysis["summation"], saturation=analysis["saturation"],
+                          fit_lag=act["fit_lag"], lag=1e-3 * act["lag"])
 
 
 def leave_one_out(scenario: Scenario, ctx: RunContext) -> None:
     """The ``leave-one-out`` analysis: folds, comparisons, tables, metrics and figures."""
     data, meta = build_loopset(scenario)
-    options = options_from(scenario["analysis"])
+    options = options_from(scenario["analysis"], scenario["data"].get("activation"))
     with ctx.progress.task("leave-one-out folds", total=len(data.loops)) as advance:
         folds = loo.leave_one_out(data, options, progress=advance)
     full = loo.fit(data, list(range(len(data.loops))), options)
@@ -74,8 +79,11 @@ def leave_one_out(scenario: Scenario, ctx: RunContext) -> None:
 
 
 def _metrics(data: loo.LoopSet, folds, full: loo.Fit, meta: dict, options) -> dict:
+    from ..fitting.activation_sources import fit_report
+
     t = data.twitch
     out = {
+        **fit_report(data, folds, full),
         "work_unit": "J",
         "pearson_r": {data.loops[f.held_out].name: f.r for f in folds},
         "pearson_r_mean": float(np.mean([f.r for f in folds])),
@@ -83,13 +91,14 @@ def _metrics(data: loo.LoopSet, folds, full: loo.Fit, meta: dict, options) -> di
         "baseline_shifted_r_mean": float(np.nanmean([f.baseline["shifted"]["r"]
                                                      for f in folds])),
         "fit_all": full.params, "fit_all_stderr": full.stderr,
-        "twitch": {"c_per_s^k": t.c, "k": t.k, "tau_s": t.tau, "latency_s": t.latency},
+        "twitch": ({"c_per_s^k": t.c, "k": t.k, "tau_s": t.tau, "latency_s": t.latency}
+                   if t is not None else None),
         "activation_peak": {lp.name: float(np.max(a))
                             for lp, a in zip(data.loops, full.activation, strict=True)},
         "force_peak_relative": _relative_peaks(data),
         "periodic": data.method,
     }
-    if data.method == "offset":
+    if data.method == "offset" and t is not None:
         out["offset_delta_s"] = {lp.name: offset_shift(t, lp.spikes, data.period)
                                  for lp in data.loops}
     fit = meta.get("twitch_fit")
