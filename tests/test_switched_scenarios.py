@@ -73,8 +73,9 @@ def test_work_map_needs_a_pulse_train_and_a_switched_model(tmp_path):
     assert err.value.key == "analysis.omega_max"
 
 
-def test_the_fig_s1_orbit_is_the_splice_of_the_basis_orbits(tmp_path):
-    scenario = load_scenario(FIG_S1, ["run.samples_per_cycle=256", "run.dt=0.005"])
+def test_the_instant_fig_s1_orbit_is_the_splice_of_the_basis_orbits(tmp_path):
+    scenario = load_scenario(FIG_S1, ["run.samples_per_cycle=256", "run.dt=0.005",
+                                      'model.dynamics="instant"'])
     folder = run_scenario(scenario, tmp_path / "figS1")
     summary = json.loads((folder / "summary.json").read_text())
     m = summary["metrics"]
@@ -89,7 +90,52 @@ def test_the_fig_s1_orbit_is_the_splice_of_the_basis_orbits(tmp_path):
     assert cmp["net_work_reference"] == orbit_run["net_work"], "the orbit is the reference"
     assert cmp["net_work_predicted"] == pytest.approx(cmp["net_work_reference"], abs=1e-12)
     assert m["basis_A_net_work"] < m["basis_B_net_work"] < 0  # both basis loops dissipate
-    assert (folder / "figures" / "orbit.png").stat().st_size > 20000
+
+
+def _first_order_fixed_point(phi_a, phi_b, omega, taus, levels):
+    """Activation on P_A of the periodic orbit, in closed form (two exponential relaxations)."""
+    t_a = (phi_b - phi_a) / omega
+    t_b = 2 * math.pi / omega - t_a
+    decay_a, decay_b = math.exp(-t_a / taus[0]), math.exp(-t_b / taus[1])
+    # a0 = lb + (la + (a0 - la) da - lb) db  =>  a0 (1 - da db) = lb (1 - db) + la (1 - da) db
+    la, lb = levels
+    return (lb * (1 - decay_b) + la * (1 - decay_a) * decay_b) / (1 - decay_a * decay_b), \
+        decay_a * decay_b
+
+
+def test_the_fig_s1_orbit_has_a_transient_and_its_closed_form_multiplier(tmp_path):
+    scenario = load_scenario(FIG_S1, ["run.samples_per_cycle=256"])
+    folder = run_scenario(scenario, tmp_path / "figS1")
+    m = json.loads((folder / "summary.json").read_text())["metrics"]
+    stim, omega = scenario["stimulus"], scenario["length"]["omega"]
+    a0, mu = _first_order_fixed_point(math.radians(stim["on"]), math.radians(stim["off"]),
+                                      omega, (0.25, 0.4), (1.0, 0.5))
+    assert m["fixed_point"] == [pytest.approx(a0, abs=1e-8)]
+    (multiplier,) = m["multipliers"]
+    assert complex(*multiplier) == pytest.approx(mu, rel=1e-6)
+    assert m["cycles_to_converge"] >= 3, "the figure must show a real transient"
+
+
+def test_the_orbit_figure_shows_the_transient(tmp_path):
+    from hybridloop.figures.switched import orbit_figure
+    from hybridloop.workflows.switched import orbit_study, section_phase
+
+    scenario = load_scenario(FIG_S1, ["run.samples_per_cycle=128"])
+    an = scenario["analysis"]
+    study = orbit_study(scenario.model(), scenario.length_protocol(),
+                        scenario.stimulus_protocol(), section_phase(scenario),
+                        dt=scenario["run"]["dt"], n=128, tolerance=an["tolerance"],
+                        max_cycles=an["max_cycles"], transient=an["transient"])
+    fig = orbit_figure(study, "figS1")
+    convergence = fig.axes[-1]
+    (distances, *_) = convergence.get_lines()
+    assert len(distances.get_xdata()) >= 4, "convergence panel: more than one iterate"
+    state = fig.axes[-2]
+    orbit_line = next(ln for ln in state.get_lines() if ln.get_label() == "periodic orbit")
+    values = np.asarray(orbit_line.get_ydata())
+    assert np.unique(np.round(values, 6)).size > 20, "the state varies smoothly, not 2 levels"
+    loops = fig.axes[1]
+    assert len(loops.get_lines()) >= 3  # two basis orbits and the spliced orbit
 
 
 def test_small_work_map_with_projection_equals_the_splice(tmp_path):

@@ -65,9 +65,33 @@ def plot_loop(ax, length: ArrayLike, force: ArrayLike, *, shade: bool = False,
         shade_work(ax, x[:-1], y[:-1])
     (line,) = ax.plot(x, y, **kwargs)
     if arrow and x.size > 4:
-        k = x.size // 8
+        k = arrow_index(x, y)
         ax.annotate("", xy=(x[k + 1], y[k + 1]), xytext=(x[k], y[k]),
-                    arrowprops={"arrowstyle": "->", "color": line.get_color(), "lw": 1.2})
+                    arrowprops={"arrowstyle": "->", "color": line.get_color(), "lw": 1.2,
+                                "shrinkA": 0, "shrinkB": 0})
+
+
+def arrow_index(x: np.ndarray, y: np.ndarray) -> int:
+    """Where a loop's direction arrow goes: a segment of typical length near the first
+    eighth of the cycle, so that it never sits on a jump (a switch at φ = 45° put it
+    exactly on the steep rise, hiding the line there)."""
+    step = np.hypot(np.diff(x) / (np.ptp(x) or 1.0), np.diff(y) / (np.ptp(y) or 1.0))
+    n = step.size
+    candidates = np.arange(n // 16, max(3 * n // 16, n // 16 + 1))
+    return int(candidates[np.argmin(np.abs(step[candidates] - np.median(step)))])
+
+
+def close_seam(force: ArrayLike) -> tuple[np.ndarray, float]:
+    """A phase-averaged loop with the step at its phase-0 seam spread over the cycle.
+
+    Averaging a few steady cycles of a slowly drifting ensemble leaves ``F(2π⁻)`` and
+    ``F(0)`` apart by the drift; drawn closed, that is a kink at φ = 0. The step ``s`` is
+    ``F(0)`` minus the linear extrapolation of the last two samples to 2π, and the force is
+    corrected by ``s·k/n`` (display only). Returns the corrected force and ``s``.
+    """
+    f = np.asarray(force, dtype=float)
+    step = float(f[0] - (2 * f[-1] - f[-2]))
+    return f + step * np.arange(f.size) / f.size, step
 
 
 def label_loop_axes(ax, length_unit: str = "model length", force_unit: str = "model force",

@@ -19,49 +19,77 @@ from . import axes as figs
 def flowchart_figure(name: str, setup, columns: list[dict], n: int, replicas: int):
     """Fig 6c: per period, basis loops; a(φ) with the pulse; work, spliced, predicted loops."""
     fig, axes = figs.subplots(3, len(columns), size=3.3)
-    phase_deg = np.degrees(phase_grid(setup.n_phase))
+    drawn = _SeamCloser(setup)
     for col, c in enumerate(columns):
-        m, cur, period = c["measured"], c["curves"], c["period"]
-        L = m["work_loop"].length
-        ax = axes[0, col]
-        for key, color, label in (("basis_A", "tab:blue", f"A: ε = {setup.high:.3g}"),
-                                  ("basis_B", "tab:orange", f"B: ε = {setup.low:.3g}")):
-            _band(ax, m[key].length, m[key].mean, m[key].sem, color, label)
-        ax.set_title(f"T = {period:g}/k_a: basis loops", fontsize=9)
-        figs.label_loop_axes(ax, "power strokes d", "k·d per crossbridge", note=False)
-        ax.legend(fontsize=6)
-        ax = axes[1, col]
-        on = np.degrees([setup.phi_a, setup.phi_b]) % 360
-        _shade_window(ax, *on)
-        a = cur["activation"]
-        ax.plot(phase_deg, a.mean(axis=0), color="k", lw=1.2, label="a(φ): range → 0..1")
-        ax.plot(phase_deg, cur["activation_levels"].mean(axis=0), color="0.5", lw=0.9,
-                ls="--", label="a(φ): isometric levels of B, A → 0, 1")
-        ax.set_xlabel("phase φ = ωt (degrees)")
-        ax.set_ylabel("a (normalised isometric force)")
-        ax.set_ylim(-0.05, 1.1)
-        ax.legend(fontsize=6, loc="lower right")
-        ax = axes[2, col]
-        work = m["work_loop"]
-        figs.plot_loop(ax, L, work.mean, shade=True, color="k", lw=1.4,
-                       label=f"work loop, W = {net_work(L, work.mean):.3g}")
-        s = c["summary"]
-        figs.plot_loop(ax, L, cur["spliced"].mean(axis=0), color="tab:green", ls="--",
-                       lw=1.0, label=f"spliced (r = {s['spliced']['r']:.3f})")
-        figs.plot_loop(ax, L, cur["predicted"].mean(axis=0), color="tab:red", lw=1.0,
-                       label=f"predicted (r = {s['predicted']['r']:.3f}, "
-                             f"W/W = {s['predicted']['work_ratio']:.2f})")
-        pl = s["predicted_levels"]
-        figs.plot_loop(ax, L, cur["predicted_levels"].mean(axis=0), color="tab:purple",
-                       lw=0.8, ls=":", arrow=False,
-                       label=f"predicted, a by levels (r = {pl['r']:.3f}, "
-                             f"W/W = {pl['work_ratio']:.2f})")
-        figs.label_loop_axes(ax, "power strokes d", "k·d per crossbridge", note=False)
-        ax.legend(fontsize=6)
+        _basis_panel(axes[0, col], setup, c, drawn)
+        _activation_panel(axes[1, col], setup, c)
+        _work_loop_panel(axes[2, col], c, drawn)
+    seam = (f"; drift across the averaged cycles (≤ {max(drawn.steps):.2g} at φ = 0) spread "
+            "over each cycle" if drawn.steps else "")
     fig.suptitle(f"{name}: N = {n:,}, dt = {setup.dt:g}/k_a, "
-                 f"{replicas} replicas (bands ±2 SEM)", fontsize=9)
+                 f"{replicas} replicas (bands ±2 SEM){seam}", fontsize=9)
     figs.footnote(fig)
     return fig
+
+
+class _SeamCloser:
+    """Phase-averaged curves with their seam drift spread over the cycle (display only;
+    not where φ = 0 is a switching junction, whose jump is real)."""
+
+    def __init__(self, setup):
+        self.off = bool(np.isclose(np.cos(setup.phi_a), 1.0)
+                        or np.isclose(np.cos(setup.phi_b), 1.0))
+        self.steps: list[float] = []
+
+    def __call__(self, force) -> np.ndarray:
+        if self.off:
+            return np.asarray(force)
+        closed, step = figs.close_seam(force)
+        self.steps.append(abs(step))
+        return closed
+
+
+def _basis_panel(ax, setup, c: dict, drawn) -> None:
+    m = c["measured"]
+    for key, color, label in (("basis_A", "tab:blue", f"A: ε = {setup.high:.3g}"),
+                              ("basis_B", "tab:orange", f"B: ε = {setup.low:.3g}")):
+        _band(ax, m[key].length, drawn(m[key].mean), m[key].sem, color, label)
+    ax.set_title(f"T = {c['period']:g}/k_a: basis loops", fontsize=9)
+    figs.label_loop_axes(ax, "power strokes d", "k·d per crossbridge", note=False)
+    ax.legend(fontsize=6)
+
+
+def _activation_panel(ax, setup, c: dict) -> None:
+    cur = c["curves"]
+    phase_deg = np.degrees(phase_grid(setup.n_phase))
+    _shade_window(ax, *(np.degrees([setup.phi_a, setup.phi_b]) % 360))
+    ax.plot(phase_deg, cur["activation"].mean(axis=0), color="k", lw=1.2,
+            label="a(φ): range → 0..1")
+    ax.plot(phase_deg, cur["activation_levels"].mean(axis=0), color="0.5", lw=0.9,
+            ls="--", label="a(φ): isometric levels of B, A → 0, 1")
+    ax.set_xlabel("phase φ = ωt (degrees)")
+    ax.set_ylabel("a (normalised isometric force)")
+    ax.set_ylim(-0.05, 1.1)
+    ax.legend(fontsize=6, loc="lower right")
+
+
+def _work_loop_panel(ax, c: dict, drawn) -> None:
+    m, cur, s = c["measured"], c["curves"], c["summary"]
+    L, work = m["work_loop"].length, m["work_loop"]
+    figs.plot_loop(ax, L, drawn(work.mean), shade=True, color="k", lw=1.4,
+                   label=f"work loop, W = {net_work(L, work.mean):.3g}")
+    figs.plot_loop(ax, L, drawn(cur["spliced"].mean(axis=0)), color="tab:green", ls="--",
+                   lw=1.0, label=f"spliced (r = {s['spliced']['r']:.3f})")
+    figs.plot_loop(ax, L, drawn(cur["predicted"].mean(axis=0)), color="tab:red", lw=1.0,
+                   label=f"predicted (r = {s['predicted']['r']:.3f}, "
+                         f"W/W = {s['predicted']['work_ratio']:.2f})")
+    pl = s["predicted_levels"]
+    figs.plot_loop(ax, L, drawn(cur["predicted_levels"].mean(axis=0)), color="tab:purple",
+                   lw=0.8, ls=":", arrow=False,
+                   label=f"predicted, a by levels (r = {pl['r']:.3f}, "
+                         f"W/W = {pl['work_ratio']:.2f})")
+    figs.label_loop_axes(ax, "power strokes d", "k·d per crossbridge", note=False)
+    ax.legend(fontsize=6)
 
 
 def small_amplitude_figure(setup, spec: dict, columns: list[dict]):
