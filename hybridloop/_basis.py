@@ -12,6 +12,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
+from . import _argcheck as check
 from ._fourier import Moduli, fourier_moduli
 from ._protocol import TWO_PI
 from ._trace import Loop
@@ -43,6 +44,11 @@ class EllipticBasis(BasisLoop):
     storage: float
     loss: float
     amplitude: float = 1.0
+
+    def __post_init__(self) -> None:
+        for name in ("f0", "storage", "loss"):
+            check.finite(getattr(self, name), name)
+        check.finite(self.amplitude, "amplitude", nonnegative=True)
 
     def force(self, phase: ArrayLike) -> np.ndarray:
         phi = np.asarray(phase, dtype=float)

@@ -20,15 +20,20 @@ HELP = "Taichi crossbridge kernel vs vectorised NumPy (motor-steps per second)"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
+    from . import _cliargs as types
+
     parser.add_argument("--n", type=int, default=500_000, help="motors (default 500000)")
     parser.add_argument("--steps", type=int, default=200,
                         help="time steps per timed Taichi batch (default 200)")
     parser.add_argument("--numpy-steps", type=int, default=20,
                         help="time steps timed for NumPy (default 20)")
     parser.add_argument("--repeat", type=int, default=3, help="timed Taichi batches (best)")
-    parser.add_argument("--threads", type=int, default=None, help="Taichi CPU threads")
-    parser.add_argument("--arch", default=None, help="Taichi arch (cpu, cuda, ...)")
-    parser.add_argument("--dt", type=float, default=0.02, help="time step (default 0.02)")
+    parser.add_argument("--threads", type=types.positive_int, default=None,
+                        help="Taichi CPU threads")
+    parser.add_argument("--arch", choices=types.ARCHES, default=None,
+                        help="Taichi arch (cpu, cuda, ...)")
+    parser.add_argument("--dt", type=types.positive_float, default=0.02,
+                        help="time step (default 0.02)")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
 
 

@@ -26,13 +26,17 @@ HELP = "Maxwell work map: Taichi batch integrator vs a scipy.integrate.solve_ivp
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--grid", type=int, default=64, help="phases per axis (default 64)")
-    parser.add_argument("--rtol", type=float, default=1e-8,
+    from . import _cliargs as types
+
+    parser.add_argument("--grid", type=types.positive_int, default=64,
+                        help="phases per axis (default 64)")
+    parser.add_argument("--rtol", type=types.positive_float, default=1e-8,
                         help="solve_ivp relative tolerance (atol = rtol/100; default 1e-8)")
     parser.add_argument("--scipy-points", type=int, default=0, metavar="N",
                         help="time scipy on N random grid points and scale up (0: all)")
-    parser.add_argument("--threads", type=int, help="CPU threads for Taichi")
-    parser.add_argument("--arch", default=None, help="Taichi arch (cpu, cuda, ...)")
+    parser.add_argument("--threads", type=types.positive_int, help="CPU threads for Taichi")
+    parser.add_argument("--arch", choices=types.ARCHES, default=None,
+                        help="Taichi arch (cpu, cuda, ...)")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
 
 

@@ -12,6 +12,7 @@ import importlib.util
 import sys
 from pathlib import Path
 
+from ._cliargs import OneLineParser, positive_int
 from ._errors import HybridloopError
 from ._version import __version__
 
@@ -26,7 +27,7 @@ def _available(table: dict[str, str]) -> dict[str, str]:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="hybridloop", description=__doc__.splitlines()[0])
+    parser = OneLineParser(prog="hybridloop", description=__doc__.splitlines()[0])
     parser.add_argument("--version", action="version", version=f"hybridloop {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
 
@@ -36,12 +37,21 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                      help="override one key, e.g. --set model.n=50000 (value in TOML syntax)")
     run.add_argument("--quiet", action="store_true", help="no progress display")
-    run.add_argument("--threads", type=int, help="CPU threads for the Taichi kernels")
-    run.add_argument("--overwrite", action="store_true", help="replace an existing --out")
+    run.add_argument("--threads", type=positive_int, help="CPU threads for the Taichi kernels")
+    run.add_argument("--overwrite", action="store_true",
+                     help="replace an existing --out (only if it is a hybridloop run folder)")
+    run.add_argument("--force", action="store_true",
+                     help="run even beyond the resource limits (see validate --estimate)")
 
     val = sub.add_parser("validate", help="check scenario files against the schema")
     val.add_argument("files", nargs="+")
     val.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE")
+    val.add_argument("--estimate", action="store_true",
+                     help="print the memory, work and time a run would need")
+    val.add_argument("--force", action="store_true", help="accept runs beyond the resource "
+                     "limits (the estimate is still printed with --estimate)")
+    val.add_argument("--json", action="store_true", help="with --estimate: one JSON object "
+                     "per file")
 
     sub.add_parser("list", help="shipped scenarios with their descriptions")
     schema = sub.add_parser("schema", help="every scenario key with its unit and default "
@@ -61,15 +71,20 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def cli(argv: list[str] | None = None) -> int:
+    from . import _signals
+    from ._unix import guarded
+
+    _signals.install()
+    return guarded(lambda: _cli(argv))
+
+
+def _cli(argv: list[str] | None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return _dispatch(args)
     except HybridloopError as exc:
         print(f"hybridloop: {exc}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
-        print("hybridloop: interrupted; no run folder was written", file=sys.stderr)
-        return 130
 
 
 def _dispatch(args: argparse.Namespace) -> int:
@@ -100,47 +115,61 @@ def _run(args: argparse.Namespace) -> int:
     from ._runner import run_scenario
     from ._scenario import load_scenario
     from ._shipped import find_scenario
+    from ._taichi import quiet_banner
 
-    scenario = load_scenario(find_scenario(args.file), args.overrides)
-    out = Path(args.out) if args.out else _fresh_folder(Path("runs") / scenario.name)
+    if args.quiet:
+        quiet_banner()
+    scenario = load_scenario(find_scenario(args.file), args.overrides, force=args.force)
+    # the default runs/<name> is never replaced: the first free of <name>, <name>-2, ...
+    out = Path(args.out) if args.out else Path("runs") / scenario.name
     progress = Progress(quiet=args.quiet)
     folder = run_scenario(scenario, out, progress=progress, threads=args.threads,
-                          overwrite=args.overwrite)
+                          overwrite=args.overwrite, unique=not args.out)
     progress.note(f"wrote {folder}")
-    if args.quiet:
-        return 0
-    print(folder)
+    print(folder)  # the last line on stdout, also with --quiet: scripts read the -k suffix
     return 0
 
 
-def _fresh_folder(base: Path) -> Path:
-    """``runs/<name>``, or ``runs/<name>-2``, ... so a default run never replaces another."""
-    candidate, k = base, 1
-    while candidate.exists():
-        k += 1
-        candidate = base.with_name(f"{base.name}-{k}")
-    return candidate
-
-
 def _validate(args: argparse.Namespace) -> int:
+    from ._estimate import check_resources, estimate
+    from ._preflight import check_data_files
     from ._scenario import load_scenario
+    from ._shipped import find_scenario
 
     failed = 0
     for file in args.files:
         try:
-            load_scenario(file, args.overrides)
-            print(f"{file}: ok")
+            scenario = load_scenario(find_scenario(file), args.overrides,
+                                     force=args.force or args.estimate)
+            read = check_data_files(scenario)
+            if args.estimate:
+                _print_estimate(file, estimate(scenario), args.json)
+                check_resources(scenario, force=args.force)  # would run refuse it?
+            else:
+                print(f"{file}: ok" + (f" ({read} data files read)" if read else ""))
         except HybridloopError as exc:
             print(f"hybridloop: {exc}", file=sys.stderr)
             failed += 1
     return 2 if failed else 0
 
 
+def _print_estimate(file: str, est, as_json: bool) -> None:
+    import json
+
+    if as_json:
+        print(json.dumps({"file": file, **est.to_json()}))
+    else:
+        print(f"{file}: {est.describe()} (at the reference throughput; see "
+              "docs/reliability.md)")
+
+
 def _list() -> int:
-    from ._shipped import shipped_scenarios
+    from ._shipped import needs_checkout, shipped_scenarios
 
     for name, description in shipped_scenarios():
-        print(f"{name:40s} {description}")
+        mark = " [needs a source checkout: its data are test fixtures]" if needs_checkout(
+            name) else ""
+        print(f"{name:40s} {description}{mark}")
     return 0
 
 

@@ -14,6 +14,7 @@ import sys
 import warnings
 from pathlib import Path
 
+from . import _cliargs as _types
 from ._errors import HybridloopError
 
 HELP = "work (J), net power (W) and stimulus phase per cycle of recorded work loops"
@@ -27,7 +28,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         "peak to peak (p2p)")
     parser.add_argument("--keep", default="", metavar="FIRST:LAST",
                         help="cycles to keep, 1-based and inclusive, e.g. 2:4 (default: all)")
-    parser.add_argument("--gear-ratio", type=float, default=1.0, metavar="G",
+    parser.add_argument("--gear-ratio", type=_types.positive_float, default=1.0, metavar="G",
                         help="lever gear ratio: length / G, force × G (default 1)")
     parser.add_argument("--contiguous", action="store_true",
                         help="include the sample step across each split, so cycles tile the "
@@ -41,7 +42,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--time-unit", choices=("s", "ms"), default="s", help="CSV time unit")
     parser.add_argument("--length-unit", default="mm", help="CSV length unit (default mm)")
     parser.add_argument("--force-unit", default="mN", help="CSV force unit (default mN)")
-    parser.add_argument("--frequency", type=float, default=None, metavar="HZ",
+    parser.add_argument("--frequency", type=_types.positive_float, default=None, metavar="HZ",
                         help="cycle frequency for CSV files (default: from the spectrum)")
     parser.add_argument("--run-times", metavar="CSV",
                         help="recording times (columns File_ID, mtime in s) for run order "
@@ -83,10 +84,13 @@ def main(args: argparse.Namespace) -> int:
         for rank, i in enumerate(order):
             entries[i]["time_corrected_mean_work"] = drift["corrected"][rank]
     if not args.no_figures:
+        from ._figfile import prepare_folder
+
         out = Path(args.out)
-        out.mkdir(parents=True, exist_ok=True)
-        for index, ((rec, cycles), entry) in enumerate(zip(results, entries, strict=True)):
-            entry["figure"] = str(_figure(rec, cycles, args.cycles, out, index))
+        prepare_folder(out, "--out")
+        names = _figure_names([rec for rec, _ in results])
+        for (rec, cycles), entry, name in zip(results, entries, names, strict=True):
+            entry["figure"] = str(_figure(rec, cycles, args.cycles, out / name))
     if args.json:
         print(json.dumps(entries, indent=2))
     else:
@@ -138,7 +142,17 @@ def _print_table(entries: list[dict], order: list[str], drift: dict | None) -> N
               "(a fatigue measure when the first and last trials repeat one protocol)")
 
 
-def _figure(rec, cycles, definition: str, out: Path, index: int) -> Path:
+def _figure_names(recs) -> list[str]:
+    """``<stem>.png`` per file (as documented); equal stems get ``<stem>-2.png``, ..."""
+    names, seen = [], {}
+    for rec in recs:
+        stem = Path(rec.name).stem
+        seen[stem] = seen.get(stem, 0) + 1
+        names.append(f"{stem}.png" if seen[stem] == 1 else f"{stem}-{seen[stem]}.png")
+    return names
+
+
+def _figure(rec, cycles, definition: str, path: Path) -> Path:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -157,7 +171,6 @@ def _figure(rec, cycles, definition: str, out: Path, index: int) -> Path:
     figs.label_loop_axes(ax, rec.units["length"], rec.units["force"])
     ax.legend(fontsize=6, title=f"{rec.name} ({definition}, G = {rec.gear_ratio:g})",
               title_fontsize=6)
-    path = out / f"{index:02d}_{Path(rec.name).stem}.png"  # the index keeps equal stems apart
-    fig.savefig(path, dpi=130, bbox_inches="tight")
-    plt.close(fig)
-    return path
+    from ._figfile import save_figure
+
+    return save_figure(fig, path, "--out")

@@ -16,6 +16,7 @@ import math
 import sys
 from pathlib import Path
 
+from . import _cliargs as _types
 from ._errors import ScenarioError
 from ._spec_switched import _SWITCHED
 
@@ -24,7 +25,7 @@ HELP = "periodic orbit of a switched model at a Poincaré section: fixed point, 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("file", help="scenario file (a switched model), or a shipped name")
-    parser.add_argument("--section", type=float, metavar="DEG",
+    parser.add_argument("--section", type=_types.finite_float, metavar="DEG",
                         help="section phase in degrees (default: the analysis's section, or "
                         "the switch-on plane φ_A of a pulse train, else 0)")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
@@ -71,12 +72,9 @@ def _compute(args: argparse.Namespace) -> tuple[dict, str]:
     out = study.result.to_json()
     if not args.no_png:
         png = Path(args.png) if args.png else Path("runs") / "poincare" / f"{scenario.name}.png"
-        png.parent.mkdir(parents=True, exist_ok=True)
-        fig = orbit_figure(study, scenario.name)
-        fig.savefig(png, dpi=130, bbox_inches="tight")
-        import matplotlib.pyplot as plt
+        from ._figfile import save_figure
 
-        plt.close(fig)
+        save_figure(orbit_figure(study, scenario.name), png, "--png")
         out["png"] = str(png)
     return out, scenario.name
 

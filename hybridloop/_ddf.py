@@ -47,6 +47,9 @@ class _Lines:
     def error(self, message: str, line: int | None) -> DataFileError:
         return DataFileError(message, file=self.file, line=line)
 
+    def error_at(self, message: str, line: int | None = None) -> DataFileError:
+        return self.error(message, line)
+
     def find(self, prefix: str, after: int = 0) -> int:
         """1-based number of the first line at or after ``after + 1`` starting with prefix."""
         for i in range(after, len(self.text)):
@@ -225,6 +228,11 @@ def _data(lines: _Lines, calibration: dict[str, dict], drop_artefact: bool
     sample = names.index("Sample")
     if drop_artefact and table.shape[0] > 1 and not np.any(np.delete(table[-1], sample)):
         table = table[:-1]  # every channel zero: the row DMC appends after the last sample
+    from ._textio import finite_table
+
+    cols = [names.index(c) for c in (LENGTH_CHANNEL, FORCE_CHANNEL, "Stim")]
+    finite_table(table[:, cols], [LENGTH_CHANNEL, FORCE_CHANNEL, "Stim"], numbers,
+                 lines.error_at)
     out = {"Stim": table[:, names.index("Stim")]}
     for name in (LENGTH_CHANNEL, FORCE_CHANNEL):
         cal = calibration[name]

@@ -141,7 +141,10 @@ def _measure(ctx: RunContext, model, setup: Setup, spec: dict, states, length, s
                 steady = detect_steady(trace, omega, ("force",), min_tail=spec["steady_cycles"])
                 if steady.reached and cycle >= steady.transient + spec["steady_cycles"]:
                     break
-        if not steady.reached:
+        if steady.reached:
+            ctx.progress.note(f"T = {period:g} {label}: steady after {cycle} of at most "
+                              f"{spec['max_cycles']} cycles")
+        else:
             ctx.progress.note(f"T = {period:g} {label}: no steady state within "
                               f"{spec['max_cycles']} cycles; the last cycles are used")
         use = range(min(steady.transient, trace.n_cycles(omega) - spec["steady_cycles"]),

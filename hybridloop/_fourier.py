@@ -11,6 +11,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
+from . import _argcheck as check
+
 
 @dataclass(frozen=True)
 class Moduli:
@@ -52,8 +54,10 @@ def fourier_moduli(phase: ArrayLike, force: ArrayLike, amplitude: float,
     """
     phi = np.asarray(phase, dtype=float)
     F = np.asarray(force, dtype=float)
-    if amplitude <= 0:
+    harmonics = check.count(harmonics, "harmonics")
+    if not check.finite(amplitude, "amplitude") > 0:
         raise ValueError(f"amplitude must be > 0, got {amplitude}")
+    check.finite_array(phi, "phase"), check.finite_array(F, "force")
     if phi.shape != F.shape or phi.ndim != 1:
         raise ValueError("phase and force must be 1-D of equal size")
     if phi.size < 2 * harmonics + 1:

@@ -35,7 +35,9 @@ class Progress:
             tenth = int(10 * state["done"] / total) if total else 10
             if tenth != state["shown"]:
                 state["shown"] = tenth
-                print(f"{description}: {min(100, 10 * tenth)}%", file=sys.stderr, flush=True)
+                # counts, not only %: a task that ends early (a steady state) is not a stall
+                print(f"{description}: {state['done']:g} of at most {total:g} "
+                      f"({min(100, 10 * tenth)}%)", file=sys.stderr, flush=True)
 
         yield advance
 

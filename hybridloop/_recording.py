@@ -23,9 +23,11 @@ Time follows workloopR: sample k (0-based) is at ``(k + 1)/fs``.
 from __future__ import annotations
 
 import csv
+import io
 import re
 import warnings
 from dataclasses import dataclass, field, replace
+from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -311,11 +313,12 @@ def read_csv(path: str | Path, *, time_unit: str = "s", length_unit: str = "mm",
         raise DataFileError(f"time unit must be one of {', '.join(TIME_UNITS)}, "
                             f"got {time_unit!r}", file=str(path))
     _warn_units(str(path), None, length_unit, force_unit)
-    try:
-        with open(path, newline="") as fh:
-            rows = list(csv.reader(fh))
-    except OSError as exc:
-        raise DataFileError(f"cannot read file ({exc.strerror})", file=str(path)) from None
+    from ._textio import read_text
+
+    # lines stay below the csv module's field limit (131072): one line, never _csv.Error
+    text = read_text(path, partial(DataFileError, file=str(path)), what="CSV recording",
+                     max_line=100_000)
+    rows = list(csv.reader(io.StringIO(text, newline="")))
     if not rows:
         raise DataFileError("empty file: expected a header row time,length,force[,stimulus]",
                             file=str(path), line=1)
@@ -340,6 +343,10 @@ def read_csv(path: str | Path, *, time_unit: str = "s", length_unit: str = "mm",
                                     f"{cell!r}", file=str(path), line=i) from None
     if table.shape[0] < 2:
         raise DataFileError("fewer than two samples", file=str(path))
+    from ._textio import finite_table
+
+    finite_table(table, [h.strip() for h in rows[0]], [i for i, _ in numbered],
+                 partial(DataFileError, file=str(path)))
     col = {n: table[:, j] for j, n in enumerate(names) if n}
     t = col["time"] * TIME_UNITS[time_unit]
     if not np.all(np.diff(t) > 0):

@@ -4,13 +4,12 @@ from __future__ import annotations
 
 import json
 import os
-import shutil
-import tempfile
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from . import _argcheck
 from ._catalog import resolve, sections
 from ._errors import HybridloopError
 from ._progress import QUIET, Progress
@@ -63,23 +62,29 @@ class RunContext:
 
 
 def run_scenario(scenario: Scenario, out: str | Path, *, progress: Progress = QUIET,
-                 threads: int | None = None, overwrite: bool = False) -> Path:
+                 threads: int | None = None, overwrite: bool = False,
+                 unique: bool = False) -> Path:
     """Run the scenario's analysis and leave a complete run folder at ``out``.
 
-    The folder is built under a temporary sibling and renamed when complete, so a failed
-    or interrupted run leaves nothing at ``out``. It holds ``scenario.toml`` (resolved),
-    ``summary.json``, ``traces/*.csv`` and ``figures/*.png``. Returns the folder.
+    The folder is reserved atomically and built under a temporary sibling that is renamed
+    onto it when complete, so a failed or interrupted run leaves nothing (``_outdir``).
+    ``unique`` takes the first free of ``out``, ``out-2``, ...; otherwise an existing ``out``
+    is an error unless ``overwrite`` and it is a run folder. It holds ``scenario.toml``
+    (resolved), ``summary.json``, ``traces/*.csv`` and ``figures/*.png``. Returns the folder.
     """
-    out = Path(out)
-    if out.exists() and not overwrite:
-        raise HybridloopError(f"{out}: the output folder exists (choose another --out, or "
-                              "pass --overwrite)")
-    out.parent.mkdir(parents=True, exist_ok=True)
-    from ._taichi import prefer
+    from . import _signals
+    from ._outdir import reserve
+    from ._taichi import prefer, scenario_arch
 
-    prefer(arch=scenario["run"]["arch"], threads=threads)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.", suffix=".tmp", dir=out.parent))
+    _argcheck.scenario(scenario)
+    if threads is not None:
+        threads = _argcheck.count(threads, "threads")
+    arch = scenario_arch(scenario)
+    with _signals.deferred():  # a signal now would leave the reservation half made
+        slot = reserve(Path(out), unique=unique, overwrite=overwrite)
     try:
+        prefer(arch=arch, threads=threads)
+        tmp = slot.tmp
         ctx = RunContext(tmp, scenario, progress=progress, threads=threads)
         started = time.perf_counter()
         workflow = resolve(sections()["analysis"].variants[scenario["analysis"]["type"]].factory)
@@ -87,27 +92,12 @@ def run_scenario(scenario: Scenario, out: str | Path, *, progress: Progress = QU
         elapsed = time.perf_counter() - started
         (tmp / "scenario.toml").write_text(scenario.to_toml())
         (tmp / "summary.json").write_text(_summary_json(ctx, elapsed))
-        _move_into_place(tmp, out)
+        with _signals.deferred():
+            return slot.commit()
     except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
+        with _signals.deferred():
+            slot.abandon()
         raise
-    return out
-
-
-def _move_into_place(tmp: Path, out: Path) -> None:
-    """Rename the finished folder to ``out``; an old ``out`` is set aside until then."""
-    aside = None
-    if out.exists():
-        aside = out.with_name(f".{out.name}.old-{os.getpid()}")
-        os.replace(out, aside)
-    try:
-        os.replace(tmp, out)
-    except BaseException:
-        if aside is not None:
-            os.replace(aside, out)
-        raise
-    if aside is not None:
-        shutil.rmtree(aside, ignore_errors=True)
 
 
 def _summary_json(ctx: RunContext, elapsed: float) -> str:

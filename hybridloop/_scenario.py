@@ -10,6 +10,7 @@ from typing import Any
 
 import numpy as np
 
+from . import _argcheck
 from . import _protocol as proto
 from ._catalog import resolve, sections
 from ._errors import ScenarioError
@@ -94,28 +95,49 @@ class Scenario:
         return dump_toml(self.data)
 
 
-def load_scenario(path: str | Path, overrides: list[str] | None = None) -> Scenario:
+def load_scenario(path: str | Path, overrides: list[str] | None = None, *,
+                  force: bool = False) -> Scenario:
     """Read, override (``KEY=VALUE`` strings, values in TOML syntax) and validate a file.
 
-    Raises ``ScenarioError`` whose message is one line naming the file and the key.
+    Raises ``ScenarioError`` whose message is one line naming the file and the key; also
+    when the run would need more memory than the machine has or more work than any
+    sensible run (``_estimate``), unless ``force``.
     """
+    overrides = _argcheck.overrides(overrides)
     path = Path(path)
     where = str(path)
-    try:
-        text = path.read_text()
-    except OSError as exc:
-        raise ScenarioError(f"cannot read file ({exc.strerror})", file=where) from None
+    from ._textio import MAX_SCENARIO_BYTES, read_text
+
+    text = read_text(path, _file_error(where), what="scenario file",
+                     max_bytes=MAX_SCENARIO_BYTES)
     try:
         raw = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ScenarioError(f"malformed TOML: {exc}", file=where) from None
+    except RecursionError:  # tomllib recurses once per nesting level
+        raise ScenarioError("malformed TOML: arrays or tables nested too deep (thousands of "
+                            "levels; a scenario needs at most a few)", file=where) from None
     try:
         for item in overrides or []:
             key, value = parse_override(item)
             set_dotted(raw, key, value)
-        return validate(raw, source=path)
+        scenario = validate(raw, source=path)
     except ScenarioError as exc:
         raise exc.in_file(where) from None
+    except RecursionError:
+        raise ScenarioError("values nested too deep (a scenario needs at most a few levels)",
+                            file=where) from None
+    from ._estimate import check_resources
+
+    check_resources(scenario, force=force)
+    return scenario
+
+
+def _file_error(where: str):
+    def error(message: str, line: int | None = None) -> ScenarioError:
+        return ScenarioError(message if line is None else f"line {line}: {message}",
+                             file=where)
+    return error
 
 
 def parse_override(item: str) -> tuple[str, Any]:
@@ -231,13 +253,9 @@ def build_stimulus(spec: dict[str, Any], omega: float | None) -> proto.Stimulus:
 
 def _samples(spec: dict[str, Any], base_dir: Path, section: str) -> tuple[np.ndarray, np.ndarray]:
     if spec.get("file"):
-        path = base_dir / spec["file"]
-        try:
-            table = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
-        except (OSError, ValueError) as exc:
-            raise ScenarioError(f"cannot read samples from {path}: {exc}",
-                                key=f"{section}.file") from None
-        return table[:, 0], table[:, 1]
+        from ._samplefile import read_samples
+
+        return read_samples(base_dir / spec["file"], f"{section}.file")
     if len(spec["times"]) != len(spec["values"]):
         raise ScenarioError("times and values differ in length", key=f"{section}.values")
     return np.asarray(spec["times"]), np.asarray(spec["values"])

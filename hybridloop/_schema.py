@@ -29,6 +29,7 @@ KINDS = ("float", "int", "str", "bool", "float_list", "str_list", "int_or_auto",
 POSITIVE = {"lo": 0.0, "lo_open": True}
 DEGREES = {"unit": "degrees", "lo": 0.0, "hi": 360.0, "hi_open": True}
 _NAME = re.compile(r"[A-Za-z0-9_][A-Za-z0-9._-]*")
+NAME_MAX = 200  # file names hold 255 bytes; the run folder's temporary adds up to ~40
 
 
 @dataclass(frozen=True)
@@ -116,6 +117,9 @@ class Field:
     def _check_name(self, value: Any, key: str) -> str:
         if not isinstance(value, str) or not _NAME.fullmatch(value):
             raise self._fail(value, key)
+        if len(value) > NAME_MAX:  # it names the run folder: leave room for suffixes
+            raise ScenarioError(f"expected a name of at most {NAME_MAX} characters (it names "
+                                f"the run folder), got one of {len(value)}", key=key)
         return value
 
     def _check_bool(self, value: Any, key: str) -> bool:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike
 
+from . import _argcheck as check
 from ._basis import BasisLoop
 from ._protocol import TWO_PI, in_window
 from ._trace import Loop
@@ -21,6 +22,8 @@ def splice(basis_a: BasisLoop, basis_b: BasisLoop, phi_a: float, phi_b: float, n
     Phases in radians. The loop is sampled on ``n`` uniform phases and its length is
     ``offset + ΔL sin φ`` with ΔL of ``basis_a``; the two bases must share ΔL.
     """
+    n = check.count(n, "n", minimum=2)
+    phi_a, phi_b = check.finite(phi_a, "phi_a"), check.finite(phi_b, "phi_b")
     _same_amplitude(basis_a, basis_b)
     phi = phase_grid(n)
     on = in_window(phi, phi_a, phi_b)

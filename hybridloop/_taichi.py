@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import contextlib
+import io
 import os
 import sys
 from dataclasses import dataclass
@@ -29,6 +30,34 @@ def prefer(arch: str | None = None, threads: int | None = None) -> None:
         _PREFERRED["threads"] = threads
 
 
+ARCHES = ("cpu", "gpu", "cuda", "vulkan")  # the choices of run.arch
+
+
+def env_arch() -> str | None:
+    """``HYBRIDLOOP_ARCH`` if set (checked: one of ``ARCHES``), else None."""
+    value = os.environ.get("HYBRIDLOOP_ARCH", "").strip()
+    if not value:
+        return None
+    if value not in ARCHES:
+        from ._errors import HybridloopError
+
+        raise HybridloopError(f"environment variable HYBRIDLOOP_ARCH: expected one of "
+                              f"{', '.join(ARCHES)}, got {value!r}")
+    return value
+
+
+def scenario_arch(scenario) -> str:
+    """The backend a run uses: ``HYBRIDLOOP_ARCH`` when set (the machine's choice wins over
+    the portable file), else the scenario's ``run.arch`` (default ``cpu``)."""
+    return env_arch() or scenario["run"]["arch"]
+
+
+def quiet_banner() -> None:
+    """No Taichi banner at import or initialisation (``--quiet``)."""
+    os.environ["ENABLE_TAICHI_HEADER_PRINT"] = "False"
+    _PREFERRED["quiet"] = True
+
+
 def init_taichi(arch: str | None = None, threads: int | None = None, default_fp: str = "f64"):
     """Initialise Taichi on first use and return the ``taichi`` module.
 
@@ -37,15 +66,22 @@ def init_taichi(arch: str | None = None, threads: int | None = None, default_fp:
     after initialisation resets Taichi (fields made before become invalid), which only
     tests and benchmarks that compare thread counts need.
     """
-    import taichi as ti
+    sink = io.StringIO() if _PREFERRED.get("quiet") else sys.stderr
+    with contextlib.redirect_stdout(sink):  # Taichi prints its banner on stdout at import
+        import taichi as ti
 
     current: TaichiConfig | None = _STATE.get("config")  # type: ignore[assignment]
     config = TaichiConfig(
         arch=arch or (current.arch if current else None) or _PREFERRED.get("arch")
-        or os.environ.get("HYBRIDLOOP_ARCH", "cpu"),
+        or env_arch() or "cpu",
         threads=threads or (current.threads if current else _PREFERRED.get("threads")),
         default_fp=default_fp,
     )
+    if config.arch not in ARCHES:
+        from ._errors import HybridloopError
+
+        raise HybridloopError(f"Taichi arch: expected one of {', '.join(ARCHES)}, got "
+                              f"{config.arch!r}")
     if current == config:
         return ti
     if current is not None:
@@ -60,7 +96,7 @@ def init_taichi(arch: str | None = None, threads: int | None = None, default_fp:
     }
     if config.threads is not None:
         kwargs["cpu_max_num_threads"] = int(config.threads)
-    with contextlib.redirect_stdout(sys.stderr):  # keep stdout clean for --json output
+    with contextlib.redirect_stdout(sink):  # keep stdout clean for --json output
         ti.init(**kwargs)
     _STATE["config"] = config
     _STATE["backend"] = _backend_name(ti)

@@ -5,6 +5,8 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike
 
+from . import _argcheck as check
+
 
 def net_work(length: ArrayLike, force: ArrayLike) -> float:
     """Net work ``W = -∮ F dL`` around the closed path through the samples.
@@ -21,6 +23,7 @@ def net_work(length: ArrayLike, force: ArrayLike) -> float:
         raise ValueError(f"length and force must be 1-D of equal size, got {L.shape} and {F.shape}")
     if L.size < 2:
         raise ValueError("a loop needs at least two samples")
+    check.finite_array(L, "length"), check.finite_array(F, "force")
     dL = np.roll(L, -1) - L
     F_mid = 0.5 * (np.roll(F, -1) + F)
     return float(-np.sum(F_mid * dL))
@@ -36,6 +39,8 @@ def pearson_r(a: ArrayLike, b: ArrayLike) -> float:
     y = np.asarray(b, dtype=float).ravel()
     if x.shape != y.shape:
         raise ValueError(f"samples differ in size: {x.size} and {y.size}")
+    check.nonempty(x, "a"), check.nonempty(y, "b")
+    check.finite_array(x, "a"), check.finite_array(y, "b")
     dx = x - x.mean()
     dy = y - y.mean()
     denom = np.sqrt(np.sum(dx * dx) * np.sum(dy * dy))

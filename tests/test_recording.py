@@ -191,8 +191,8 @@ def test_cli_analyze_json_and_figures(tmp_path, capsys):
         _printed(c["work"], ref)
         assert c["net_power"] == pytest.approx(c["work"] * 28, rel=0.01)
         assert 0.0 <= c["stimulus_phase_deg"] < 10.0
-    assert (out / "00_workloop.png").stat().st_size > 10_000
-    assert Path(entry["figure"]) == out / "00_workloop.png"
+    assert (out / "workloop.png").stat().st_size > 10_000
+    assert Path(entry["figure"]) == out / "workloop.png"
 
 
 def test_cli_analyze_same_file_twice_gives_two_figures_and_no_drift(tmp_path, capsys):

@@ -15,10 +15,25 @@ INVALID = sorted((ROOT / "tests" / "scenarios" / "invalid").glob("*.toml"))
 SHIPPED = sorted((ROOT / "scenarios").rglob("*.toml"))
 
 
+def header_lines(path: Path) -> list[str]:
+    """The corpus file's leading comment lines, whatever its bytes (BOM, UTF-16, binary)."""
+    data = path.read_bytes()
+    text = data.decode("utf-16") if data[:2] in (b"\xff\xfe", b"\xfe\xff") else data.decode(
+        "utf-8", "replace")
+    return text.lstrip("\ufeff").splitlines()[:2]
+
+
 def expected_fragment(path: Path) -> str:
-    first = path.read_text().splitlines()[0]
+    first = header_lines(path)[0]
     assert first.startswith("# expect: "), f"{path.name} lacks its '# expect:' line"
     return first.removeprefix("# expect: ")
+
+
+def stage(path: Path) -> str:
+    """"load" (load_scenario refuses it) or "validate" (its data files are refused)."""
+    lines = header_lines(path)
+    return lines[1].removeprefix("# stage: ") if lines[1:] and lines[1].startswith(
+        "# stage: ") else "load"
 
 
 def test_corpus_is_large_enough():
@@ -28,7 +43,11 @@ def test_corpus_is_large_enough():
 @pytest.mark.parametrize("path", INVALID, ids=lambda p: p.name)
 def test_invalid_scenario_is_rejected_with_its_message(path: Path):
     with pytest.raises(ScenarioError) as info:
-        load_scenario(path)
+        scenario = load_scenario(path)
+        if stage(path) == "validate":
+            from hybridloop._preflight import check_data_files
+
+            check_data_files(scenario)
     message = str(info.value)
     assert expected_fragment(path) in message
     assert message.startswith(str(path)), "the message must name the file"

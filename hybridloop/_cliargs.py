@@ -1,0 +1,47 @@
+"""Argument types for the command line: numbers checked when parsed, so ``--threads 0``,
+``--frequency nan`` or ``--dt -1`` get argparse's one-line usage error (exit 2)."""
+
+from __future__ import annotations
+
+import argparse
+import math
+
+from ._taichi import ARCHES  # noqa: F401  (the --arch choices; _taichi imports no Taichi)
+
+
+def positive_int(text: str) -> int:
+    """An integer >= 1 (``--threads``, counts)."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {text!r}") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {value}")
+    return value
+
+
+def finite_float(text: str) -> float:
+    """A finite number (``--section`` in degrees)."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a finite number, got {text!r}") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"expected a finite number, got {text!r}")
+    return value
+
+
+def positive_float(text: str) -> float:
+    """A finite number > 0 (``--frequency``, ``--dt``, ``--gear-ratio``)."""
+    value = finite_float(text)
+    if value <= 0:
+        raise argparse.ArgumentTypeError(f"expected a finite number > 0, got {text!r}")
+    return value
+
+
+
+class OneLineParser(argparse.ArgumentParser):
+    """argparse with its usage errors on one line (the usage itself is in ``--help``)."""
+
+    def error(self, message: str):  # type: ignore[override]
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")

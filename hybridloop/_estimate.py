@@ -1,0 +1,170 @@
+"""Resource estimates of a scenario, made at validation before any work starts.
+
+The estimate counts what a run holds and does, from the resolved scenario alone:
+
+* **memory**: the traces held at once (time steps kept × columns × 8 bytes, every replica),
+  the phase-grid loops, the crossbridge ensemble (``MOTOR_BYTES`` per motor) and the
+  switched batch (systems × state copies);
+* **work**: motor-steps (crossbridge: motors × time steps), integration steps (switched
+  models: RK4 or exact-segment steps, summed over every orbit and copy) and samples
+  (closed-form materials, phase grids);
+* **time**: work divided by the throughputs in ``THROUGHPUT``, measured on the 2-core
+  development machine (docs/reliability.md gives the commands): a scale, not a promise.
+
+The rule (``check_resources``): a scenario is refused, with one line naming the keys that
+drive the estimate, when its memory exceeds the machine's physical memory or its
+estimated time exceeds ``MAX_SECONDS`` (30 days); ``--force`` (``force=True``) runs it
+anyway. Limits no machine can lift are refused even with ``--force``: more motors than
+Taichi's 32-bit indices address, more time steps than float64 time counts exactly (2^53).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from dataclasses import dataclass, field
+
+from ._errors import ScenarioError
+
+# Per second on the 2-core development machine (see docs/reliability.md for the commands):
+THROUGHPUT = {
+    "motor-steps": 1.4e8,        # Taichi crossbridge kernel, 2 threads, shared machine
+    "motor-steps (numpy)": 1.4e7,  # its vectorised NumPy twin
+    "integration steps": 2.0e6,  # switched models, per state copy
+    "samples": 5.0e6,            # closed-form materials and phase grids (NumPy)
+}
+MOTOR_BYTES = 48  # Taichi fields + NumPy stash per crossbridge (uint8 flag, f64 strains, keys)
+MAX_SECONDS = 30 * 86400.0
+MAX_MOTORS = 2**31 - 1  # Taichi indexes fields with i32
+MAX_STEPS = 2**53  # time = dt·k is exact in float64 only up to here
+
+
+@dataclass
+class Estimate:
+    """What a run will hold (bytes) and do (work units), and the keys that drive it."""
+
+    memory_bytes: float = 0.0
+    work: dict[str, float] = field(default_factory=dict)
+    keys: list[str] = field(default_factory=list)
+    steps: float = 0.0  # the largest number of time steps of one simulation
+
+    def add(self, unit: str, amount: float) -> None:
+        self.work[unit] = self.work.get(unit, 0.0) + amount
+
+    @property
+    def seconds(self) -> float:
+        return sum(amount / THROUGHPUT[unit] for unit, amount in self.work.items())
+
+    def describe(self) -> str:
+        work = ", ".join(f"{_count(v)} {u}" for u, v in self.work.items() if v) or "no work"
+        return f"{_bytes(self.memory_bytes)} memory, {work}, about {_duration(self.seconds)}"
+
+    def to_json(self) -> dict:
+        return {"memory_bytes": self.memory_bytes, "work": self.work,
+                "seconds": self.seconds, "keys": self.keys,
+                "machine_memory_bytes": machine_memory()}
+
+
+def estimate(scenario) -> Estimate:
+    """The estimate of a validated ``Scenario`` (see the module docstring)."""
+    from ._estimate_models import analysis_cost
+
+    est = Estimate()
+    analysis_cost(scenario.data, est)
+    return est
+
+
+def check_resources(scenario, *, force: bool = False) -> Estimate:
+    """Refuse (``ScenarioError``) a scenario beyond the machine or any sensible run."""
+    est = estimate(scenario)
+    if force or _within(est):
+        keys = ", ".join(dict.fromkeys(est.keys)) or "run"
+    else:
+        blamed = culprits(scenario.data, est)
+        keys = ", ".join(blamed)
+        est.keys = blamed
+    where = str(scenario.source) if scenario.source else None
+    n = scenario.get("model.n") if scenario.get("model.type") == "crossbridge" else None
+    if n is not None and n > MAX_MOTORS:
+        raise ScenarioError(f"{n:,} motors exceed the {MAX_MOTORS:,} a Taichi field indexes "
+                            "(even with --force)", key="model.n", file=where)
+    if est.steps > MAX_STEPS:
+        raise ScenarioError(f"{_count(est.steps)} time steps in one simulation exceed 2^53, "
+                            f"beyond exact time stepping (even with --force); driven by {keys}",
+                            key=est.keys[0] if est.keys else "run.dt", file=where)
+    if force:
+        return est
+    memory = machine_memory()
+    if memory and est.memory_bytes > memory:
+        raise ScenarioError(f"the run would hold {_bytes(est.memory_bytes)}, more than this "
+                            f"machine's {_bytes(memory)} (driven by {keys}; estimate: "
+                            f"{est.describe()}); pass --force to run it anyway",
+                            key=est.keys[0] if est.keys else None, file=where)
+    if est.seconds > MAX_SECONDS:
+        raise ScenarioError(f"the run would take about {_duration(est.seconds)}, beyond the "
+                            f"{_duration(MAX_SECONDS)} limit of a sensible run (driven by "
+                            f"{keys}; estimate: {est.describe()}); pass --force to run it "
+                            "anyway", key=est.keys[0] if est.keys else None, file=where)
+    return est
+
+
+def _within(est: Estimate) -> bool:
+    memory = machine_memory()
+    return (not memory or est.memory_bytes <= memory) and est.seconds <= MAX_SECONDS
+
+
+def culprits(data: dict, est: Estimate) -> list[str]:
+    """The keys that alone bring the estimate within the limits when set to their default
+    (else every key that drives it and differs from its default)."""
+    import copy
+
+    from ._estimate_models import analysis_cost
+    from ._estimate_models import default_of as default
+
+    candidates = [k for k in dict.fromkeys(est.keys) if default(data, k) not in (None,
+                                                                                  _get(data, k))]
+    found = []
+    for key in candidates:
+        trial = copy.deepcopy(data)
+        section, _, name = key.rpartition(".")
+        trial[section][name] = default(data, key)
+        again = Estimate()
+        analysis_cost(trial, again)
+        if _within(again) and again.steps <= MAX_STEPS:
+            found.append(key)
+    return found or candidates or list(dict.fromkeys(est.keys))
+
+
+def _get(data: dict, dotted: str):
+    section, _, name = dotted.rpartition(".")
+    return data.get(section, {}).get(name)
+
+
+def machine_memory() -> float:
+    """Physical memory in bytes (0 when the system does not say)."""
+    try:
+        return float(os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES"))
+    except (ValueError, OSError, AttributeError):
+        return 0.0
+
+
+def _bytes(n: float) -> str:
+    for unit, size in (("TiB", 2**40), ("GiB", 2**30), ("MiB", 2**20), ("kiB", 2**10)):
+        if n >= size:
+            return f"{n / size:.3g} {unit}"
+    return f"{n:.0f} B"
+
+
+def _count(x: float) -> str:
+    if x < 1e6:
+        return f"{x:,.0f}"
+    exponent = int(math.floor(math.log10(x))) if math.isfinite(x) else 308
+    return f"{x / 10**exponent:.2g}e{exponent}" if exponent < 300 else f"{x:.2g}"
+
+
+def _duration(seconds: float) -> str:
+    for unit, size in (("years", 365.25 * 86400), ("days", 86400), ("hours", 3600),
+                       ("minutes", 60)):
+        if seconds >= size:
+            return f"{seconds / size:.3g} {unit}"
+    return f"{seconds:.2g} s"

@@ -1,0 +1,46 @@
+"""Figures written outside a run folder (``poincare --png``, ``analyze --out``): checked
+place, written to a temporary file and renamed, so an error or a signal leaves no
+half-written PNG, and an unwritable place is one line naming the option."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+from ._errors import HybridloopError
+
+
+def save_figure(fig, path: Path, option: str) -> Path:
+    """Save ``fig`` as ``path`` (PNG, 130 dpi) and close it."""
+    import matplotlib.pyplot as plt
+
+    path = Path(path)
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    try:
+        prepare_folder(path.parent, option)
+        if path.is_dir():
+            raise HybridloopError(f"{option} {path}: is a folder, expected a file name")
+        fig.savefig(tmp, dpi=130, bbox_inches="tight", format="png")
+        os.replace(tmp, path)
+    except OSError as exc:
+        raise HybridloopError(f"{option} {path}: cannot write the figure "
+                              f"({exc.strerror or exc})") from None
+    finally:
+        plt.close(fig)
+        if tmp.exists():
+            tmp.unlink()
+    return path
+
+
+def prepare_folder(folder: Path, option: str) -> None:
+    """Create ``folder`` (and parents) or raise one line naming ``option``."""
+    for parent in [folder, *folder.parents]:
+        if parent.exists():
+            if not parent.is_dir():
+                raise HybridloopError(f"{option} {folder}: {parent} is a file, not a folder")
+            break
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise HybridloopError(f"{option} {folder}: cannot create the folder "
+                              f"({exc.strerror or exc})") from None

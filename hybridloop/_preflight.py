@@ -1,0 +1,74 @@
+"""What ``validate`` checks beyond the schema: the files a run will read.
+
+``data.files``, ``data.activation.twitch`` and ``length.file`` are read as the run reads
+them (so a missing, unreadable or malformed recording, or one with NaN samples, is
+reported by ``validate`` and not only by ``run``).
+"""
+
+from __future__ import annotations
+
+import warnings
+from pathlib import Path
+
+from ._errors import DataFileError, ScenarioError
+
+
+def data_files(data: dict) -> list[tuple[str, str]]:
+    """(key, relative path) of every file the scenario names."""
+    out = []
+    section = data.get("data") or {}
+    if section.get("type") == "files":
+        out += [(f"data.files[{i}]", name) for i, name in enumerate(section["files"])]
+        act = section.get("activation") or {}
+        if act.get("source") == "twitch-file" and act.get("twitch"):
+            out.append(("data.activation.twitch", act["twitch"]))
+    length = data.get("length") or {}
+    if length.get("type") == "sampled" and length.get("file"):
+        out.append(("length.file", length["file"]))
+    return out
+
+
+def check_data_files(scenario) -> int:
+    """Read every named file; raises ``ScenarioError`` naming the key and the file's own
+    error. Returns the number of files read."""
+    from ._recording import read_recording
+    from ._samplefile import read_samples
+
+    where = str(scenario.source) if scenario.source else None
+    files = data_files(scenario.data)
+    section = scenario.data.get("data") or {}
+    for key, name in files:
+        path = scenario.base_dir / name
+        if not path.exists():
+            raise ScenarioError(f"{path}: no such file{_checkout_hint(scenario)}", key=key,
+                                file=where)
+        if key == "length.file":
+            try:
+                read_samples(path, key)
+            except ScenarioError as exc:
+                raise exc.in_file(where) if where else exc from None
+            continue
+        fmt = section.get("format", "auto") if key.startswith("data.files") else "auto"
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")  # units are the run's business, not errors
+                read_recording(path, fmt, **_csv_options(section, path, fmt))
+        except DataFileError as exc:
+            raise ScenarioError(f"cannot use the recording: {exc}", key=key,
+                                file=where) from None
+    return len(files)
+
+
+def _csv_options(section: dict, path: Path, fmt: str) -> dict:
+    if fmt == "ddf" or (fmt == "auto" and path.suffix.lower() == ".ddf"):
+        return {}
+    return {k: section[k] for k in ("time_unit", "length_unit", "force_unit") if k in section}
+
+
+def _checkout_hint(scenario) -> str:
+    from ._shipped import is_shipped
+
+    if scenario.source is not None and is_shipped(scenario.source):
+        return (" (this shipped scenario reads fixtures of a source checkout: run it from "
+                "inside one, or copy it and point its paths at your files)")
+    return ""

@@ -1,0 +1,33 @@
+"""Shipped scenarios whose data files live in a source checkout (``tests/data``), not in
+the installed package: find them wherever a checkout can be seen from the working
+directory, and tell ``list`` which names need one."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+MARKER = ("pyproject.toml", "scenarios")  # a folder holding both is a hybridloop checkout
+
+
+def missing_files(path: Path) -> list[str]:
+    """Files the scenario at ``path`` names (relative to it) that do not exist."""
+    from ._preflight import data_files
+    from ._scenario import load_scenario
+
+    try:
+        scenario = load_scenario(path)
+    except Exception:  # a broken file is reported by validate, not by this lookup
+        return []
+    return [name for _, name in data_files(scenario.data) if not (path.parent / name).exists()]
+
+
+def checkout_copy(name: str, start: Path | None = None) -> Path | None:
+    """``<checkout>/scenarios/<name>.toml`` for the nearest checkout at or above ``start``
+    (default: the working directory) whose copy finds its data files."""
+    here = (start or Path.cwd()).resolve()
+    for folder in (here, *here.parents):
+        if all((folder / m).exists() for m in MARKER):
+            candidate = folder / "scenarios" / f"{name}.toml"
+            if candidate.is_file() and not missing_files(candidate):
+                return candidate
+    return None

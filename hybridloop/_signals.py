@@ -1,0 +1,68 @@
+"""SIGTERM and SIGHUP end a command like SIGINT: an exception that unwinds the run.
+
+``Terminated`` subclasses ``KeyboardInterrupt``, so every ``except BaseException`` cleanup
+(the temporary run folder) runs for all three signals, and the CLI prints one line and
+exits with 128 + the signal number. ``deferred()`` holds signals back while a cleanup or a
+rename that must not be cut in half is in progress, and delivers them afterwards.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import signal
+from collections.abc import Iterator
+
+HANDLED = ("SIGINT", "SIGTERM", "SIGHUP")
+_state: dict[str, object] = {"depth": 0, "pending": None}
+
+
+class Terminated(KeyboardInterrupt):
+    """The process got SIGINT, SIGTERM or SIGHUP; ``signum`` says which."""
+
+    def __init__(self, signum: int):
+        self.signum = signum
+        super().__init__(signal.Signals(signum).name)
+
+    @property
+    def name(self) -> str:
+        return signal.Signals(self.signum).name
+
+
+def _handler(signum: int, frame) -> None:
+    if _state["depth"]:
+        _state["pending"] = signum  # delivered when the deferred block ends
+        return
+    raise Terminated(signum)
+
+
+def install() -> None:
+    """Route the handled signals to ``Terminated`` (main thread only; a no-op elsewhere)."""
+    for name in HANDLED:
+        sig = getattr(signal, name, None)
+        if sig is None:
+            continue
+        with contextlib.suppress(ValueError, OSError):  # not the main thread / not allowed
+            signal.signal(sig, _handler)
+
+
+@contextlib.contextmanager
+def deferred() -> Iterator[None]:
+    """Hold signals back for the block; raise ``Terminated`` after it if one came."""
+    _state["depth"] = int(_state["depth"]) + 1  # type: ignore[call-overload]
+    try:
+        yield
+    finally:
+        _state["depth"] = int(_state["depth"]) - 1  # type: ignore[call-overload]
+    pending = _state["pending"]
+    if pending is not None and not _state["depth"]:
+        _state["pending"] = None
+        raise Terminated(int(pending))  # type: ignore[call-overload]
+
+
+def exit_status(exc: KeyboardInterrupt) -> int:
+    """128 + signal number (130 for SIGINT, 143 for SIGTERM, 129 for SIGHUP)."""
+    return 128 + (exc.signum if isinstance(exc, Terminated) else int(signal.SIGINT))
+
+
+def describe(exc: KeyboardInterrupt) -> str:
+    return exc.name if isinstance(exc, Terminated) else "SIGINT"
