@@ -64,6 +64,10 @@ def _compute(args: argparse.Namespace) -> tuple[dict, str]:
     if "stimulus" not in scenario.data or "length" not in scenario.data:
         raise ScenarioError("poincare needs [length] and [stimulus] tables", file=where)
     an = scenario["analysis"] if scenario["analysis"]["type"] == "orbit" else {}
+    if args.png and not args.no_png:  # an unwritable place fails before the work
+        from ._figfile import prepare_folder
+
+        prepare_folder(Path(args.png).parent, "--png")
     study = orbit_study(scenario.model(), scenario.length_protocol(),
                         scenario.stimulus_protocol(), section_phase(scenario, args.section),
                         dt=scenario["run"]["dt"], n=scenario["run"]["samples_per_cycle"],

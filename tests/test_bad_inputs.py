@@ -1,0 +1,173 @@
+"""Every bad input gets one line on stderr, exit status 2 and nothing written.
+
+The inputs: every file of the invalid corpus through ``hybridloop validate`` (and the
+first ones through ``run``), bad options of every command, bad recordings through
+``analyze``, odd output folders, a scenario or a recording that is a folder, a 5 MB line,
+and ``HYBRIDLOOP_ARCH=bogus``. ``BAD_INPUT_COUNT`` below is the count the issue asks for.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import pytest
+
+from hybridloop._cli import cli
+
+ROOT = Path(__file__).resolve().parents[1]
+CORPUS = sorted((ROOT / "tests" / "scenarios" / "invalid").glob("*.toml"))
+BAD = ROOT / "tests" / "scenarios" / "invalid" / "data"
+FAST = "examples/tunable_material_loops"
+HILL = "paper/figS1_hill_orbit"
+WORKLOOP = str(ROOT / "tests" / "data" / "workloop.ddf")
+
+OPTIONS = [
+    (["run", FAST, "--threads", "0"], "--threads: expected an integer >= 1, got 0"),
+    (["run", FAST, "--threads", "-1"], "--threads: expected an integer >= 1, got -1"),
+    (["run", FAST, "--threads", "two"], "--threads: expected an integer >= 1"),
+    (["run", FAST, "--set", "run.cycles"], "--set expects KEY=VALUE"),
+    (["run", FAST, "--set", "run.cycles=0"], "key 'run.cycles'"),
+    (["run", FAST, "--set", "length.omega=nan"], "key 'length.omega'"),
+    (["validate", FAST, "--set", "run.cycles=1000000000"], "key 'run.cycles': the run would"),
+    (["run", FAST, "--set", "run.cycles=1000000000"], "pass --force to run it anyway"),
+    (["run", "no/such/scenario"], "no such file, nor a shipped scenario"),
+    (["poincare", HILL, "--section", "nan"], "--section: expected a finite number"),
+    (["poincare", HILL, "--section", "inf"], "--section: expected a finite number"),
+    (["analyze", WORKLOOP, "--frequency", "nan"], "--frequency: expected a finite number"),
+    (["analyze", WORKLOOP, "--frequency", "-5"], "--frequency: expected a finite number > 0"),
+    (["analyze", WORKLOOP, "--gear-ratio", "0"], "--gear-ratio: expected a finite number > 0"),
+    (["analyze", WORKLOOP, "--keep", "4:2"], "--keep"),
+    (["bench", "crossbridge", "--dt", "-1"], "--dt: expected a finite number > 0"),
+    (["bench", "crossbridge", "--dt", "nan"], "--dt: expected a finite number"),
+    (["bench", "crossbridge", "--threads", "0"], "--threads: expected an integer >= 1"),
+    (["bench", "crossbridge", "--arch", "bogus"], "--arch: invalid choice"),
+    (["bench", "switched", "--grid", "0"], "--grid: expected an integer >= 1"),
+    (["bench", "switched", "--rtol", "nan"], "--rtol: expected a finite number"),
+    (["nosuchcommand"], "invalid choice"),
+]
+
+RECORDINGS = [
+    ("nan.csv", "nan.csv:4: column 'length': nan is not a finite sample"),
+    ("inf.csv", "inf.csv:6: column 'force': inf is not a finite sample"),
+    ("bom.csv", "bom.csv:1: starts with a UTF-8 byte-order mark"),
+    ("nul.csv", "nul.csv:4: holds a NUL byte"),
+    ("latin1.csv", "latin1.csv:1: is not UTF-8 text"),
+    ("garbage.csv", "garbage.csv:2: holds a NUL byte"),
+    ("cells.csv", "cells.csv:4: expected 3 cells, got 2"),
+    ("folder.csv", "folder.csv: is a folder"),
+    ("absent.csv", "absent.csv: cannot read CSV recording (No such file or directory)"),
+    ("nan.ddf", "nan.ddf:26: column 'AI0': nan is not a finite sample"),
+]
+
+
+def _files(folder: Path) -> set[str]:
+    return {str(p.relative_to(folder)) for p in folder.rglob("*")}
+
+
+def check_one_line(argv: list[str], fragment: str, capsys, folder: Path) -> None:
+    before = _files(folder)
+    try:
+        status = cli(argv)
+    except SystemExit as exc:  # argparse's usage errors
+        status = exc.code
+    out, err = capsys.readouterr()
+    assert status == 2, (argv, out, err)
+    lines = err.strip().splitlines()
+    assert len(lines) == 1, f"expected one line, got {err!r}"
+    assert fragment in lines[0], lines[0]
+    assert "Traceback" not in err
+    assert _files(folder) == before, "nothing may be written"
+
+
+@pytest.fixture
+def workdir(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    return tmp_path
+
+
+def _corpus_fragment(path: Path) -> str:
+    from test_scenarios import expected_fragment
+
+    return expected_fragment(path)
+
+
+@pytest.mark.parametrize("path", CORPUS, ids=lambda p: p.name)
+def test_every_corpus_file_is_one_line_from_validate(path, workdir, capsys):
+    check_one_line(["validate", str(path)], _corpus_fragment(path), capsys, workdir)
+
+
+@pytest.mark.parametrize("path", [p for p in CORPUS if p.name.startswith(("bytes-", "toml-",
+                                                                          "resource-"))],
+                         ids=lambda p: p.name)
+def test_bad_files_are_one_line_from_run(path, workdir, capsys):
+    check_one_line(["run", str(path)], _corpus_fragment(path), capsys, workdir)
+
+
+@pytest.mark.parametrize(("argv", "fragment"), OPTIONS, ids=lambda v: " ".join(v)
+                         if isinstance(v, list) else "")
+def test_bad_option_is_one_line(argv, fragment, workdir, capsys):
+    check_one_line(argv, fragment, capsys, workdir)
+
+
+@pytest.mark.parametrize(("name", "fragment"), RECORDINGS, ids=lambda v: v if v.endswith(
+    ("csv", "ddf")) else "")
+def test_bad_recording_is_one_line_from_analyze(name, fragment, workdir, capsys):
+    check_one_line(["analyze", str(BAD / name)], fragment, capsys, workdir)
+
+
+def _out_cases(tmp: Path) -> list[tuple[list[str], str]]:
+    (tmp / "a_file").write_text("not a folder\n")
+    return [
+        (["run", FAST, "--out", "."], "not usable as a run folder"),
+        (["run", FAST, "--out", ".."], "not usable as a run folder"),
+        (["run", FAST, "--out", "/"], "not usable as a run folder"),
+        (["run", FAST, "--out", "/proc/hybridloop-run"], "kernel file system"),
+        (["run", FAST, "--out", "/sys/hybridloop-run"], "kernel file system"),
+        (["run", FAST, "--out", "a_file/run"], "a_file is a file, not a folder"),
+        (["run", FAST, "--out", "a_file/deeper/run"], "a_file is a file, not a folder"),
+        (["run", FAST, "--out", "x" * 300], "the run folder name is 300 bytes long"),
+        (["run", FAST, "--out", "a_file"], "the output folder exists"),
+        (["poincare", HILL, "--png", "/proc/hybridloop/orbit.png"], "--png"),
+        (["poincare", HILL, "--png", "a_file/orbit.png"], "a_file is a file, not a folder"),
+        (["analyze", WORKLOOP, "--out", "a_file/figs"], "a_file is a file, not a folder"),
+        (["run", str(tmp)], "is a folder; expected a scenario file"),
+        (["validate", str(tmp)], "is a folder; expected a scenario file"),
+        (["run", "/dev/null"], "is not a regular file"),
+    ]
+
+
+def test_odd_output_folders_and_folders_as_files(workdir, capsys):
+    cases = _out_cases(workdir)
+    for argv, fragment in cases:
+        check_one_line(argv, fragment, capsys, workdir)
+
+
+def test_huge_lines_are_one_line(workdir, capsys):
+    header = workdir / "huge_header.csv"
+    header.write_text("time," + "x" * 5_000_000 + "\n0,1\n")
+    scenario = workdir / "huge_line.toml"
+    scenario.write_text('name = "x"\ndescription = "' + "y" * 5_000_000 + '"\n')
+    cases = [(["analyze", str(header)], "huge_header.csv:1: line of 5,000,005 characters"),
+             (["validate", str(scenario)], "line 2: line of 5,000,016 characters")]
+    for argv, fragment in cases:
+        check_one_line(argv, fragment, capsys, workdir)
+
+
+def test_bogus_arch_is_one_line(workdir, capsys, monkeypatch):
+    monkeypatch.setenv("HYBRIDLOOP_ARCH", "bogus")
+    check_one_line(["run", FAST], "HYBRIDLOOP_ARCH: expected one of cpu, gpu, cuda, vulkan",
+                   capsys, workdir)
+
+
+BAD_INPUT_COUNT = (len(CORPUS) + sum(p.name.startswith(("bytes-", "toml-", "resource-"))
+                                     for p in CORPUS)
+                   + len(OPTIONS) + len(RECORDINGS) + 15 + 2 + 1)
+
+
+def test_the_count_is_what_the_report_says():
+    # the number of bad inputs tried above (corpus via validate and run, options,
+    # recordings, output folders, huge lines, arch); printed by `pytest -s` for the notes
+    print(f"\nbad inputs tried: {BAD_INPUT_COUNT}")
+    assert BAD_INPUT_COUNT >= 150
+    assert os.environ.get("HYBRIDLOOP_ARCH") in (None, "", "cpu", "gpu", "cuda", "vulkan")
