@@ -82,6 +82,7 @@ def _loops(data: dict, est, copies: float = 1.0) -> None:
     seen = t_end / period  # every cycle the trace covers is resampled (a cycle < dt: many)
     grid = replicas * seen * run["samples_per_cycle"]
     est.add("samples", grid)
+    est.add("cycle loops", replicas * seen)
     est.memory_bytes += grid * (6 + _trace_columns(data["model"])) * F64
     est.keys.append("run.samples_per_cycle")
 

@@ -1,0 +1,82 @@
+"""The command line as a Unix tool: progress without a terminal, arch precedence, shipped
+names whose data need a source checkout, analyze's figure names."""
+
+from __future__ import annotations
+
+import shutil
+from pathlib import Path
+
+import pytest
+
+from hybridloop import HybridloopError, load_scenario
+from hybridloop._cli import cli
+from hybridloop._progress import Progress
+from hybridloop._taichi import scenario_arch
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def test_progress_lines_give_counts_so_an_early_stop_is_no_stall(capsys):
+    with Progress().task("T = 10: pulse train", total=12) as advance:
+        for _ in range(5):
+            advance()
+    err = capsys.readouterr().err.splitlines()
+    assert err[0] == "T = 10: pulse train: 1 of at most 12 (0%)"
+    assert err[-1] == "T = 10: pulse train: 5 of at most 12 (40%)"
+
+
+def test_environment_arch_wins_over_the_file(monkeypatch):
+    s = load_scenario(ROOT / "scenarios" / "examples" / "crossbridge_basis.toml",
+                      ["run.arch=cuda"])
+    monkeypatch.delenv("HYBRIDLOOP_ARCH", raising=False)
+    assert scenario_arch(s) == "cuda"
+    monkeypatch.setenv("HYBRIDLOOP_ARCH", "cpu")
+    assert scenario_arch(s) == "cpu"
+    monkeypatch.setenv("HYBRIDLOOP_ARCH", "bogus")
+    with pytest.raises(HybridloopError, match="HYBRIDLOOP_ARCH: expected one of"):
+        scenario_arch(s)
+
+
+@pytest.fixture
+def installed_copy(tmp_path, monkeypatch):
+    """The shipped scenarios as a wheel installs them: without tests/data beside them."""
+    root = tmp_path / "site-packages" / "hybridloop" / "scenarios"
+    shutil.copytree(ROOT / "scenarios", root, ignore=shutil.ignore_patterns("*.py*"))
+    monkeypatch.setattr("hybridloop._shipped.scenario_root", lambda: root)
+    return root
+
+
+def test_shipped_name_finds_its_data_in_a_checkout(installed_copy, monkeypatch, capsys):
+    from hybridloop._shipped import find_scenario
+
+    monkeypatch.chdir(ROOT / "tests")  # inside the checkout
+    assert find_scenario("examples/workloopR_duration") == (
+        ROOT / "scenarios" / "examples" / "workloopR_duration.toml")
+    assert find_scenario("paper/fig3c_maxwell").parent.parent == installed_copy
+    assert cli(["list"]) == 0
+    assert "needs a source checkout" not in capsys.readouterr().out
+
+
+def test_outside_a_checkout_list_marks_it_and_validate_says_why(installed_copy, tmp_path,
+                                                                monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    assert cli(["list"]) == 0
+    marked = [line for line in capsys.readouterr().out.splitlines()
+              if "needs a source checkout" in line]
+    assert [line.split()[0] for line in marked] == ["examples/workloopR_duration"]
+    assert cli(["validate", "examples/workloopR_duration"]) == 2
+    err = capsys.readouterr().err
+    assert "no such file (this shipped scenario reads fixtures of a source checkout" in err
+    assert len(err.strip().splitlines()) == 1
+
+
+def test_analyze_names_figures_by_stem(tmp_path, capsys):
+    data = ROOT / "tests" / "data" / "wl_duration_trials"
+    other = tmp_path / "again"
+    other.mkdir()
+    shutil.copy(data / "01_4pulse.ddf", other / "01_4pulse.ddf")
+    out = tmp_path / "figs"
+    assert cli(["analyze", str(data / "01_4pulse.ddf"), str(data / "02_2pulse.ddf"),
+                str(other / "01_4pulse.ddf"), "--out", str(out), "--cycles", "p2p"]) == 0
+    assert sorted(p.name for p in out.iterdir()) == ["01_4pulse-2.png", "01_4pulse.png",
+                                                     "02_2pulse.png"]
