@@ -48,6 +48,7 @@ def simulation(data: dict, est, t_stop: float, copies: float = 1.0, keep_trace: 
     model, dt = data["model"], data["run"]["dt"]
     steps = math.ceil(t_stop / dt - 1e-9) if t_stop / dt < 1e300 else float("inf")
     steps = max(steps, 1)
+    t_end = steps * dt  # the protocol time the trace covers (without the pre-run)
     est.keys.extend([*keys, "run.dt"])
     kind = model["type"]
     if kind == "crossbridge":
@@ -68,7 +69,7 @@ def simulation(data: dict, est, t_stop: float, copies: float = 1.0, keep_trace: 
     est.steps = max(est.steps, steps)
     if keep_trace:
         est.memory_bytes += 3 * rows * _trace_columns(model) * F64 * copies  # + temporaries
-    return steps * dt
+    return t_end
 
 
 def _loops(data: dict, est, copies: float = 1.0) -> None:

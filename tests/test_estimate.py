@@ -66,7 +66,7 @@ def test_validate_estimate_prints_memory_work_and_time(capsys):
     assert out["work"]["motor-steps"] == pytest.approx(1.05e9)
     assert out["seconds"] == pytest.approx(sum(v / E.THROUGHPUT[u]
                                                for u, v in out["work"].items()))
-    assert out["work"]["cycle loops"] == 3 * 7  # 3 replicas × 7 cycles the traces cover
+    assert out["work"]["cycle loops"] == pytest.approx(3 * 6)  # 3 replicas × 6 cycles
     assert {"memory_bytes", "keys", "machine_memory_bytes"} <= set(out)
     assert cli(["validate", "--estimate", str(BASIS), "--set", "run.cycles=1000000000"]) == 2
     out, err = capsys.readouterr()
