@@ -13,6 +13,7 @@ import json
 from pathlib import Path
 
 from ..core.errors import HybridloopError
+from . import args as _types
 from .analyze_dir import add_workloopr_arguments
 
 TIME_UNITS = ("s", "ms", "us", "µs", "μs", "ns")  # _units.choices("time"), without importing
@@ -31,7 +32,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="cycles to keep, 1-based: 2:4, 2,4 or 1,3:5 (default: every whole "
                         "cycle; cycles named here are kept even when not whole)")
     add_workloopr_arguments(parser)
-    parser.add_argument("--gear-ratio", type=float, default=1.0, metavar="G",
+    parser.add_argument("--gear-ratio", type=_types.positive_float, default=1.0, metavar="G",
                         help="lever gear ratio: length / G, force × G (default 1)")
     parser.add_argument("--contiguous", action="store_true",
                         help="include the sample step across each split, so cycles tile the "
@@ -46,7 +47,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="time unit of CSV files and of the --run-times table")
     parser.add_argument("--length-unit", default="mm", help="CSV length unit (default mm)")
     parser.add_argument("--force-unit", default="mN", help="CSV force unit (default mN)")
-    parser.add_argument("--frequency", type=float, default=None, metavar="HZ",
+    parser.add_argument("--frequency", type=_types.positive_float, default=None, metavar="HZ",
                         help="cycle frequency for CSV files (default: from the spectrum)")
     parser.add_argument("--run-times", metavar="CSV",
                         help="recording times (columns File_ID, mtime in --time-unit) for run "

@@ -70,15 +70,13 @@ def analyze_all(args: argparse.Namespace, keep, run_times) -> tuple[list[dict], 
 
     paths = expand_paths(args.files, args.pattern)
     out = Path(args.out)
-    if not args.no_figures or args.tables:
-        out.mkdir(parents=True, exist_ok=True)
-    entries, summaries, stubs = [], [], []
+    entries, summaries, stubs, stems = [], [], [], {}
     with Progress(quiet=len(paths) < 5).task("analyze", total=len(paths)) as advance:
-        for index, path in enumerate(paths):
+        for path in paths:
             rec, analysis = _read_and_analyze(path, args, keep)
             entries.append(_entry(rec, analysis, args))
             summaries.append(_summary(rec, analysis, args))
-            _write_outputs(rec, analysis, args, out, index, entries[-1])
+            _write_outputs(rec, analysis, args, out / _figure_name(rec, stems), entries[-1])
             stubs.append(SimpleNamespace(name=rec.name, mtime=rec.mtime))
             advance()
     for entry, row, time in zip(entries, summaries, run_times(args.run_times, stubs),
@@ -134,28 +132,36 @@ def _summary(rec, analysis, args) -> dict:
                        None)
 
 
-def _save_figure(rec, cycles, definition: str, out: Path, index: int) -> Path:
+def _figure_name(rec, seen: dict[str, int]) -> str:
+    """``<stem>.png`` per file (as documented); equal stems get ``<stem>-2.png``, ..."""
+    stem = Path(rec.name).stem
+    seen[stem] = seen.get(stem, 0) + 1
+    return f"{stem}.png" if seen[stem] == 1 else f"{stem}-{seen[stem]}.png"
+
+
+def _save_figure(rec, cycles, definition: str, path: Path) -> Path:
     import matplotlib
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
     from ..figures.recordings import recording_figure
+    from ..system.figfile import save_figure
 
-    fig = recording_figure(rec, cycles, definition)
-    path = out / f"{index:02d}_{Path(rec.name).stem}.png"  # the index keeps equal stems apart
-    fig.savefig(path, dpi=130, bbox_inches="tight")
-    plt.close(fig)
-    return path
+    return save_figure(recording_figure(rec, cycles, definition), path, "--out")
 
 
-def _write_outputs(rec, analysis, args, out: Path, index: int, entry: dict) -> None:
+def _write_outputs(rec, analysis, args, figure: Path, entry: dict) -> None:
+    """Figure and table of one file; the folder is made at the first write, after the first
+    file was read, so a bad recording leaves nothing behind."""
+    if not args.no_figures or args.tables:
+        from ..system.figfile import prepare_folder
+
+        prepare_folder(figure.parent, "--out")
     if not args.no_figures:
-        entry["figure"] = str(_save_figure(rec, analysis.cycles, args.cycles, out, index))
+        entry["figure"] = str(_save_figure(rec, analysis.cycles, args.cycles, figure))
     if args.tables:
         from ..data.cycles import write_cycle_samples
 
-        path = out / f"{Path(rec.name).stem}.cycles.csv"
+        path = figure.parent / f"{Path(rec.name).stem}.cycles.csv"
         write_cycle_samples(path, rec, analysis)
         entry["table"] = str(path)
 

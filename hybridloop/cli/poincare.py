@@ -18,13 +18,14 @@ from pathlib import Path
 
 from ..core.errors import ScenarioError
 from ..scenario.specs.switched import _SWITCHED
+from . import args as _types
 
 HELP = "periodic orbit of a switched model at a Poincaré section: fixed point, multipliers"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("file", help="scenario file (a switched model), or a shipped name")
-    parser.add_argument("--section", type=float, metavar="DEG",
+    parser.add_argument("--section", type=_types.finite_float, metavar="DEG",
                         help="section phase in degrees (default: the analysis's section, or "
                         "the switch-on plane φ_A of a pulse train, else 0)")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
@@ -64,6 +65,10 @@ def _compute(args: argparse.Namespace) -> tuple[dict, str]:
     if "stimulus" not in scenario.data or "length" not in scenario.data:
         raise ScenarioError("poincare needs [length] and [stimulus] tables", file=where)
     an = scenario["analysis"] if scenario["analysis"]["type"] == "orbit" else {}
+    if args.png and not args.no_png:  # an unwritable place fails before the work
+        from ..system.figfile import prepare_folder
+
+        prepare_folder(Path(args.png).parent, "--png")
     study = orbit_study(scenario.model(), scenario.length_protocol(),
                         scenario.stimulus_protocol(), section_phase(scenario, args.section),
                         dt=scenario["run"]["dt"], n=scenario["run"]["samples_per_cycle"],
@@ -72,12 +77,9 @@ def _compute(args: argparse.Namespace) -> tuple[dict, str]:
     out = study.result.to_json()
     if not args.no_png:
         png = Path(args.png) if args.png else Path("runs") / "poincare" / f"{scenario.name}.png"
-        png.parent.mkdir(parents=True, exist_ok=True)
-        fig = orbit_figure(study, scenario.name)
-        fig.savefig(png, dpi=130, bbox_inches="tight")
-        import matplotlib.pyplot as plt
+        from ..system.figfile import save_figure
 
-        plt.close(fig)
+        save_figure(orbit_figure(study, scenario.name), png, "--png")
         out["png"] = str(png)
     return out, scenario.name
 

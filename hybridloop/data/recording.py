@@ -27,6 +27,7 @@ from __future__ import annotations
 import re
 import warnings
 from dataclasses import dataclass, field, replace
+from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -333,13 +334,17 @@ def read_csv(path: str | Path, *, time_unit: str = "s", length_unit: str = "mm",
         if unit not in units:
             raise DataFileError(f"{kind} unit must be one of {', '.join(units)}, "
                                 f"got {unit!r}", file=str(path))
+    from ..system.textio import check_text_file, finite_table
     from .csvread import read_header, read_rows  # fast C parser, line-numbered errors
 
+    error = partial(DataFileError, file=str(path))
+    check_text_file(path, error, what="CSV recording")  # bytes checked, then released
     header = read_header(path)
     names = _column_names(path, [header])
     table = read_rows(path, header)
     if table.shape[0] < 2:
         raise DataFileError("fewer than two samples", file=str(path))
+    finite_table(table, [h.strip() for h in header], 2, error)
     col = {n: table[:, j] for j, n in enumerate(names) if n}
     t = col["time"] if time_unit == "s" else col["time"] * TIME_UNITS[time_unit]
     if not np.all(np.diff(t) > 0):

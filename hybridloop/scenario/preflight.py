@@ -1,0 +1,60 @@
+"""What ``validate`` checks beyond the schema: the files a run will read.
+
+``data.files``, ``data.activation.twitch`` and ``length.file`` are read as the run reads
+them (so a missing, unreadable or malformed recording, or one with NaN samples, is
+reported by ``validate`` and not only by ``run``).
+"""
+
+from __future__ import annotations
+
+import warnings
+from pathlib import Path
+
+from ..core.errors import DataFileError, ScenarioError
+from .shipped_data import data_files
+
+
+def check_data_files(scenario) -> int:
+    """Read every named file; raises ``ScenarioError`` naming the key and the file's own
+    error. Returns the number of files read."""
+    from ..data.read import read_recording
+    from ..system.samplefile import read_samples
+
+    where = str(scenario.source) if scenario.source else None
+    files = data_files(scenario.data)
+    section = scenario.data.get("data") or {}
+    for key, name in files:
+        path = scenario.base_dir / name
+        if not path.exists():
+            raise ScenarioError(f"{path}: no such file{_checkout_hint(scenario)}", key=key,
+                                file=where)
+        if key == "length.file":
+            try:
+                read_samples(path, key)
+            except ScenarioError as exc:
+                raise exc.in_file(where) if where else exc from None
+            continue
+        fmt = section.get("format", "auto") if key.startswith("data.files") else "auto"
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")  # units are the run's business, not errors
+                read_recording(path, fmt, **_csv_options(section, path, fmt))
+        except DataFileError as exc:
+            raise ScenarioError(f"cannot use the recording: {exc}", key=key,
+                                file=where) from None
+    return len(files)
+
+
+def _csv_options(section: dict, path: Path, fmt: str) -> dict:
+    if fmt == "ddf" or (fmt == "auto" and path.suffix.lower() == ".ddf"):
+        return {}
+    return {k: section[k] for k in ("time_unit", "length_unit", "force_unit") if k in section}
+
+
+def _checkout_hint(scenario) -> str:
+    from .shipped import is_shipped
+
+    if scenario.source is not None and is_shipped(scenario.source):
+        return (" (this shipped scenario reads fixtures of a source checkout: run it from "
+                "inside one, or copy it and point its paths at your files)")
+    return ""
