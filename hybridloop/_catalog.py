@@ -18,6 +18,7 @@ SPEC_MODULES = (
     "hybridloop._spec_switched",
     "hybridloop._spec_data",
     "hybridloop._spec_flowchart",
+    "hybridloop._spec_continuation",
 )
 
 _loaded = False

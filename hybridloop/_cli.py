@@ -1,4 +1,4 @@
-"""Command line: ``hybridloop run|validate|list|schema|bench|poincare|analyze``.
+"""Command line: ``hybridloop run|validate|list|schema|bench|poincare|analyze|continue``.
 
 A thin ``cli(argv=None)``: parse, call the library, turn the project's errors into one
 line on stderr and exit status 2 (no traceback).
@@ -16,9 +16,11 @@ from ._errors import HybridloopError
 from ._version import __version__
 
 # Commands that live with the code they drive: module → must define HELP, add_arguments, main.
-PLUGIN_COMMANDS = {"poincare": "hybridloop._cli_poincare", "analyze": "hybridloop._cli_analyze"}
+PLUGIN_COMMANDS = {"poincare": "hybridloop._cli_poincare", "analyze": "hybridloop._cli_analyze",
+                   "continue": "hybridloop._cli_continue"}
 BENCHMARKS = {"crossbridge": "hybridloop._bench_crossbridge",
-              "switched": "hybridloop._bench_switched"}
+              "switched": "hybridloop._bench_switched",
+              "continuation": "hybridloop._bench_continuation"}
 
 
 def _available(table: dict[str, str]) -> dict[str, str]:

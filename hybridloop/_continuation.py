@@ -112,7 +112,8 @@ class _Solver:
     def correct(self, u_pred: np.ndarray, t: np.ndarray) -> tuple[np.ndarray, MapValue] | None:
         """Newton on [P − x; t·(u − u_pred)] = 0; None if it fails to converge."""
         u, last, update = u_pred.copy(), np.inf, np.inf
-        for self.iterations in range(self.st.max_newton):
+        for iteration in range(self.st.max_newton):
+            self.iterations = iteration
             # the work integrand (the costly force) only once the next point is likely final
             work = update < 1e-5
             try:

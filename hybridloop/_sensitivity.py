@@ -23,10 +23,9 @@ where the switching structure changes or a crossing grazes.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
-
-import math
 
 import numpy as np
 
@@ -35,6 +34,7 @@ from ._protocol import TWO_PI, SineLength
 from ._switched import IDENTITY, LinearMode, SwitchedSystem, inputs
 from ._switched_ref import _Flow, _Run
 
+EVALUATIONS = [0]  # return maps evaluated so far (read by the benchmark)
 _STENCIL = ((2.0, -1.0 / 12.0), (1.0, 8.0 / 12.0), (-1.0, -8.0 / 12.0), (-2.0, 1.0 / 12.0))
 
 
@@ -223,6 +223,7 @@ class _SensRun(_Run):
 def cycle_map(family: Family, x, p: float, *, dt: float, cycles: int = 1, work: bool = True,
               max_events: int = 100000) -> MapValue:
     """P(x; p) over ``cycles`` length cycles with ∂P/∂x and ∂P/∂p (see the module docstring)."""
+    EVALUATIONS[0] += 1
     system = family.make(p)
     nb = _Neighbours(family, p, system)
     x = np.asarray(x, dtype=float)

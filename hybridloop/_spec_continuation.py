@@ -1,0 +1,79 @@
+"""Schema of ``[analysis] type = "continuation"``: a branch of spliced periodic orbits.
+
+The branch follows one scenario key (``parameter``) from ``start`` to ``stop``; see
+``_continuation`` for the method and ``_workflows_continuation`` for what a run writes.
+"""
+
+from __future__ import annotations
+
+from ._errors import ScenarioError
+from ._schema import POSITIVE as _POS
+from ._schema import Field, Variant
+
+_NONNEG = {"lo": 0.0}
+_SWITCHED = ("maxwell", "sls", "hill")
+_PHASES = ("stimulus.on", "stimulus.off")
+
+ANALYSES = (
+    Variant("continuation", {
+        "parameter": Field("str", doc="the scenario key continued, e.g. \"length.omega\", "
+                           "\"stimulus.on\", \"length.amplitude\", \"model.A.tau\""),
+        "start": Field("float", doc="first parameter value (in the key's own unit)"),
+        "stop": Field("float", doc="the branch ends where it leaves [start, stop]"),
+        "step": Field("float", 0.0, "first arclength step (parameter units); 0: (stop − "
+                      "start)/50", **_NONNEG),
+        "min_step": Field("float", 0.0, "smallest step before the branch is given up; 0: "
+                          "step/10⁴", **_NONNEG),
+        "max_step": Field("float", 0.0, "largest step; 0: (stop − start)/10", **_NONNEG),
+        "max_points": Field("int", 200, "most branch points", lo=2, hi=100000),
+        "fixed_duty": Field("bool", False, "with parameter = \"stimulus.on\": move φ_B with "
+                            "φ_A (constant duty)"),
+        "period_two": Field("bool", False, "at the first period doubling, also continue the "
+                            "period-2 branch"),
+        "loops": Field("int", 4, "work loops drawn along the branch", lo=0, hi=12),
+        "newton_tol": Field("float", 1e-11, "relative residual |P(x) − x| of a branch point",
+                            **_POS),
+    }, "branch of periodic orbits against one scenario key by pseudo-arclength continuation: "
+       "net work, mean power, Floquet multipliers, folds, period doublings, Neimark–Sacker "
+       "points and where the switching structure changes",
+        factory="hybridloop._workflows_continuation:continuation",
+        needs=("model", "length", "stimulus"),
+        check="hybridloop._spec_continuation:check_continuation"),
+)
+
+VARIANTS = {"analysis": ANALYSES}
+
+
+def check_continuation(section: dict, scenario: dict) -> None:
+    """A switched model under a sine length; the parameter a number of the scenario."""
+    model = scenario["model"]["type"]
+    if model not in _SWITCHED:
+        raise ScenarioError(f"analysis 'continuation' needs a switched model (one of "
+                            f"{', '.join(_SWITCHED)}), got {model!r}", key="model.type")
+    if scenario["length"]["type"] != "sine":
+        raise ScenarioError("a continuation needs a sinusoidal length", key="length.type")
+    key = section["parameter"]
+    node = scenario
+    for part in key.split("."):
+        node = node.get(part) if isinstance(node, dict) else None
+    if isinstance(node, bool) or not isinstance(node, int | float):
+        raise ScenarioError(f"expected the dotted name of a numeric scenario key, got {key!r}",
+                            key="analysis.parameter")
+    if key.split(".")[0] not in ("model", "length", "stimulus"):
+        raise ScenarioError(f"expected a key of [model], [length] or [stimulus], got {key!r}",
+                            key="analysis.parameter")
+    if key in _PHASES and scenario["stimulus"]["type"] != "pulse-train":
+        raise ScenarioError(f"{key} is a pulse train's phase: set [stimulus] type = "
+                            "\"pulse-train\"", key="analysis.parameter")
+    if section["fixed_duty"] and key != "stimulus.on":
+        raise ScenarioError(f"fixed_duty moves φ_B with φ_A: it needs parameter = "
+                            f"\"stimulus.on\", got {key!r}", key="analysis.fixed_duty")
+    if section["start"] == section["stop"]:
+        raise ScenarioError(f"start and stop are both {section['start']:g}: expected a range",
+                            key="analysis.stop")
+    if section["min_step"] and section["max_step"] and section["min_step"] > section["max_step"]:
+        raise ScenarioError(f"min_step ({section['min_step']:g}) exceeds max_step "
+                            f"({section['max_step']:g})", key="analysis.min_step")
+    if model == "hill" and scenario["model"]["dynamics"] == "twitch":
+        raise ScenarioError("a continuation follows pulse-train switching, not twitch "
+                            "activation", key="model.dynamics")
