@@ -83,16 +83,17 @@ def _measure(args: argparse.Namespace) -> dict:
     st = Settings(an["start"], an["stop"], step, step * 1e-4, step, args.points,
                   dt=scenario["run"]["dt"])
     before = _sensitivity.EVALUATIONS[0]
-    started = time.perf_counter()
+    started, cpu = time.perf_counter(), time.process_time()
     branch = continue_branch(family, scenario.model().initial_state(family.make(st.start)), st)
-    cont_s = time.perf_counter() - started
+    cont_s, cont_cpu = time.perf_counter() - started, time.process_time() - cpu
     pts = branch.points
     n_brute = len(pts) if args.brute_points in (0,) or args.brute_points >= len(pts) else \
         args.brute_points
     chosen = np.unique(np.round(np.linspace(0, len(pts) - 1, n_brute)).astype(int))
-    started = time.perf_counter()
+    started, cpu = time.perf_counter(), time.process_time()
     brute = [brute_force(scenario, family, pts[i].p, args.tol) for i in chosen]
     brute_s = (time.perf_counter() - started) * len(pts) / chosen.size
+    brute_cpu = (time.process_time() - cpu) * len(pts) / chosen.size
     diff = max(abs(w - pts[i].work) for (w, _), i in zip(brute, chosen, strict=True))
     return {"points": len(pts), "omega_range": [pts[0].p, pts[-1].p],
             "stop_reason": branch.stop_reason, "continuation_s": cont_s,
@@ -101,7 +102,8 @@ def _measure(args: argparse.Namespace) -> dict:
             "brute_s": brute_s, "brute_points_timed": int(chosen.size),
             "brute_extrapolated": bool(chosen.size < len(pts)),
             "brute_cycles_mean": float(np.mean([k for _, k in brute])), "tol": args.tol,
-            "ratio": brute_s / cont_s, "max_abs_work_difference": float(diff),
+            "ratio": brute_s / cont_s, "continuation_cpu_s": cont_cpu, "brute_cpu_s": brute_cpu,
+            "cpu_ratio": brute_cpu / cont_cpu, "max_abs_work_difference": float(diff),
             "dt": scenario["run"]["dt"],
             "special_points": [(s.kind, s.point.p) for s in branch.special]}
 
