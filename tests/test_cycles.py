@@ -168,7 +168,7 @@ def test_metadata_lists_the_folder_oldest_first(capsys):
 
 
 def test_bench_recording_has_the_work_of_its_closed_form(tmp_path):
-    from hybridloop.cli.bench_analyze import AMPLITUDE, FREQUENCY, RATE, synthetic_csv
+    from hybridloop.cli.bench.analyze import AMPLITUDE, FREQUENCY, RATE, synthetic_csv
 
     path = tmp_path / "bench.csv"
     synthetic_csv(path, 40_000)

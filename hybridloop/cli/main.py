@@ -1,4 +1,5 @@
-"""Command line: ``hybridloop run|validate|list|schema|bench|poincare|analyze|isometric``.
+"""Command line: ``hybridloop run|validate|list|schema|bench|poincare|analyze|isometric|
+continue``.
 
 A thin ``cli(argv=None)``: parse, call the library, turn the project's errors into one
 line on stderr and exit status 2 (no traceback).
@@ -17,10 +18,12 @@ from .args import OneLineParser, positive_int
 
 # Commands that live with the code they drive: module → must define HELP, add_arguments, main.
 PLUGIN_COMMANDS = {"poincare": "hybridloop.cli.poincare", "analyze": "hybridloop.cli.analyze",
-                   "isometric": "hybridloop.cli.isometric"}
-BENCHMARKS = {"crossbridge": "hybridloop.cli.bench_crossbridge",
-              "switched": "hybridloop.cli.bench_switched",
-              "analyze": "hybridloop.cli.bench_analyze"}
+                   "isometric": "hybridloop.cli.isometric",
+                   "continue": "hybridloop.cli.continuation"}
+BENCHMARKS = {"crossbridge": "hybridloop.cli.bench.crossbridge",
+              "switched": "hybridloop.cli.bench.switched",
+              "analyze": "hybridloop.cli.bench.analyze",
+              "continuation": "hybridloop.cli.bench.continuation"}
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -18,6 +18,7 @@ SPEC_MODULES = (
     "hybridloop.scenario.specs.data",
     "hybridloop.scenario.specs.flowchart",
     "hybridloop.scenario.specs.recorded_flowchart",
+    "hybridloop.scenario.specs.continuation",
 )
 
 _loaded = False

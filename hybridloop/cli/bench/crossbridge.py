@@ -20,7 +20,7 @@ HELP = "Taichi crossbridge kernel vs vectorised NumPy (motor-steps per second)"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    from . import args as types
+    from .. import args as types
 
     parser.add_argument("--n", type=int, default=500_000, help="motors (default 500000)")
     parser.add_argument("--steps", type=int, default=200,
@@ -38,8 +38,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def _tables(params, dt: float, steps: int, first: int):
-    from ..core.protocol import ConstantStimulus, SineLength
-    from ..models.crossbridge import attach_tables
+    from ...core.protocol import ConstantStimulus, SineLength
+    from ...models.crossbridge import attach_tables
 
     t_end = dt * (first + np.arange(1, steps + 1))
     length = SineLength(1.0, 2 * np.pi / 20.0)(t_end)
@@ -48,7 +48,7 @@ def _tables(params, dt: float, steps: int, first: int):
 
 
 def _timed(engine, params, dt: float, first: int, steps: int) -> float:
-    from ..core.runtime import taichi_config
+    from ...core.runtime import taichi_config
 
     tables = _tables(params, dt, steps, first)
     start = time.perf_counter()
@@ -66,9 +66,9 @@ def _timed(engine, params, dt: float, first: int, steps: int) -> float:
 
 def measure(n: int, steps: int, numpy_steps: int, repeat: int, threads: int | None,
             arch: str | None, dt: float) -> dict:
-    from ..core.random import seed_key
-    from ..models.crossbridge import CrossbridgeParams, make_engine
-    from ..models.crossbridge_numpy import NumpyEngine
+    from ...core.random import seed_key
+    from ...models.crossbridge import CrossbridgeParams, make_engine
+    from ...models.crossbridge_numpy import NumpyEngine
 
     params = CrossbridgeParams(n=n)
     taichi = make_engine(params.kernel_config(), arch=arch, threads=threads)
@@ -82,7 +82,7 @@ def measure(n: int, steps: int, numpy_steps: int, repeat: int, threads: int | No
     numpy_engine.key = taichi.key
     numpy_engine.load(*taichi.state())
     numpy_s = _timed(numpy_engine, params, dt, first, numpy_steps)
-    from ..core.runtime import taichi_config
+    from ...core.runtime import taichi_config
 
     config = taichi_config()
     taichi_rate = n * steps / best
@@ -106,7 +106,7 @@ def measure(n: int, steps: int, numpy_steps: int, repeat: int, threads: int | No
 
 
 def main(args: argparse.Namespace) -> int:
-    from ..core.errors import HybridloopError
+    from ...core.errors import HybridloopError
 
     if args.n < 24 or args.steps < 1 or args.numpy_steps < 1 or args.repeat < 1:
         raise HybridloopError("bench crossbridge: --n >= 24, --steps, --numpy-steps and "

@@ -61,9 +61,9 @@ def synthetic_csv(path: Path, samples: int, seed: int = 0) -> None:
 
 def analyze_file(path: Path) -> int:
     """Read and analyse as ``hybridloop analyze`` does; the number of cycles."""
-    from ..data.cycles import analyze_cycles
-    from ..data.read import read_recording
-    from ..data.workloopr import phase_percent
+    from ...data.cycles import analyze_cycles
+    from ...data.read import read_recording
+    from ...data.workloopr import phase_percent
 
     rec = read_recording(path)
     analysis = analyze_cycles(rec, "lo")
@@ -93,7 +93,7 @@ def _cli_run(path: Path) -> dict:
 
 
 def main(args: argparse.Namespace) -> int:
-    from ..core.errors import HybridloopError
+    from ...core.errors import HybridloopError
 
     if not 1000 <= args.short < args.long:
         raise HybridloopError(f"--short and --long: expected 1000 <= short < long samples, "

@@ -22,13 +22,13 @@ import time
 
 import numpy as np
 
-from ..core.phase import phase_grid
+from ...core.phase import phase_grid
 
 HELP = "Maxwell work map: Taichi batch integrator vs a scipy.integrate.solve_ivp loop"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    from . import args as types
+    from .. import args as types
 
     parser.add_argument("--grid", type=types.positive_int, default=64,
                         help="phases per axis (default 64)")
@@ -43,8 +43,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def _systems(grid: int):
-    from ..core.protocol import PulseTrain, SineLength
-    from ..models.viscoelastic import ViscoelasticModel, maxwell_state
+    from ...core.protocol import PulseTrain, SineLength
+    from ...models.viscoelastic import ViscoelasticModel, maxwell_state
 
     model = ViscoelasticModel(maxwell_state(1.0, 1.0, 0.5), maxwell_state(0.0, 0.5, 0.5))
     length = SineLength(1.0, 1.0, 0.0)
@@ -55,7 +55,7 @@ def _systems(grid: int):
 
 
 def _scipy_work(system, rtol: float) -> float:
-    from ..switched.integrate import integrate_scipy
+    from ...switched.integrate import integrate_scipy
 
     T, atol = system.period, rtol * 1e-2
     p = integrate_scipy(system, [0.0], 0.0, T, rtol=rtol, atol=atol).x_final
@@ -87,7 +87,7 @@ def main(args: argparse.Namespace) -> int:
 def _time_taichi(args: argparse.Namespace, systems: list, exact: np.ndarray,
                  scipy_err: float) -> tuple[float, int, float, np.ndarray]:
     """(compile s, steps per cycle reaching SciPy's accuracy, best of 3 s, works)."""
-    from ..switched.batch import periodic_orbits
+    from ...switched.batch import periodic_orbits
 
     def works(steps: int) -> np.ndarray:
         return periodic_orbits(systems, 0.0, steps_per_cycle=steps, arch=args.arch,
@@ -110,9 +110,9 @@ def _time_taichi(args: argparse.Namespace, systems: list, exact: np.ndarray,
 
 
 def _measure(args: argparse.Namespace) -> tuple[dict, float]:
-    from ..core.errors import HybridloopError
-    from ..core.runtime import init_taichi
-    from ..models.viscoelastic import exact_cycle_work
+    from ...core.errors import HybridloopError
+    from ...core.runtime import init_taichi
+    from ...models.viscoelastic import exact_cycle_work
 
     if args.grid < 2:
         raise HybridloopError("--grid needs at least 2 phases per axis")
@@ -129,7 +129,7 @@ def _measure(args: argparse.Namespace) -> tuple[dict, float]:
     scipy_err = float(np.abs(w_scipy - exact[chosen]).max())
 
     compile_s, steps, taichi_s, w_taichi = _time_taichi(args, systems, exact, scipy_err)
-    from ..core.runtime import taichi_config
+    from ...core.runtime import taichi_config
 
     config = taichi_config()
     out = {
