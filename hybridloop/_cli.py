@@ -16,9 +16,10 @@ from ._errors import HybridloopError
 from ._version import __version__
 
 # Commands that live with the code they drive: module → must define HELP, add_arguments, main.
-PLUGIN_COMMANDS = {"poincare": "hybridloop._cli_poincare", "analyze": "hybridloop._cli_analyze"}
+PLUGIN_COMMANDS = {"poincare": "hybridloop._cli_poincare", "analyze": "hybridloop._cli_analyze",
+                   "sweep": "hybridloop._cli_sweep"}
 BENCHMARKS = {"crossbridge": "hybridloop._bench_crossbridge",
-              "switched": "hybridloop._bench_switched"}
+              "switched": "hybridloop._bench_switched", "sweep": "hybridloop._bench_sweep"}
 
 
 def _available(table: dict[str, str]) -> dict[str, str]:
@@ -102,6 +103,9 @@ def _run(args: argparse.Namespace) -> int:
     from ._shipped import find_scenario
 
     scenario = load_scenario(find_scenario(args.file), args.overrides)
+    if "sweep" in scenario.data:  # a sweep is many runs: refuse rather than run one silently
+        raise HybridloopError(f"{args.file}: key 'sweep': this scenario is a sweep; run it "
+                              f"with `hybridloop sweep {args.file}`")
     out = Path(args.out) if args.out else _fresh_folder(Path("runs") / scenario.name)
     progress = Progress(quiet=args.quiet)
     folder = run_scenario(scenario, out, progress=progress, threads=args.threads,

@@ -147,9 +147,10 @@ def validate(raw: dict[str, Any], source: Path | None = None) -> Scenario:
     """Check a parsed scenario against the schema and fill every default."""
     catalogue = sections()
     top_fields = {**TOP_LEVEL}
-    unknown = [k for k in raw if k not in top_fields and k not in _TYPED and k != "run"]
+    unknown = [k for k in raw if k not in top_fields and k not in _TYPED
+               and k not in ("run", "sweep")]
     if unknown:
-        allowed = ", ".join([*top_fields, *_TYPED, "run"])
+        allowed = ", ".join([*top_fields, *_TYPED, "run", "sweep"])
         raise ScenarioError(f"unknown key (allowed at the top level: {allowed})", key=unknown[0])
     data = check_table({k: v for k, v in raw.items() if k in top_fields}, top_fields, "")
     # Sections that are present are checked first, so the most specific error wins.
@@ -169,6 +170,8 @@ def validate(raw: dict[str, Any], source: Path | None = None) -> Scenario:
                                     f"'{data['analysis']['type']}' needs it)", key=name)
             data[name] = catalogue[name].validate({})
     _run_checks(data, ["analysis"])
+    if "sweep" in raw:  # its shape only; `hybridloop sweep` expands and checks the points
+        data["sweep"] = resolve("hybridloop._sweep_spec:check_sweep")(raw["sweep"])
     return Scenario(data, source)
 
 

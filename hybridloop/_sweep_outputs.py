@@ -1,0 +1,123 @@
+"""What a sweep leaves beside ``points/``: ``sweep.json`` (the manifest) and ``sweep.csv``.
+
+``sweep.csv`` is tidy: one row per point × record, where a record is one comparison, one run
+(trace) or the run's scalar metrics of the point's summary; the swept values are columns,
+then the metrics. Failed and missing points keep one row with their status (and error).
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+import platform
+from pathlib import Path
+from typing import Any
+
+from ._sweep_plan import SweepPlan
+from ._version import __version__
+
+LEADING = ("net_work", "net_work_sem", "pearson_r", "pearson_r_sem", "work_ratio",
+           "work_ratio_sem")
+MANIFEST_VERSION = 1
+
+
+def write_atomic(path: Path, text: str) -> None:
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    tmp.write_text(text)
+    os.replace(tmp, path)
+
+
+def manifest(plan: SweepPlan, records: dict[int, dict[str, Any]], extra: dict[str, Any]) -> dict:
+    """The sweep's manifest: axes, points with status and seed, versions, cluster, timing."""
+    import distributed
+
+    points = []
+    for p in plan.points:
+        rec = records.get(p.index, {"status": "missing"})
+        points.append({"index": p.index, "folder": f"points/{plan.folder(p)}",
+                       "values": p.values, "overrides": p.overrides, "seed": p.seed,
+                       **{k: rec[k] for k in ("status", "error", "seconds", "host", "pid")
+                          if k in rec}})
+    counts = {s: sum(q["status"] == s for q in points) for s in ("done", "failed", "missing")}
+    return {"manifest_version": MANIFEST_VERSION, "scenario": plan.name,
+            "source": str(plan.source) if plan.source else None, "mode": plan.mode,
+            "seeds": plan.seeds,
+            "axes": [{"key": a.key, "values": list(a.values), "variable": a.is_variable}
+                     for a in plan.axes],
+            "set": plan.derived, "counts": counts,
+            "versions": {"hybridloop": __version__, "distributed": distributed.__version__,
+                         "python": platform.python_version()},
+            **extra, "points": points}
+
+
+def write_manifest(out: Path, plan: SweepPlan, records: dict, extra: dict) -> None:
+    text = json.dumps(manifest(plan, records, extra), indent=1, allow_nan=False,
+                      default=_plain)
+    write_atomic(out / "sweep.json", text + "\n")
+
+
+def _plain(value: Any) -> Any:
+    import numpy as np
+
+    if isinstance(value, np.generic):
+        return value.item()
+    raise TypeError(f"cannot write {type(value).__name__} to JSON")
+
+
+def tidy_rows(plan: SweepPlan, records: dict[int, dict[str, Any]], out: Path) -> list[dict]:
+    rows = []
+    for p in plan.points:
+        rec = records.get(p.index, {"status": "missing"})
+        head = {"point": p.index, "status": rec["status"],
+                **{a.key: _cell(p.values[a.key]) for a in plan.axes}, "seed": p.seed}
+        summary_path = out / "points" / plan.folder(p) / "summary.json"
+        if rec["status"] != "done" or not summary_path.is_file():
+            rows.append({**head, "record": "", "name": "", "error": rec.get("error", "")})
+            continue
+        rows.extend({**head, **r} for r in summary_records(json.loads(summary_path.read_text())))
+    return rows
+
+
+def summary_records(summary: dict[str, Any]) -> list[dict[str, Any]]:
+    """A run summary as tidy records: comparisons, runs, then the scalar metrics."""
+    out = []
+    for c in summary.get("comparisons", []):
+        out.append({"record": "comparison", **_scalars(c)})
+    for r in summary.get("runs", []):
+        out.append({"record": "run", **_scalars({k: v for k, v in r.items() if k != "csv"})})
+    metrics = _scalars(summary.get("metrics", {}))
+    if metrics:
+        if "net_work_mean" in metrics:  # the loops workflow's mean over replicas
+            metrics["net_work"] = metrics.pop("net_work_mean")
+        out.append({"record": "metrics", "name": "metrics", **metrics})
+    return out
+
+
+def _scalars(table: dict[str, Any]) -> dict[str, Any]:
+    return {k: v for k, v in table.items()
+            if v is None or isinstance(v, int | float | str | bool)}
+
+
+def _cell(value: Any) -> Any:
+    """A swept value in a CSV cell: a one-element list as its element (periods = [10.0])."""
+    if isinstance(value, list):
+        return value[0] if len(value) == 1 else json.dumps(value)
+    return value
+
+
+def write_csv(out: Path, plan: SweepPlan, records: dict) -> list[dict]:
+    rows = tidy_rows(plan, records, out)
+    fixed = ["point", "status", *(a.key for a in plan.axes), "seed", "record", "name"]
+    seen = {k for row in rows for k in row if k not in fixed}
+    columns = fixed + [k for k in LEADING if k in seen] + sorted(seen - set(LEADING)
+                                                                  - {"error"})
+    if "error" in seen:
+        columns.append("error")
+    tmp = out / f".sweep.csv.{os.getpid()}.tmp"
+    with tmp.open("w", newline="") as handle:
+        writer = csv.DictWriter(handle, fieldnames=columns, restval="")
+        writer.writeheader()
+        writer.writerows({k: ("" if v is None else v) for k, v in row.items()} for row in rows)
+    os.replace(tmp, out / "sweep.csv")
+    return rows
