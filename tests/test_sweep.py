@@ -227,12 +227,18 @@ def wait_done(out: Path, count: int, proc: subprocess.Popen, timeout: float = 24
     raise AssertionError(f"sweep did not reach {count} points: {proc.poll()}")
 
 
+def serial_works(path: Path, tmp_path: Path) -> list[float]:
+    """The points run one by one in this process, without Dask: the reference."""
+    plan = plan_sweep(load_scenario(path))
+    return [json.loads((run_scenario(plan.scenario(p), tmp_path / "serial" / plan.folder(p),
+                                     overwrite=True) / "summary.json").read_text())[
+                                         "metrics"]["net_work_mean"] for p in plan.points]
+
+
 def test_killed_worker_is_retried_with_identical_results(tmp_path: Path):
     import psutil
 
     path = slow_sweep(tmp_path)
-    reference = tmp_path / "ref"
-    run_sweep(plan_sweep(load_scenario(path)), reference, workers=1, threads=1)
     proc = start_sweep(path, tmp_path / "killed")
     wait_done(tmp_path / "killed", 1, proc)
     workers = [c for c in psutil.Process(proc.pid).children(recursive=True)
@@ -241,7 +247,7 @@ def test_killed_worker_is_retried_with_identical_results(tmp_path: Path):
     workers[0].kill()
     _, err = proc.communicate(timeout=300)
     assert proc.returncode == 0, err
-    assert works(tmp_path / "killed") == works(reference)
+    assert works(tmp_path / "killed") == serial_works(path, tmp_path)
     pids = {p["pid"] for p in json.loads((tmp_path / "killed" / "sweep.json").read_text())[
         "points"]}
     assert workers[0].pid not in pids or len(pids) > 2, "a restarted worker took over"
@@ -265,9 +271,7 @@ def test_interrupted_sweep_keeps_finished_points_and_resume_runs_the_rest(tmp_pa
     assert cli(["sweep", str(path), "--out", str(out), "--resume", "--quiet",
                 "--workers", "2", "--threads", "1"]) == 0
     assert {f: os.stat(out / f / "summary.json").st_mtime_ns for f in done} == stamps
-    reference = tmp_path / "ref"
-    run_sweep(plan_sweep(load_scenario(path)), reference, workers=1, threads=1)
-    assert works(out) == works(reference)
+    assert works(out) == serial_works(path, tmp_path)
     changed = ["stimulus.on=0:270:4", "--set", "model.A.force=2.0"]
     assert cli(["sweep", str(path), "--out", str(out), "--resume", "--quiet",
                 "--over", *changed]) == 2, "a changed sweep is not resumed into old points"
