@@ -57,3 +57,12 @@ def test_sensible_calls_still_work():
     # a circle of radius 1 traversed counter-clockwise in (L, F): W = -∮F dL = +π (to O(h²))
     t = 2 * np.pi * np.arange(4096) / 4096
     assert net_work(np.cos(t), np.sin(t)) == pytest.approx(np.pi, rel=1e-5)
+
+
+def test_an_error_message_is_one_line_whatever_the_key_holds():
+    """Found by the property tests: a key holding \\x1e split the CLI's one line in two."""
+    from hybridloop.core.errors import DataFileError, ScenarioError
+
+    for odd in ("\x1e", "\n", "\r", "\u2028", "\x85", "\x00"):
+        assert len(str(ScenarioError("unknown key", key=f"length.{odd}")).splitlines()) == 1
+        assert len(str(DataFileError(f"bad {odd} cell", file="a.csv", line=3)).splitlines()) == 1

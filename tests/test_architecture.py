@@ -4,7 +4,7 @@ Layers, lowest first; a module may import from its own layer's package and from 
 lower layers, never upwards and never sideways between two packages of one rank:
 
     core → system, loops, switched → models, data → fitting → figures → scenario → workflows
-    → cli
+    → sweep → cli
 
 ``hybridloop.kernels`` (the top-level ``kernels/`` folder) imports nothing from the package
 (constants travel in the kernels' frozen configs), so any layer may use it. The package's
@@ -21,7 +21,7 @@ import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
 RANK = {"core": 0, "system": 1, "loops": 1, "switched": 1, "models": 2, "data": 2, "fitting": 3,
-        "figures": 4, "scenario": 5, "workflows": 6, "cli": 7}
+        "figures": 4, "scenario": 5, "workflows": 6, "sweep": 7, "cli": 8}
 OUTSIDE = {"hybridloop", "hybridloop.__main__", "hybridloop._version"}
 LIMITS = {"module_lines": 400, "modules_per_folder": 12, "function_lines": 50}
 
@@ -147,3 +147,17 @@ def test_sizes(name):
 def test_folders_stay_small():
     for folder in {p.parent for p in MODULES.values()}:
         assert len(list(folder.glob("*.py"))) <= LIMITS["modules_per_folder"], folder
+
+
+def test_every_subpackage_is_installed():
+    """pyproject lists packages by hand (kernels/ and scenarios/ are mapped): none forgotten."""
+    try:
+        import tomllib
+    except ModuleNotFoundError:  # Python 3.10
+        import tomli as tomllib
+
+    listed = set(tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["setuptools"][
+        "packages"])
+    folders = {".".join(p.parent.relative_to(ROOT).parts)
+               for p in (ROOT / "hybridloop").rglob("__init__.py")}
+    assert folders <= listed, folders - listed

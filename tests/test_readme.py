@@ -8,12 +8,14 @@ from pathlib import Path
 import hybridloop
 from hybridloop.scenario.reference import readme_block, schema_markdown
 
-README = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+ROOT = Path(__file__).resolve().parents[1]
+README = (ROOT / "README.md").read_text()
+REFERENCE = ROOT / "docs" / "scenario-reference.md"
 
 
 def test_scenario_reference_is_current():
-    assert readme_block(README) == schema_markdown().strip(), (
-        "run `hybridloop schema --readme README.md`")
+    assert readme_block(REFERENCE.read_text()) == schema_markdown().strip(), (
+        "run `hybridloop schema --readme docs/scenario-reference.md`")
 
 
 def test_every_exported_name_is_real_and_the_documented_api_exists():
@@ -23,7 +25,18 @@ def test_every_exported_name_is_real_and_the_documented_api_exists():
         assert hasattr(hybridloop, name), f"README documents hl.{name} which does not exist"
 
 
+def test_the_readme_lists_every_exported_name():
+    listed = set(re.findall(r"`(\w+)`", README))
+    missing = sorted(set(hybridloop.__all__) - listed)
+    assert not missing, f"add these exports to the README's API table: {missing}"
+
+
 def test_ci_runs_the_readme_test_command():
-    ci = (Path(__file__).resolve().parents[1] / ".ci" / "run").read_text()
+    ci = (ROOT / ".ci" / "run").read_text()
     assert 'pip install ".[test]"' in README and 'pip install ".[test]"' in ci
     assert re.search(r"^pytest$", ci, re.M)
+
+
+def test_the_readme_is_a_front_door():
+    size = len(README.encode())
+    assert size < 16_000, f"README.md is {size} bytes: move detail into docs/"

@@ -19,11 +19,12 @@ from .args import OneLineParser, positive_int
 # Commands that live with the code they drive: module → must define HELP, add_arguments, main.
 PLUGIN_COMMANDS = {"poincare": "hybridloop.cli.poincare", "analyze": "hybridloop.cli.analyze",
                    "isometric": "hybridloop.cli.isometric",
-                   "continue": "hybridloop.cli.continuation"}
+                   "continue": "hybridloop.cli.continuation", "sweep": "hybridloop.cli.sweep"}
 BENCHMARKS = {"crossbridge": "hybridloop.cli.bench.crossbridge",
               "switched": "hybridloop.cli.bench.switched",
               "analyze": "hybridloop.cli.bench.analyze",
-              "continuation": "hybridloop.cli.bench.continuation"}
+              "continuation": "hybridloop.cli.bench.continuation",
+              "sweep": "hybridloop.cli.bench.sweep"}
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -120,6 +121,9 @@ def _run(args: argparse.Namespace) -> int:
     if args.quiet:
         quiet_banner()
     scenario = load_scenario(find_scenario(args.file), args.overrides, force=args.force)
+    if "sweep" in scenario.data:  # a sweep is many runs: refuse rather than run one silently
+        raise HybridloopError(f"{args.file}: key 'sweep': this scenario is a sweep; run it "
+                              f"with `hybridloop sweep {args.file}`")
     # the default runs/<name> is never replaced: the first free of <name>, <name>-2, ...
     out = Path(args.out) if args.out else Path("runs") / scenario.name
     progress = Progress(quiet=args.quiet)

@@ -3,6 +3,15 @@
 from __future__ import annotations
 
 
+def one_line(text: str) -> str:
+    """``text`` with every non-printable character escaped (``\\x1e``, ``\\n``, ...): a
+    message stays one line whatever a file's keys or values hold (``str.splitlines`` also
+    breaks at \\x1c-\\x1e, \\x85 and \\u2028)."""
+    if text.isprintable():
+        return text
+    return "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
+
+
 class HybridloopError(Exception):
     """Base class of every error hybridloop raises on purpose."""
 
@@ -22,7 +31,7 @@ class ScenarioError(HybridloopError, ValueError):
     def _line(self) -> str:
         where = f"{self.file}: " if self.file else ""
         what = f"key '{self.key}': " if self.key else ""
-        return f"{where}{what}{self.message}"
+        return one_line(f"{where}{what}{self.message}")
 
     def in_file(self, file: str) -> ScenarioError:
         """The same error, attributed to ``file``."""
@@ -38,7 +47,7 @@ class DataFileError(HybridloopError, ValueError):
         where = f"{file}" if file else ""
         if line is not None:
             where += f":{line}"
-        super().__init__(f"{where}: {message}" if where else message)
+        super().__init__(one_line(f"{where}: {message}" if where else message))
 
 
 class DegenerateProtocolError(HybridloopError, ValueError):

@@ -1,0 +1,125 @@
+"""The documentation stands on its own: links resolve, figures are small committed PNGs,
+ARCHITECTURE.md lists every module of the tree, and no page cites files outside the project."""
+
+from __future__ import annotations
+
+import re
+import subprocess
+from pathlib import Path
+from urllib.parse import unquote
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+PAGES = [ROOT / "README.md", ROOT / "ARCHITECTURE.md", *sorted((ROOT / "docs").glob("*.md"))]
+LINK = re.compile(r"!?\[[^\]]*\]\(([^)\s]+)(?:\s+\"[^\"]*\")?\)")
+FENCE = re.compile(r"^(```|~~~).*?^\1", re.M | re.S)
+FIGURE_LIMIT = 200_000  # bytes per PNG under docs/figures/
+
+
+def _prose(text: str) -> str:
+    """The page without its fenced code blocks (links there are examples, not links)."""
+    return FENCE.sub("", text)
+
+
+def _slug(heading: str) -> str:
+    """GitHub's anchor of a heading: lower case, punctuation dropped, spaces to hyphens."""
+    text = re.sub(r"[`*]|<[^>]+>", "", heading.strip().lower())
+    text = re.sub(r"\[([^\]]*)\]\([^)]*\)", r"\1", text)
+    return re.sub(r"[^\w\- ]", "", text).replace(" ", "-")
+
+
+def _anchors(page: Path) -> set[str]:
+    seen: dict[str, int] = {}
+    out = set()
+    for line in _prose(page.read_text()).splitlines():
+        m = re.match(r"#{1,6}\s+(.*)", line)
+        if not m:
+            continue
+        slug = _slug(m.group(1))
+        n = seen.get(slug, 0)
+        seen[slug] = n + 1
+        out.add(slug if n == 0 else f"{slug}-{n}")
+    return out
+
+
+def _links(page: Path) -> list[str]:
+    return LINK.findall(_prose(page.read_text()))
+
+
+@pytest.mark.parametrize("page", PAGES, ids=lambda p: p.relative_to(ROOT).as_posix())
+def test_every_relative_link_points_to_an_existing_file(page: Path):
+    bad = []
+    for target in _links(page):
+        if re.match(r"[a-z][a-z0-9+.-]*:", target):  # http:, https:, mailto:
+            continue
+        path, _, anchor = unquote(target).partition("#")
+        dest = (page.parent / path).resolve() if path else page
+        if not dest.exists():
+            bad.append(f"{target} (no such file)")
+        elif anchor and dest.suffix == ".md" and anchor not in _anchors(dest):
+            bad.append(f"{target} (no such heading in {dest.name})")
+    assert not bad, f"{page.name}: broken links: {bad}"
+
+
+def test_the_readme_shows_figures_that_are_small_pngs_in_docs_figures():
+    images = [t for t in LINK.findall(_prose((ROOT / "README.md").read_text()))
+              if t.endswith(".png")]
+    assert len(images) >= 6, "one figure per capability in the tour"
+    for target in images:
+        path = (ROOT / target).resolve()
+        assert path.parent == ROOT / "docs" / "figures", f"{target}: keep figures in docs/figures/"
+    for png in (ROOT / "docs" / "figures").glob("*.png"):
+        assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", png.name
+        assert png.stat().st_size < FIGURE_LIMIT, f"{png.name}: re-save it under 200 KB"
+
+
+def _tracked_docs() -> list[Path]:
+    """Every Markdown file git tracks, plus the documentation pages (tracked or not yet)."""
+    try:
+        out = subprocess.run(["git", "ls-files", "*.md"], cwd=ROOT, capture_output=True,
+                             text=True, check=True).stdout.split()
+    except (OSError, subprocess.CalledProcessError):
+        out = []
+    return sorted({*(ROOT / p for p in out), *PAGES})
+
+
+def test_no_doc_cites_files_outside_the_project():
+    outside = re.compile(r"DESIGN\.md|\.\./shared|/work/shared")
+    bad = [f"{p.relative_to(ROOT)}: {m.group(0)}" for p in _tracked_docs() if p.exists()
+           for m in outside.finditer(p.read_text(errors="replace"))]
+    assert not bad, f"the project must stand on its own: {bad}"
+
+
+def _listed_modules() -> set[str]:
+    """``layer/relative/path.py`` of every module row of ARCHITECTURE.md's module tables,
+    each under a bold heading such as **`core/`**."""
+    listed, folder = set(), None
+    for line in (ROOT / "ARCHITECTURE.md").read_text().splitlines():
+        head = re.match(r"\*\*`(\w+)/`\*\*", line)
+        if head:
+            folder = head.group(1)
+            continue
+        row = re.match(r"\|\s*`([\w/]+\.py)`\s*\|", line)
+        if row and folder:
+            listed.add(f"{folder}/{row.group(1)}")
+    return listed
+
+
+def _tree_modules() -> set[str]:
+    found = set()
+    for path in (ROOT / "hybridloop").rglob("*.py"):
+        rel = path.relative_to(ROOT / "hybridloop")
+        if len(rel.parts) > 1 and path.name != "__init__.py":
+            found.add(rel.as_posix())
+    for path in (ROOT / "kernels").glob("*.py"):
+        if path.name != "__init__.py":
+            found.add(f"kernels/{path.name}")
+    return found
+
+
+def test_architecture_lists_every_module_of_the_tree():
+    listed, tree = _listed_modules(), _tree_modules()
+    assert not tree - listed, f"add to ARCHITECTURE.md's module tables: {sorted(tree - listed)}"
+    assert not listed - tree, f"ARCHITECTURE.md lists modules that are gone: " \
+                              f"{sorted(listed - tree)}"
