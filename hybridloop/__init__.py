@@ -54,7 +54,7 @@ from .loops.shape import (
 )
 from .loops.splice import interpolated_splice, splice
 from .loops.steady import SteadyState, detect_steady, transient_cycles
-from .models.base import Model
+from .models.base import Model, SwitchedModel
 from .models.crossbridge import CrossbridgeModel, CrossbridgeParams, CrossbridgeRun
 from .models.hill import HillModel, HillState, hill_force
 from .models.viscoelastic import MaxwellArm, ViscoelasticModel, ViscoelasticState, exact_cycle_work
@@ -95,5 +95,5 @@ __all__ = [
     "IsometricLength", "Loop", "Model", "PulseTrain", "RunContext", "SampledLength",
     "SampledStimulus", "Scenario", "ScenarioError", "SineLength", "SpikeTrain", "Trace",
     "__version__", "in_window", "load_scenario", "net_work", "pearson_r", "relative_rms_error",
-    "replica_seed", "run_scenario",
+    "replica_seed", "run_scenario", "SwitchedModel",
 ]

@@ -84,9 +84,12 @@ def _tracked_docs() -> list[Path]:
     return sorted({*(ROOT / p for p in out), *PAGES})
 
 
-def test_no_doc_cites_files_outside_the_project():
-    outside = re.compile(r"DESIGN\.md|\.\./shared|/work/shared")
-    bad = [f"{p.relative_to(ROOT)}: {m.group(0)}" for p in _tracked_docs() if p.exists()
+def test_no_file_cites_files_outside_the_project():
+    """Docs and code stand on their own (the pattern is assembled so this file passes too)."""
+    outside = re.compile("|".join(["DESIGN" + r"\.md", r"\.\./" + "shared", "/work/" + "shared"]))
+    files = [*_tracked_docs(), *ROOT.glob("hybridloop/**/*.py"), *ROOT.glob("kernels/*.py"),
+             *ROOT.glob("tests/*.py")]
+    bad = [f"{p.relative_to(ROOT)}: {m.group(0)}" for p in files if p.exists()
            for m in outside.finditer(p.read_text(errors="replace"))]
     assert not bad, f"the project must stand on its own: {bad}"
 

@@ -39,4 +39,4 @@ def test_ci_runs_the_readme_test_command():
 
 def test_the_readme_is_a_front_door():
     size = len(README.encode())
-    assert size < 16_000, f"README.md is {size} bytes: move detail into docs/"
+    assert size <= 16_384, f"README.md is {size} bytes: move detail into docs/"

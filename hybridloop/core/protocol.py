@@ -1,6 +1,6 @@
 """Protocols: the imposed length L(t) and the stimulus, with their switching planes.
 
-Conventions (DESIGN.md): ``L(t) = offset + amplitude·sin(omega·t)``, phase ``φ = omega·t``
+Conventions (ARCHITECTURE.md): ``L(t) = offset + amplitude·sin(omega·t)``, phase ``φ = omega·t``
 in radians here (degrees only in scenario files). A pulse train is ``high`` for
 ``φ_A <= φ mod 2π < φ_B`` (wrapping through 2π when ``φ_A > φ_B``) and ``low`` otherwise.
 """

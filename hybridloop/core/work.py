@@ -13,7 +13,7 @@ def net_work(length: ArrayLike, force: ArrayLike) -> float:
 
     The trapezoid rule is used on every segment, the closing segment from the last
     sample back to the first included, so the samples need not repeat the first point.
-    Sign convention (DESIGN.md): length positive when lengthening, force positive when
+    Sign convention (ARCHITECTURE.md): length positive when lengthening, force positive when
     contracting; a counter-clockwise loop in the (L, F) plane gives ``W > 0`` (the muscle
     does work on its surroundings).
     """

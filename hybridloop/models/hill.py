@@ -9,8 +9,8 @@ Two formulas are misprinted in the paper and are used here in their intended for
 ``B(a, l) = 1 − exp(−(a / (0.56 N_f(l)))^{N_f(l)})`` (so ``B(0, l) = 0`` and ``B → 1`` as ``a``
 grows) and ``F_P2(l) = −0.02 (exp(−18.7 (l − 0.79)) − 1)`` (zero at ``l = 0.79``).
 Sign mapping: the model's ``F`` is tension and ``v`` is positive when lengthening (``F_V > 1``
-for ``v > 0``), which is DESIGN.md's convention (length positive lengthening, force positive
-contracting), so no sign change is needed.
+for ``v > 0``), which is the project's convention (ARCHITECTURE.md: length positive
+lengthening, force positive contracting), so no sign change is needed.
 
 The activation is the output ``a = C·x + D·[1, l, v]`` of a linear internal state, one of:
 - ``instant``: ``x = a`` is constant within a mode and jumps to the target mode's level at

@@ -7,7 +7,7 @@ The internal state is the dashpot extensions ``e_i``::
     de_i/dt = r_i (L − L_0 − e_i),  r_i = k_i/c_i
     F = F_0 + k_∞ (L − L_0) + Σ k_i (L − L_0 − e_i)
 
-(tension positive, so stretching the springs gives a contractile force: DESIGN.md's
+(tension positive, so stretching the springs gives a contractile force: ARCHITECTURE.md's
 sign). ``M = 1, k_∞ = 0`` is the paper's tunable Maxwell body ∥ ideal force generator
 (Fig 3c); ``M = 1, k_∞ > 0`` is the standard linear solid.
 

@@ -25,8 +25,11 @@ def run_point(task: dict[str, Any]) -> dict[str, Any]:
     import matplotlib
 
     matplotlib.use("Agg")
+    from ..core.runtime import quiet_banner
     from ..workflows.runner import run_scenario
     from .plan import scenario_from_text
+
+    quiet_banner()  # a worker's Taichi banner is noise on the sweep's terminal
 
     started = time.perf_counter()
     where = {"host": socket.gethostname(), "pid": os.getpid()}
