@@ -141,16 +141,14 @@ def continuation(scenario: Scenario, ctx: RunContext) -> None:
                       f"{an['stop']:g}")
     family, branch, second = compute(scenario, an["parameter"], st,
                                      fixed_duty=an["fixed_duty"], period_two=an["period_two"])
-    tables = ctx.folder / "tables"
-    tables.mkdir(exist_ok=True)
     files = ["tables/branch.csv"]
-    _write_csv(tables / "branch.csv", *branch_table(branch))
+    _write_csv(ctx, files[0], *branch_table(branch))
     out = branch_json(branch)
     ctx.metrics.update({"parameter": an["parameter"], "stop_reason": branch.stop_reason,
                         "events": out["events"], "special_points": out["special_points"],
                         "branch_points": out["branch_points"]})
     if second is not None:
-        _write_csv(tables / "branch_period2.csv", *branch_table(second))
+        _write_csv(ctx, "tables/branch_period2.csv", *branch_table(second))
         files.append("tables/branch_period2.csv")
         ctx.metrics["period_two"] = branch_json(second)
     ctx.metrics["files"] = files
@@ -167,9 +165,8 @@ def _loop_points(branch: Branch, count: int) -> list:
     return [pts[i] for i in idx]
 
 
-def _write_csv(path, header: list[str], rows: list[list]) -> None:
+def _write_csv(ctx: RunContext, rel: str, header: list[str], rows: list[list]) -> None:
     def cell(v):
         return f"{v:.12g}" if isinstance(v, float) else str(v)
 
-    lines = [",".join(header)] + [",".join(cell(v) for v in row) for row in rows]
-    path.write_text("\n".join(lines) + "\n")
+    ctx.write_table(rel, header, ([cell(v) for v in row] for row in rows), line_end="\n")

@@ -15,7 +15,6 @@ unit: e.g. time_scale = 2 with time_unit = "ms" if 1/k_a is 2 ms).
 
 from __future__ import annotations
 
-import csv
 import math
 from pathlib import Path
 
@@ -32,8 +31,7 @@ def export_recordings(ctx, export: dict, setup, period: float, measured: dict,
     """Write the recordings of one period (see the module docstring); their folder."""
     if not export["recordings"]:
         return None
-    folder = ctx.folder / "recordings" / f"T{period:g}"
-    folder.mkdir(parents=True, exist_ok=True)
+    folder = f"recordings/T{period:g}"
     n = setup.n_phase
     index = np.arange(export["cycles"] * n + 1)
     phase = 2 * math.pi * index / n
@@ -42,24 +40,21 @@ def export_recordings(ctx, export: dict, setup, period: float, measured: dict,
     for name, m in measured.items():
         stim = (np.ones_like(phase) if name in HIGH else np.zeros_like(phase)
                 if name in LOW else pulse)
-        _write(folder / f"{name}.csv", export, time, m.length[index % n],
+        _write(ctx, f"{folder}/{name}.csv", export, time, m.length[index % n],
                m.mean[index % n], stim)
     for name, eps, stim in (("isometric_A", setup.high, 1.0), ("isometric_B", setup.low, 0.0)):
         level = float(np.mean(levels[eps]))
-        _write(folder / f"{name}.csv", export, time, np.full(time.size, setup.offset),
+        _write(ctx, f"{folder}/{name}.csv", export, time, np.full(time.size, setup.offset),
                np.full(time.size, level), np.full(time.size, stim))
-    (folder / "recorded_flowchart.toml").write_text(_scenario(ctx, export, period, n))
-    return folder
+    ctx.write_text(f"{folder}/recorded_flowchart.toml", _scenario(ctx, export, period, n))
+    return ctx.folder / folder
 
 
-def _write(path: Path, export: dict, t, length, force, stim) -> None:
-    with open(path, "w", newline="") as fh:
-        writer = csv.writer(fh)
-        writer.writerow(["time", "length", "force", "stimulus"])
-        for row in zip(t * export["time_scale"], length * export["length_scale"],
-                       force * export["force_scale"], stim, strict=True):
-            writer.writerow([f"{row[0]:.12g}", f"{row[1]:.12g}", f"{row[2]:.12g}",
-                             f"{row[3]:g}"])
+def _write(ctx, rel: str, export: dict, t, length, force, stim) -> None:
+    rows = zip(t * export["time_scale"], length * export["length_scale"],
+               force * export["force_scale"], stim, strict=True)
+    ctx.write_table(rel, ["time", "length", "force", "stimulus"],
+                    ([f"{a:.12g}", f"{b:.12g}", f"{c:.12g}", f"{s:g}"] for a, b, c, s in rows))
 
 
 def _scenario(ctx, export: dict, period: float, n: int) -> str:

@@ -20,7 +20,6 @@ cycles on the grid φ_k = 2πk/n, phase from the least-squares sine fit of its l
 
 from __future__ import annotations
 
-import csv
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -32,7 +31,7 @@ from ..core.trace import Trace
 from ..core.work import net_work, pearson_r, relative_rms_error
 from ..data.cycles_sine import phase_average, trains_in
 from ..data.units import energy_unit
-from ..figures import axes as figs
+from ..figures.recorded_flowchart import recorded_flowchart_figure
 from ..fitting.activation_sources import isometric_response, kept_cycles
 from ..loops.splice import interpolated_splice, splice
 from ..scenario.load import Scenario
@@ -87,8 +86,8 @@ def recorded_flowchart(scenario: Scenario, ctx: RunContext) -> None:
                         "loops": results,
                         "units": {k: basis_a.rec.units[k] for k in ("length", "force")}})
     _write_table(ctx, rows)
-    ctx.save_figure("recorded_flowchart", _figure(scenario, basis_a, basis_b, works, every,
-                                                  results))
+    ctx.save_figure("recorded_flowchart", recorded_flowchart_figure(
+        scenario.name, basis_a, basis_b, works, every, results))
 
 
 def _read(path: Path, spec: dict):
@@ -203,54 +202,11 @@ def _write_trace(ctx: RunContext, work: Cycle, curves: dict, omega: float, si: f
 
 def _write_table(ctx: RunContext, rows: list[dict]) -> None:
     """``tables/recorded_flowchart.csv``: one row per work loop and candidate."""
-    (ctx.folder / "tables").mkdir(exist_ok=True)
-    with open(ctx.folder / "tables" / "recorded_flowchart.csv", "w", newline="") as fh:
-        writer = csv.writer(fh)
-        writer.writerow(["loop", "candidate", "pearson_r", "work_ratio", "rms_relative",
-                         "net_work_J", "net_work_recording_units"])
-        for r in rows:
-            writer.writerow([r["loop"], r["candidate"], f"{r['r']:.6f}",
-                             f"{r['work_ratio']:.6f}", f"{r['rms_relative']:.6f}",
-                             f"{r['net_work']:.6e}", f"{r['net_work_recording_units']:.6e}"])
+    ctx.write_table("tables/recorded_flowchart.csv",
+                    ["loop", "candidate", "pearson_r", "work_ratio", "rms_relative",
+                     "net_work_J", "net_work_recording_units"],
+                    ([r["loop"], r["candidate"], f"{r['r']:.6f}", f"{r['work_ratio']:.6f}",
+                      f"{r['rms_relative']:.6f}", f"{r['net_work']:.6e}",
+                      f"{r['net_work_recording_units']:.6e}"] for r in rows))
 
 
-def _figure(scenario: Scenario, basis_a: Cycle, basis_b: Cycle, works: list[Cycle],
-            curves: list[dict], results: dict):
-    """Per work loop: basis loops; a(φ) with the stimulus window; work, spliced, predicted."""
-    fig, axes = figs.subplots(3, len(works), size=3.3)
-    units = basis_a.rec.units
-    for col, (work, cur) in enumerate(zip(works, curves, strict=True)):
-        deg = np.degrees(phase_grid(work.force.size))
-        ax = axes[0, col]
-        figs.plot_loop(ax, basis_a.length, basis_a.force, color="tab:blue", label="A")
-        figs.plot_loop(ax, basis_b.length, basis_b.force, color="tab:orange", label="B")
-        figs.label_loop_axes(ax, units["length"], units["force"], note=False)
-        ax.set_title(f"{work.name}: basis loops", fontsize=8)
-        ax.legend(fontsize=6)
-        ax = axes[1, col]
-        on, off = np.degrees(cur["window"][1:]) % 360
-        for lo, hi in ([(on, off)] if on < off else [(on, 360.0), (0.0, off)]):
-            ax.axvspan(lo, hi, color="0.9")
-        ax.plot(deg, cur["activation"], color="k", label="a(φ): range → 0..1")
-        if "activation_levels" in cur:
-            ax.plot(deg, cur["activation_levels"], color="0.5", ls="--",
-                    label="a(φ): isometric levels")
-        ax.set_xlim(0, 360)
-        ax.set_xlabel("phase φ (degrees; 0 = rest length, lengthening)")
-        ax.set_ylabel("a (normalised isometric force)")
-        ax.legend(fontsize=6)
-        ax = axes[2, col]
-        res = results[work.name]
-        figs.plot_loop(ax, work.length, work.force, shade=True, color="k", lw=1.4,
-                       label="work loop")
-        for kind, color, ls in (("spliced", "tab:green", "--"), ("predicted", "tab:red", "-"),
-                                ("predicted_levels", "tab:purple", ":")):
-            if kind in res:
-                figs.plot_loop(ax, work.length, cur[kind], color=color, ls=ls, lw=1.0,
-                               label=f"{kind} (r = {res[kind]['r']:.3f}, W/W = "
-                                     f"{res[kind]['work_ratio']:.2f})")
-        figs.label_loop_axes(ax, units["length"], units["force"], note=False)
-        ax.legend(fontsize=6)
-    fig.suptitle(f"{scenario.name}: recorded flow chart", fontsize=9)
-    figs.footnote(fig)
-    return fig

@@ -60,6 +60,13 @@ class RunContext:
             writer.writerows(rows)
         return rel
 
+    def write_text(self, rel: str, text: str) -> str:
+        """Write a text file at ``rel`` (e.g. a scenario a workflow hands on)."""
+        path = self.folder / rel
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(text)
+        return rel
+
     def compare(self, name: str, pearson_r: float, net_work_reference: float,
                 net_work_predicted: float, **extra: Any) -> None:
         self.comparisons.append({"name": name, "pearson_r": pearson_r,

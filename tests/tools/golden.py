@@ -25,11 +25,17 @@ OVERRIDES = {
 VOLATILE = {"timing"}
 
 
+ROOT = Path(__file__).resolve().parents[2]
+
+
 def shipped() -> list[str]:
+    """Shipped scenario names that `run` runs (sweep files are `hybridloop sweep`'s)."""
     out = subprocess.run(
         [sys.executable, "-m", "hybridloop", "list"], check=True, capture_output=True, text=True
     ).stdout
-    return [line.split()[0] for line in out.splitlines() if line.strip()]
+    names = [line.split()[0] for line in out.splitlines() if line.strip()]
+    return [n for n in names
+            if "[sweep]" not in (ROOT / "scenarios" / f"{n}.toml").read_text()]
 
 
 def _without_timing(value):
