@@ -15,6 +15,7 @@ from ._schema import SECTIONS, TypedSection
 SPEC_MODULES = (
     "hybridloop._spec_core",
     "hybridloop._spec_crossbridge",
+    "hybridloop._spec_meanfield",
     "hybridloop._spec_switched",
     "hybridloop._spec_data",
     "hybridloop._spec_flowchart",

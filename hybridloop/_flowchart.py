@@ -109,7 +109,7 @@ def _equilibrated(model, setup: Setup, seed: int, ctx: RunContext) -> dict:
     the isometric force levels per sub-ensemble (mean over the pre-run's last third)."""
     states: dict = {"levels": {}}
     for eps in (setup.high, setup.low):
-        run = CrossbridgeRun(model.params, seed, setup.dt, arch=model.arch)
+        run = _new_run(model, seed, setup.dt)
         trace = run.equilibrate(setup.offset, eps, model.params.equilibrate,
                                 progress=ctx.progress)
         states[eps] = run.state()
@@ -120,6 +120,13 @@ def _equilibrated(model, setup: Setup, seed: int, ctx: RunContext) -> dict:
     return states
 
 
+def _new_run(model, seed: int, dt: float):
+    """A continuation run of the model (the Monte Carlo, or a model's own ``new_run``)."""
+    if hasattr(model, "new_run"):
+        return model.new_run(seed, dt)
+    return CrossbridgeRun(model.params, seed, dt, arch=model.arch)
+
+
 def _measure(ctx: RunContext, model, setup: Setup, spec: dict, states, length, stimulus,
              label: str) -> Measured:
     """Run every replica until steady; phase-average its steady cycles."""
@@ -127,7 +134,7 @@ def _measure(ctx: RunContext, model, setup: Setup, spec: dict, states, length, s
     start_eps = float(stimulus(0.0))
     rows, attached, lengths, transients, reached, first = [], [], [], [], [], None
     for seed in setup.seeds:
-        run = CrossbridgeRun(model.params, seed, setup.dt, arch=model.arch)
+        run = _new_run(model, seed, setup.dt)
         run.load(*states[seed][start_eps])
         # each protocol is a separate experiment: its own random stream, not a shared one
         run.key = seed_key(seed, purpose=2 + zlib.crc32(f"{period:.12g}:{label}".encode()))

@@ -28,9 +28,10 @@ FIELDS = {
 
 def check(analysis: dict, scenario: dict) -> None:
     """The flow chart needs the crossbridge model, a sinusoid and a pulse train."""
-    if scenario.get("model", {}).get("type") != "crossbridge":
+    if scenario.get("model", {}).get("type") not in ("crossbridge", "crossbridge-meanfield"):
         raise ScenarioError("the flowchart analysis runs the crossbridge model "
-                            "(set model.type = \"crossbridge\")", key="model.type")
+                            "(set model.type = \"crossbridge\" or \"crossbridge-meanfield\")",
+                            key="model.type")
     if scenario["length"]["type"] != "sine":
         raise ScenarioError("the flowchart needs a sinusoidal length", key="length.type")
     if scenario["stimulus"]["type"] != "pulse-train":

@@ -135,7 +135,7 @@ VARIANTS = {"model": MODELS, "analysis": ANALYSES}
 
 # ------------------------------------------------------------------ cross-field checks
 
-_SWITCHED = ("maxwell", "sls", "hill")
+_SWITCHED = ("maxwell", "sls", "hill", "crossbridge-meanfield")
 
 
 def _check_length(section: dict, scenario: dict) -> None:

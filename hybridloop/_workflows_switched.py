@@ -81,6 +81,9 @@ def orbit_study(model, length, stimulus, phase: float, *, dt: float, n: int = 25
                 tolerance: float = 1e-6, max_cycles: int = 200,
                 transient: int = 3) -> OrbitStudy:
     """Return map at ``phase``, the periodic orbit, its jumps, basis orbits and transient."""
+    if hasattr(model, "orbit_study"):  # a model with its own (batched) orbit solver
+        return model.orbit_study(length, stimulus, phase, dt=dt, n=n, tolerance=tolerance,
+                                 max_cycles=max_cycles, transient=transient)
     system = model.system(length, stimulus)
     result = find_orbit(system, phase, model.initial_state(system), dt=dt, transient=transient,
                         tolerance=tolerance, max_cycles=max_cycles)
@@ -292,8 +295,9 @@ def work_map(scenario: Scenario, ctx: RunContext) -> None:
     ctx.progress.note(f"work map: {len(systems)} periodic orbits in one Taichi batch")
     started = time.perf_counter()
     try:
-        _, works = periodic_orbits(systems, 0.0, steps_per_cycle=an["steps_per_cycle"],
-                                   arch=scenario.taichi_arch, threads=ctx.threads)
+        solve = getattr(model, "periodic_orbits", periodic_orbits)
+        _, works = solve(systems, 0.0, steps_per_cycle=an["steps_per_cycle"],
+                         arch=scenario.taichi_arch, threads=ctx.threads)
     except np.linalg.LinAlgError as exc:  # a singular return map (multiplier exactly 1)
         raise HybridloopError(f"work map: a periodic orbit could not be solved ({exc})") from None
     batch_s = time.perf_counter() - started
@@ -329,6 +333,9 @@ def work_map(scenario: Scenario, ctx: RunContext) -> None:
 
 def _level_bases(model, length, stim):
     """Basis loops of the two stimulus levels (exact closed forms where the model has them)."""
+    if hasattr(model, "level_bases"):  # sampled periodic orbits at the two levels
+        return (SampledBasis.from_loop(lp, length.amplitude)
+                for lp in model.level_bases(length, stim))
     if hasattr(model, "state"):  # viscoelastic: exact ellipses at the levels high and low
         return model.state(stim.high).basis(length), model.state(stim.low).basis(length)
     if hasattr(model, "level"):  # Hill: F(a, L(φ), v(φ)) at the two levels

@@ -1,0 +1,50 @@
+"""Isometric steady states of the mean-field lattice: relaxation, then constrained Newton.
+
+The right-hand side has two linear invariants (sites = 1; strain mass = attached
+fraction), so its Jacobian is singular along them; Newton's step solves the stacked system
+``[J; wᵀ] δ = [−f; c − w·x]`` in the least-squares sense, which keeps the invariants and
+selects the steady state of this invariant set.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+
+from ._errors import HybridloopError
+from ._meanfield import Lattice
+
+
+def jacobian(lat: Lattice, x: np.ndarray, L: float, eps: float) -> np.ndarray:
+    """∂f/∂x by complex steps (exact to round-off), all columns in one batched call."""
+    h = 1e-30
+    cols = x[:, None] + 1j * h * np.eye(x.size)
+    return lat.rhs(cols, L, eps).imag / h
+
+
+def steady_state(lat: Lattice, x0: np.ndarray, eps: float, L: float, *,
+                 relax: Callable | None = None, duration: float = 30.0, tol: float = 1e-11,
+                 max_newton: int = 30) -> np.ndarray:
+    """f(x) = 0 on the invariant set of x0, from x0 relaxed for ``duration`` by ``relax``."""
+    x = relax(lat, x0, eps, L, duration) if relax is not None else np.array(x0, dtype=float)
+    W = np.vstack([lat.site_weights, np.r_[-lat.attached_weights[:lat.n_lat],
+                                           np.ones(lat.anchors.size)]])
+    target = np.array([1.0, 0.0])
+    for _ in range(max_newton):
+        f = lat.rhs(x, L, eps)
+        if np.max(np.abs(f)) <= tol:
+            break
+        J = jacobian(lat, x, L, eps)
+        A = np.vstack([J, W])
+        b = np.concatenate([-f, target - W @ x])
+        dx = np.linalg.lstsq(A, b, rcond=None)[0]
+        step = 1.0
+        while np.any(x + step * dx < -1e-12) and step > 1e-3:  # stay non-negative
+            step *= 0.5
+        x = np.maximum(x + step * dx, 0.0)
+    else:
+        raise HybridloopError(f"mean-field steady state at ε = {eps:g}: Newton did not "
+                              f"converge (|f| = {np.max(np.abs(f)):.3g})")
+    lat.check(x[:, None])
+    return x

@@ -1,0 +1,80 @@
+"""Schema of ``[model] type = "crossbridge-meanfield"``: the N → ∞ limit of the Monte Carlo.
+
+Same parameters and meaning as ``type = "crossbridge"`` (C, D, E, K, distance; stimulus = ε)
+without N; the lattice is a run-length distribution closed by ``closure`` and the strains of
+attached motors live on an anchor grid (``docs/meanfield.md``). Only schema lives here.
+"""
+
+from __future__ import annotations
+
+from ._errors import ScenarioError
+from ._schema import POSITIVE as _POS
+from ._schema import Field, Variant
+from ._spec_crossbridge import FIELDS as _MC
+
+FIELDS = {
+    "D": _MC["D"], "C": _MC["C"], "E": _MC["E"], "K": _MC["K"], "distance": _MC["distance"],
+    "closure": Field("str", "runs", "lattice closure: \"runs\" = clusters and gaps as "
+                     "independent alternating runs, \"gaps\" = consecutive gaps between "
+                     "attached motors independent", choices=("runs", "gaps")),
+    "exact": Field("int", 22, "run lengths held exactly up to here (geometric pivots beyond)",
+                   "sites", lo=2, hi=200),
+    "ratio": Field("float", 1.2, "growth of the run-length pivots beyond `exact`", "",
+                   lo=1.01, hi=2.0),
+    "max_gap": Field("int", 600, "longest gap on the pivots (sites are conserved beyond; "
+                     "RK4 is stable for dt·(high·max_gap + 3) < 2.7)", "sites", lo=8,
+                     hi=100_000),
+    "max_cluster": Field("int", 100, "longest cluster of attached motors on the pivots",
+                         "motors", lo=4, hi=10_000),
+    "strain_step": Field("float", 0.05, "anchor grid step of the attached strains (<= σ/2 = "
+                         "D^-1/2 / 2 keeps the strain moments spectrally accurate)", "d",
+                         **_POS),
+    "strain_margin": Field("float", 0.6, "anchor grid reach beyond the strain-0 anchors of "
+                           "the length range", "d", **_POS),
+    "equilibrate": Field("float", 60.0, "duration shown for the isometric pre-run (the "
+                         "steady state itself is solved for)", "1/k_a", lo=0.0),
+    "engine": Field("str", "taichi", "\"taichi\" batch kernel or the NumPy reference "
+                    "(also any length protocol)", choices=("taichi", "numpy")),
+}
+
+# dt = 0.01: RK4 on the fastest split of long gaps (rate ≈ ε·max_gap) needs
+# dt·(ε_high·max_gap + 3) < 2.7; 0.15 · 600 · 0.01 + 0.03 = 0.93. The time-step error of the
+# loops is then < 1e-6 (docs/meanfield.md).
+RUN_DEFAULTS = {"dt": 0.01}
+
+
+def check(model: dict, scenario: dict) -> None:
+    """A coupling-strength stimulus (constant or pulse train) and a stable step."""
+    stim = scenario.get("stimulus") or {}
+    for key in ("value", "high", "low"):
+        if key in stim and stim[key] < 0:
+            raise ScenarioError(f"the crossbridge stimulus is the coupling strength ε >= 0, "
+                                f"got {stim[key]:g}", key=f"stimulus.{key}")
+    if stim.get("type") == "spikes":
+        raise ScenarioError("the mean-field crossbridge takes ε (constant, pulse-train or "
+                            "sampled), not spikes", key="stimulus.type")
+    top = max([stim.get(k, 0.0) for k in ("value", "high", "low")]
+              + list(stim.get("values", [])) + [0.0])
+    dt = (scenario.get("run") or {}).get("dt", RUN_DEFAULTS["dt"])
+    if dt * (top * model["max_gap"] + 3.0) >= 2.7:
+        raise ScenarioError(f"run.dt = {dt:g} is unstable for RK4 with ε up to {top:g} and "
+                            f"max_gap = {model['max_gap']}: need dt·(ε·max_gap + 3) < 2.7",
+                            key="run.dt")
+    length = scenario.get("length") or {}
+    if length.get("type") == "sampled" and model["engine"] == "taichi":
+        raise ScenarioError("the Taichi mean-field kernel takes a sine or isometric length; "
+                            "use model.engine = \"numpy\" for a sampled length",
+                            key="model.engine")
+
+
+MODEL = Variant(
+    "crossbridge-meanfield", FIELDS,
+    "N → ∞ limit of the Walcott (2014) crossbridge lattice: run-length distribution (closure "
+    "\"runs\" or \"gaps\") and strains of attached motors as a deterministic switched ODE; "
+    "stimulus = ε",
+    factory="hybridloop._meanfield_model:meanfield_model",
+    run_defaults=RUN_DEFAULTS,
+    check="hybridloop._spec_meanfield:check",
+)
+
+VARIANTS = {"model": (MODEL,)}

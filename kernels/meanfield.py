@@ -1,0 +1,267 @@
+"""Taichi kernel of the mean-field crossbridge lattice: RK4 for a batch of trajectories.
+
+The right-hand side is ``hybridloop._meanfield.Lattice.rhs`` (its NumPy reference) written
+out with dense tables: per power k of β = ε^{k/C} the fragmentation matrix
+``F[k] = P_k − diag(loss_k)`` of the gaps and the event-rate rows ``R[k]`` (attachment
+flux, gaps of one site filled, clusters grown, clusters started); the merge tables of run
+pairs (a, b) → a + b + 1 spread on two pivots ``(lo, hi, w_lo, w_hi)``; the "+1" shift
+tables; the detachment tables of clusters; the anchor grid. ``n_clu == 0`` selects the
+"gaps" closure (consecutive gaps independent), otherwise the "runs" closure.
+
+Trajectory b has the length ``L = offset_b + amp_b sin(omega_b t)`` and a plan of steps:
+step s runs from ``t[b, s]`` for ``h[b, s]`` at coupling ``eps[b, s]`` (the host puts step
+boundaries on every switch, so ε is constant inside a step). Classical RK4; the net work
+``W = −∫ F dL`` is an extra RK4 component; tension and attached fraction are recorded after
+every step. The trajectories are independent (the outer loop runs in parallel), the work
+inside one is serial, so results do not depend on the thread count.
+
+Nothing here imports hybridloop or calls ``ti.init``. (No ``from __future__ import
+annotations``: Taichi reads the annotations.)
+"""
+
+from dataclasses import dataclass
+
+import taichi as ti
+
+N_RATES = 4  # attachment flux, fill, grow, new cluster
+
+
+@dataclass(frozen=True)
+class MeanfieldConfig:
+    """Static sizes: batch, gap and cluster pivots, anchor grid, C, steps per launch."""
+
+    batch: int
+    n_gap: int
+    n_clu: int
+    n_grid: int
+    C: int
+    steps: int
+
+    @property
+    def dim(self) -> int:
+        return self.n_gap + self.n_clu + self.n_grid
+
+
+@ti.data_oriented
+class MeanfieldBatch:
+    """Fields hold the tables, the states and a block of the plan; ``run(steps)`` advances."""
+
+    def __init__(self, cfg: MeanfieldConfig):
+        self.cfg = cfg
+        nb, ng, nc, na, C, S = cfg.batch, cfg.n_gap, cfg.n_clu, cfg.n_grid, cfg.C, cfg.steps
+        nc1 = max(nc, 1)
+        f64, i32 = ti.f64, ti.i32
+        self.F = ti.field(f64, shape=(C + 1, ng, ng))
+        self.R = ti.field(f64, shape=(C + 1, N_RATES, ng))
+        self.gm_lo, self.gm_hi = ti.field(i32, shape=ng * ng), ti.field(i32, shape=ng * ng)
+        self.gm_wl, self.gm_wh = ti.field(f64, shape=ng * ng), ti.field(f64, shape=ng * ng)
+        self.cm_lo, self.cm_hi = ti.field(i32, shape=nc1 * nc1), ti.field(i32, shape=nc1 * nc1)
+        self.cm_wl, self.cm_wh = ti.field(f64, shape=nc1 * nc1), ti.field(f64, shape=nc1 * nc1)
+        self.gu_lo, self.gu_hi = ti.field(i32, shape=ng), ti.field(i32, shape=ng)
+        self.gu_wl, self.gu_wh = ti.field(f64, shape=ng), ti.field(f64, shape=ng)
+        self.cu_lo, self.cu_hi = ti.field(i32, shape=nc1), ti.field(i32, shape=nc1)
+        self.cu_wl, self.cu_wh = ti.field(f64, shape=nc1), ti.field(f64, shape=nc1)
+        self.DP = ti.field(f64, shape=(nc1, nc1))
+        self.d_loss, self.d_single = ti.field(f64, shape=nc1), ti.field(f64, shape=nc1)
+        self.d_edge, self.d_inner = ti.field(f64, shape=nc1), ti.field(f64, shape=nc1)
+        self.att_w = ti.field(f64, shape=nc1)  # cluster lengths (attached motors per cluster)
+        self.anchor = ti.field(f64, shape=na)
+        self.par = ti.field(f64, shape=3)  # D, E, K
+        self.amp, self.omega, self.offset = (ti.field(f64, shape=nb) for _ in range(3))
+        self.t = ti.field(f64, shape=(nb, S))
+        self.h = ti.field(f64, shape=(nb, S))
+        self.eps = ti.field(f64, shape=(nb, S))
+        self.x = ti.field(f64, shape=(nb, cfg.dim))
+        self.work = ti.field(f64, shape=nb)
+        self.rec_force = ti.field(f64, shape=(nb, S))
+        self.rec_att = ti.field(f64, shape=(nb, S))
+        # scratch: stage state, stage derivatives, weights ε^{k/C}, per-stage scalars
+        self.z = ti.field(f64, shape=(nb, cfg.dim))
+        self.k = ti.field(f64, shape=(nb, 4, cfg.dim))
+        self.kw = ti.field(f64, shape=(nb, 4))
+        self.w = ti.field(f64, shape=(nb, C + 1))
+        self.rate = ti.field(f64, shape=(nb, N_RATES))
+        self.Fw = ti.field(f64, shape=(nb, ng, ng))  # Σ_k w_k F[k] at the current ε
+        self.Rw = ti.field(f64, shape=(nb, N_RATES, ng))
+        self.last_eps = ti.field(f64, shape=nb)
+
+    # ------------------------------------------------------------------ pieces
+    @ti.func
+    def length(self, b, t):
+        return self.offset[b] + self.amp[b] * ti.sin(self.omega[b] * t)
+
+    @ti.func
+    def velocity(self, b, t):
+        return self.amp[b] * self.omega[b] * ti.cos(self.omega[b] * t)
+
+    @ti.func
+    def tension(self, b, L):
+        off = ti.static(self.cfg.n_gap + self.cfg.n_clu)
+        total = 0.0
+        for i in range(self.cfg.n_grid):
+            total += (self.anchor[i] + L + 1.0) * self.z[b, off + i]
+        return total
+
+    @ti.func
+    def attached(self, b):
+        ng = ti.static(self.cfg.n_gap)
+        nc = ti.static(self.cfg.n_clu)
+        rho = 0.0
+        if ti.static(nc == 0):
+            for g in range(ng):
+                rho += self.z[b, g]
+        else:
+            for m in range(nc):
+                rho += self.att_w[m] * self.z[b, ng + m]
+        return rho
+
+    @ti.func
+    def merge(self, b, base: ti.template(), n: ti.template(), lo: ti.template(),
+              hi: ti.template(), wl: ti.template(), wh: ti.template(), scale, s: ti.i32):
+        """k[b, s, base + ·] += scale · Σ_pairs n_a n_b spread on (lo, hi)."""
+        for q in range(n * n):
+            prod = self.z[b, base + q // n] * self.z[b, base + q % n] * scale
+            self.k[b, s, base + lo[q]] += wl[q] * prod
+            self.k[b, s, base + hi[q]] += wh[q] * prod
+
+    @ti.func
+    def shift(self, b, base: ti.template(), n: ti.template(), lo: ti.template(),
+              hi: ti.template(), wl: ti.template(), wh: ti.template(), scale, s: ti.i32):
+        """k[b, s, base + ·] += scale · (U n − n)."""
+        for g in range(n):
+            v = self.z[b, base + g] * scale
+            self.k[b, s, base + lo[g]] += wl[g] * v
+            self.k[b, s, base + hi[g]] += wh[g] * v
+            self.k[b, s, base + g] -= v
+
+    @ti.func
+    def rhs(self, b, L, s: ti.i32):
+        """k[b, s, :] = f(z[b, :]) at length L with weights w[b, :]; returns the tension."""
+        ng = ti.static(self.cfg.n_gap)
+        nc = ti.static(self.cfg.n_clu)
+        na = ti.static(self.cfg.n_grid)
+        C = ti.static(self.cfg.C)
+        off = ti.static(ng + nc)
+        D, E, K = self.par[0], self.par[1], self.par[2]
+        release, wsum = 0.0, 0.0
+        for i in range(na):
+            x = self.anchor[i] + L
+            release += ti.exp(-E * (x + 1.0)) / K * self.z[b, off + i]
+            wsum += ti.exp(-0.5 * D * x * x)
+        rho = self.attached(b)
+        g_mean = release / (rho if rho > 0.0 else 1.0)
+        for j in range(N_RATES):
+            r = 0.0
+            for g in range(ng):
+                r += self.Rw[b, j, g] * self.z[b, g]
+            self.rate[b, j] = r
+        for g in range(ng):
+            acc = 0.0
+            for g2 in range(ng):
+                acc += self.Fw[b, g, g2] * self.z[b, g2]
+            self.k[b, s, g] = acc
+        for m in range(nc):
+            self.k[b, s, ng + m] = 0.0
+        if ti.static(nc == 0):
+            self.merge(b, 0, ng, self.gm_lo, self.gm_hi, self.gm_wl, self.gm_wh,
+                       g_mean / (rho if rho > 0.0 else 1.0), s)
+            for g in range(ng):
+                self.k[b, s, g] -= 2.0 * g_mean * self.z[b, g]
+        else:
+            self.runs_part(b, g_mean, s)
+        flux = self.rate[b, 0]
+        for i in range(na):
+            x = self.anchor[i] + L
+            self.k[b, s, off + i] = (flux * ti.exp(-0.5 * D * x * x) / wsum
+                                     - ti.exp(-E * (x + 1.0)) / K * self.z[b, off + i])
+        return self.tension(b, L)
+
+    @ti.func
+    def runs_part(self, b, g_mean, s: ti.i32):
+        """The cluster and gap terms of the runs closure (see the NumPy reference)."""
+        ng = ti.static(self.cfg.n_gap)
+        nc = ti.static(self.cfg.n_clu)
+        q_gap, q_clu = 0.0, 0.0
+        for g in range(ng):
+            q_gap += self.z[b, g]
+        for m in range(nc):
+            q_clu += self.z[b, ng + m]
+        inv_q = 1.0 / (q_gap if q_gap > 0.0 else 1.0)
+        inv_qc = 1.0 / (q_clu if q_clu > 0.0 else 1.0)
+        r_fill, r_grow, r_new = self.rate[b, 1], self.rate[b, 2], self.rate[b, 3]
+        self.merge(b, ng, nc, self.cm_lo, self.cm_hi, self.cm_wl, self.cm_wh,
+                   r_fill * inv_qc * inv_qc, s)
+        self.shift(b, ng, nc, self.cu_lo, self.cu_hi, self.cu_wl, self.cu_wh,
+                   r_grow * inv_qc, s)
+        r_single, r_edge, r_inner = 0.0, 0.0, 0.0
+        for m in range(nc):
+            c = self.z[b, ng + m]
+            self.k[b, s, ng + m] -= 2.0 * r_fill * c * inv_qc + g_mean * self.d_loss[m] * c
+            acc = 0.0
+            for m2 in range(nc):
+                acc += self.DP[m, m2] * self.z[b, ng + m2]
+            self.k[b, s, ng + m] += g_mean * acc
+            r_single += g_mean * self.d_single[m] * c
+            r_edge += g_mean * self.d_edge[m] * c
+            r_inner += g_mean * self.d_inner[m] * c
+        self.k[b, s, ng] += r_new
+        self.merge(b, 0, ng, self.gm_lo, self.gm_hi, self.gm_wl, self.gm_wh,
+                   r_single * inv_q * inv_q, s)
+        self.shift(b, 0, ng, self.gu_lo, self.gu_hi, self.gu_wl, self.gu_wh,
+                   r_edge * inv_q, s)
+        for g in range(ng):
+            self.k[b, s, g] -= 2.0 * r_single * self.z[b, g] * inv_q
+        self.k[b, s, 0] += r_inner
+
+    @ti.func
+    def stage(self, b, t, src: ti.i32, factor, s: ti.i32):
+        """z = x + factor·k[src] (factor 0: z = x), then k[s] = f(z, t); kw[s] = −F v."""
+        for i in range(self.cfg.dim):
+            self.z[b, i] = self.x[b, i]
+            if factor != 0.0:
+                self.z[b, i] += factor * self.k[b, src, i]
+        force = self.rhs(b, self.length(b, t), s)
+        self.kw[b, s] = -force * self.velocity(b, t)
+
+    @ti.func
+    def combine(self, b, eps):
+        """Fw = Σ_k ε^{k/C} F[k], Rw likewise (once per change of ε)."""
+        C = ti.static(self.cfg.C)
+        ng = ti.static(self.cfg.n_gap)
+        for kk in range(C + 1):
+            self.w[b, kk] = 1.0 if kk == 0 else (ti.pow(eps, kk / C) if eps > 0.0 else 0.0)
+        for g in range(ng):
+            for g2 in range(ng):
+                acc = 0.0
+                for kk in range(C + 1):
+                    acc += self.w[b, kk] * self.F[kk, g, g2]
+                self.Fw[b, g, g2] = acc
+            for j in range(N_RATES):
+                acc = 0.0
+                for kk in range(C + 1):
+                    acc += self.w[b, kk] * self.R[kk, j, g]
+                self.Rw[b, j, g] = acc
+        self.last_eps[b] = eps
+
+    # ------------------------------------------------------------------ launch
+    @ti.kernel
+    def run(self, steps: ti.i32, nb: ti.i32):
+        for b in range(nb):
+            for s in range(steps):
+                h, t, eps = self.h[b, s], self.t[b, s], self.eps[b, s]
+                if h > 0.0:
+                    if eps != self.last_eps[b]:
+                        self.combine(b, eps)
+                    self.stage(b, t, 0, 0.0, 0)
+                    self.stage(b, t + 0.5 * h, 0, 0.5 * h, 1)
+                    self.stage(b, t + 0.5 * h, 1, 0.5 * h, 2)
+                    self.stage(b, t + h, 2, h, 3)
+                    for i in range(self.cfg.dim):
+                        self.x[b, i] += h / 6.0 * (self.k[b, 0, i] + 2.0 * self.k[b, 1, i]
+                                                   + 2.0 * self.k[b, 2, i] + self.k[b, 3, i])
+                    self.work[b] += h / 6.0 * (self.kw[b, 0] + 2.0 * self.kw[b, 1]
+                                               + 2.0 * self.kw[b, 2] + self.kw[b, 3])
+                for i in range(self.cfg.dim):
+                    self.z[b, i] = self.x[b, i]
+                self.rec_force[b, s] = self.tension(b, self.length(b, t + h))
+                self.rec_att[b, s] = self.attached(b)
