@@ -171,17 +171,32 @@ def _kernel(lat: Lattice, batch: int, arch, threads):
         _KERNELS.clear()
     from .kernels.meanfield import MeanfieldBatch, MeanfieldConfig
 
-    cfg = MeanfieldConfig(_capacity(batch, 1), lat.n_gap, lat.n_clu, lat.anchors.size,
-                          lat.params.C, BLOCK)
-    key = (cfg, lat.params, tuple(lat.anchors))
-    if key not in _KERNELS:
+    cfg = MeanfieldConfig(_capacity(batch, 16), _round(lat.n_gap, 16), _round(lat.n_clu, 16),
+                          _round(lat.anchors.size, 32), lat.params.C, BLOCK)
+    if cfg not in _KERNELS:  # sizes are run-time values: one compiled kernel per capacity
         if len(_KERNELS) >= 4:
             _KERNELS.pop(next(iter(_KERNELS)))
-        kern = MeanfieldBatch(cfg)
+        _KERNELS[cfg] = [MeanfieldBatch(cfg), None]
+    entry = _KERNELS[cfg]
+    kern = entry[0]
+    if entry[1] is not lat:  # load this lattice's tables
         for name, arr in tables(lat).items():
-            getattr(kern, name).from_numpy(np.ascontiguousarray(arr))
-        _KERNELS[key] = kern
-    return _KERNELS[key]
+            field = getattr(kern, name)
+            field.from_numpy(_padded(np.asarray(arr), field.shape))
+        kern.sizes.from_numpy(np.array([lat.n_gap, lat.n_clu, lat.anchors.size],
+                                       dtype=np.int32))
+        entry[1] = lat
+    return kern
+
+
+def _round(k: int, step: int) -> int:
+    return max(step, -(-int(k) // step) * step)
+
+
+def _padded(arr: np.ndarray, shape: tuple[int, ...]) -> np.ndarray:
+    out = np.zeros(shape, dtype=arr.dtype)
+    out[tuple(slice(0, k) for k in arr.shape)] = arr
+    return out
 
 
 def _integrate_taichi(lat, X, plans, lengths, arch, threads) -> BatchOut:
@@ -191,7 +206,7 @@ def _integrate_taichi(lat, X, plans, lengths, arch, threads) -> BatchOut:
     sine = np.array([_sine(L) for L in lengths])
     for name, col in zip(("amp", "omega", "offset"), sine.T, strict=True):
         getattr(kern, name).from_numpy(_pad(col, cap))
-    kern.x.from_numpy(_pad(X.T, cap))
+    kern.x.from_numpy(_padded(X.T, kern.x.shape))
     kern.work.from_numpy(np.zeros(cap))
     kern.last_eps.from_numpy(np.full(cap, -1.0))  # recombine the tables at the first step
     total = max(p.steps for p in plans)
@@ -215,7 +230,7 @@ def _integrate_taichi(lat, X, plans, lengths, arch, threads) -> BatchOut:
             keep = p.sample[sl]
             forces[b].append(rf[b, :sl.stop - sl.start][keep])
             atts[b].append(ra[b, :sl.stop - sl.start][keep])
-    return BatchOut(kern.x.to_numpy()[:nb].T.copy(), kern.work.to_numpy()[:nb].copy(),
+    return BatchOut(kern.x.to_numpy()[:nb, :lat.dim].T.copy(), kern.work.to_numpy()[:nb].copy(),
                     [np.concatenate(f) for f in forces], [np.concatenate(a) for a in atts])
 
 

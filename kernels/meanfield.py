@@ -28,7 +28,9 @@ N_RATES = 4  # attachment flux, fill, grow, new cluster
 
 @dataclass(frozen=True)
 class MeanfieldConfig:
-    """Static sizes: batch, gap and cluster pivots, anchor grid, C, steps per launch."""
+    """Capacities (fields are allocated this large; the sizes in use are set at run time,
+    so one compiled kernel serves every lattice that fits): batch, gap and cluster pivots,
+    anchor grid, C, steps per launch."""
 
     batch: int
     n_gap: int
@@ -66,6 +68,7 @@ class MeanfieldBatch:
         self.d_edge, self.d_inner = ti.field(f64, shape=nc1), ti.field(f64, shape=nc1)
         self.att_w = ti.field(f64, shape=nc1)  # cluster lengths (attached motors per cluster)
         self.anchor = ti.field(f64, shape=na)
+        self.sizes = ti.field(i32, shape=3)  # gap pivots, cluster pivots (0: gaps closure), grid
         self.par = ti.field(f64, shape=3)  # D, E, K
         self.amp, self.omega, self.offset = (ti.field(f64, shape=nb) for _ in range(3))
         self.t = ti.field(f64, shape=(nb, S))
@@ -96,18 +99,17 @@ class MeanfieldBatch:
 
     @ti.func
     def tension(self, b, L):
-        off = ti.static(self.cfg.n_gap + self.cfg.n_clu)
+        off = self.sizes[0] + self.sizes[1]
         total = 0.0
-        for i in range(self.cfg.n_grid):
+        for i in range(self.sizes[2]):
             total += (self.anchor[i] + L + 1.0) * self.z[b, off + i]
         return total
 
     @ti.func
     def attached(self, b):
-        ng = ti.static(self.cfg.n_gap)
-        nc = ti.static(self.cfg.n_clu)
+        ng, nc = self.sizes[0], self.sizes[1]
         rho = 0.0
-        if ti.static(nc == 0):
+        if nc == 0:
             for g in range(ng):
                 rho += self.z[b, g]
         else:
@@ -116,7 +118,7 @@ class MeanfieldBatch:
         return rho
 
     @ti.func
-    def merge(self, b, base: ti.template(), n: ti.template(), lo: ti.template(),
+    def merge(self, b, base, n, lo: ti.template(),
               hi: ti.template(), wl: ti.template(), wh: ti.template(), scale, s: ti.i32):
         """k[b, s, base + ·] += scale · Σ_pairs n_a n_b spread on (lo, hi)."""
         for q in range(n * n):
@@ -125,7 +127,7 @@ class MeanfieldBatch:
             self.k[b, s, base + hi[q]] += wh[q] * prod
 
     @ti.func
-    def shift(self, b, base: ti.template(), n: ti.template(), lo: ti.template(),
+    def shift(self, b, base, n, lo: ti.template(),
               hi: ti.template(), wl: ti.template(), wh: ti.template(), scale, s: ti.i32):
         """k[b, s, base + ·] += scale · (U n − n)."""
         for g in range(n):
@@ -137,11 +139,8 @@ class MeanfieldBatch:
     @ti.func
     def rhs(self, b, L, s: ti.i32):
         """k[b, s, :] = f(z[b, :]) at length L with weights w[b, :]; returns the tension."""
-        ng = ti.static(self.cfg.n_gap)
-        nc = ti.static(self.cfg.n_clu)
-        na = ti.static(self.cfg.n_grid)
-        C = ti.static(self.cfg.C)
-        off = ti.static(ng + nc)
+        ng, nc, na = self.sizes[0], self.sizes[1], self.sizes[2]
+        off = ng + nc
         D, E, K = self.par[0], self.par[1], self.par[2]
         release, wsum = 0.0, 0.0
         for i in range(na):
@@ -162,7 +161,7 @@ class MeanfieldBatch:
             self.k[b, s, g] = acc
         for m in range(nc):
             self.k[b, s, ng + m] = 0.0
-        if ti.static(nc == 0):
+        if nc == 0:
             self.merge(b, 0, ng, self.gm_lo, self.gm_hi, self.gm_wl, self.gm_wh,
                        g_mean / (rho if rho > 0.0 else 1.0), s)
             for g in range(ng):
@@ -179,8 +178,7 @@ class MeanfieldBatch:
     @ti.func
     def runs_part(self, b, g_mean, s: ti.i32):
         """The cluster and gap terms of the runs closure (see the NumPy reference)."""
-        ng = ti.static(self.cfg.n_gap)
-        nc = ti.static(self.cfg.n_clu)
+        ng, nc = self.sizes[0], self.sizes[1]
         q_gap, q_clu = 0.0, 0.0
         for g in range(ng):
             q_gap += self.z[b, g]
@@ -216,7 +214,7 @@ class MeanfieldBatch:
     @ti.func
     def stage(self, b, t, src: ti.i32, factor, s: ti.i32):
         """z = x + factor·k[src] (factor 0: z = x), then k[s] = f(z, t); kw[s] = −F v."""
-        for i in range(self.cfg.dim):
+        for i in range(self.sizes[0] + self.sizes[1] + self.sizes[2]):
             self.z[b, i] = self.x[b, i]
             if factor != 0.0:
                 self.z[b, i] += factor * self.k[b, src, i]
@@ -227,7 +225,7 @@ class MeanfieldBatch:
     def combine(self, b, eps):
         """Fw = Σ_k ε^{k/C} F[k], Rw likewise (once per change of ε)."""
         C = ti.static(self.cfg.C)
-        ng = ti.static(self.cfg.n_gap)
+        ng = self.sizes[0]
         for kk in range(C + 1):
             self.w[b, kk] = 1.0 if kk == 0 else (ti.pow(eps, kk / C) if eps > 0.0 else 0.0)
         for g in range(ng):
@@ -246,6 +244,7 @@ class MeanfieldBatch:
     # ------------------------------------------------------------------ launch
     @ti.kernel
     def run(self, steps: ti.i32, nb: ti.i32):
+        dim = self.sizes[0] + self.sizes[1] + self.sizes[2]
         for b in range(nb):
             for s in range(steps):
                 h, t, eps = self.h[b, s], self.t[b, s], self.eps[b, s]
@@ -256,12 +255,12 @@ class MeanfieldBatch:
                     self.stage(b, t + 0.5 * h, 0, 0.5 * h, 1)
                     self.stage(b, t + 0.5 * h, 1, 0.5 * h, 2)
                     self.stage(b, t + h, 2, h, 3)
-                    for i in range(self.cfg.dim):
+                    for i in range(dim):
                         self.x[b, i] += h / 6.0 * (self.k[b, 0, i] + 2.0 * self.k[b, 1, i]
                                                    + 2.0 * self.k[b, 2, i] + self.k[b, 3, i])
                     self.work[b] += h / 6.0 * (self.kw[b, 0] + 2.0 * self.kw[b, 1]
                                                + 2.0 * self.kw[b, 2] + self.kw[b, 3])
-                for i in range(self.cfg.dim):
+                for i in range(dim):
                     self.z[b, i] = self.x[b, i]
                 self.rec_force[b, s] = self.tension(b, self.length(b, t + h))
                 self.rec_att[b, s] = self.attached(b)

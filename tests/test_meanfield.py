@@ -1,0 +1,176 @@
+"""Mean-field crossbridge lattice: closed form, conservation, kernel vs reference, monodromy,
+and the Monte Carlo (stored reference numbers and a reduced live run)."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from hybridloop._errors import ScenarioError
+from hybridloop._meanfield import (
+    Lattice,
+    MeanfieldParams,
+    anchor_grid,
+    bernoulli_state,
+    huxley_closed_form,
+)
+from hybridloop._meanfield_batch import integrate, make_plan
+from hybridloop._meanfield_ops import Pivots, pivots
+from hybridloop._meanfield_steady import steady_state
+from hybridloop._protocol import ConstantStimulus, IsometricLength, PulseTrain, SineLength
+
+LOW, HIGH = math.exp(-5.0), 0.15
+DATA = Path(__file__).parent / "data" / "meanfield_mc.json"
+
+
+def small(closure: str, **kw) -> MeanfieldParams:
+    """A coarse discretisation (fast) that keeps every rule of the model."""
+    return MeanfieldParams(closure=closure, **{"exact": 12, "ratio": 1.5, "max_gap": 120,
+                                               "max_cluster": 40, **kw})
+
+
+def test_huxley_closed_form_numbers():
+    """ε = 1, the paper's D, E, K: I0 = K e^{E + E²/2D}, ρ = I0/(1 + I0), T = ρ(1 + E/D)."""
+    cf = huxley_closed_form(MeanfieldParams())
+    assert cf["attached"] == pytest.approx(0.35333, abs=5e-6)
+    assert cf["tension"] == pytest.approx(0.35686, abs=5e-6)
+
+
+@pytest.mark.parametrize("closure", ["gaps", "runs"])
+def test_steady_state_at_eps_one_is_the_huxley_model(closure):
+    p = MeanfieldParams(closure=closure, max_gap=120)
+    lat = Lattice(p, anchor_grid(p, 0.0, 0.0))
+    x = steady_state(lat, bernoulli_state(lat, 0.35), 1.0, 0.0)
+    cf = huxley_closed_form(p)
+    assert float(lat.tension(x[:, None], 0.0)[0]) == pytest.approx(cf["tension"], abs=1e-4)
+    assert float(lat.attached(x[:, None])[0]) == pytest.approx(cf["attached"], abs=1e-4)
+    # and the discretisation error itself is far below that
+    assert float(lat.tension(x[:, None], 0.0)[0]) == pytest.approx(cf["tension"], abs=1e-8)
+
+
+def test_pivots_conserve_count_and_length():
+    piv = Pivots(pivots(0, 10, 400, 1.3), 1)
+    y = np.arange(0, 400)
+    lo, hi, w_lo, w_hi = piv.assign(y)
+    assert np.allclose(w_lo + w_hi, 1.0)
+    assert np.allclose(w_lo * piv.x[lo] + w_hi * piv.x[hi], y)
+    # beyond the last pivot: the sites y + 1 are kept on the last pivot
+    lo, hi, w_lo, w_hi = piv.assign(np.array([500]))
+    assert lo[0] == hi[0] == piv.size - 1 and w_lo[0] * 401 == pytest.approx(501)
+
+
+@pytest.mark.parametrize("closure", ["gaps", "runs"])
+def test_conservation_through_switches_and_length_changes(closure):
+    """Sites = 1 and strain mass = attached fraction (from the lattice) to round-off."""
+    p = small(closure)
+    lat = Lattice(p, anchor_grid(p, -1.0, 1.0))
+    x = bernoulli_state(lat, 0.2)
+    omega = 2 * math.pi / 4.0
+    stim = PulseTrain(HIGH, LOW, math.radians(45), math.pi, omega)
+    plan = make_plan(stim, 0.0, 6.0, 0.02)
+    out = integrate(lat, x, [plan], [SineLength(1.0, omega)], engine="numpy")
+    sites, mass = lat.invariants(out.X)
+    assert abs(sites[0]) < 1e-12 and abs(mass[0]) < 1e-12
+    assert lat.strain_mass(out.X)[0] == pytest.approx(out.attached[0][-1], abs=1e-12)
+    assert np.all(out.X > -1e-12)
+
+
+@pytest.mark.parametrize("closure", ["gaps", "runs"])
+def test_kernel_matches_numpy_reference(closure):
+    p = small(closure)
+    lat = Lattice(p, anchor_grid(p, -1.0, 1.0))
+    x = np.stack([bernoulli_state(lat, 0.2), bernoulli_state(lat, 0.3)], axis=1)
+    omegas = (2 * math.pi / 3.0, 2 * math.pi / 5.0)
+    stims = [PulseTrain(HIGH, LOW, math.radians(45), math.pi, w) for w in omegas]
+    plans = [make_plan(s, 0.0, 3.0, 0.02) for s in stims]
+    lengths = [SineLength(1.0, w) for w in omegas]
+    ref = integrate(lat, x, plans, lengths, engine="numpy")
+    ker = integrate(lat, x, plans, lengths, engine="taichi")
+    assert np.max(np.abs(ref.X - ker.X)) < 1e-12
+    assert np.allclose(ref.work, ker.work, rtol=0, atol=1e-12)
+    for a, b in zip(ref.force, ker.force, strict=True):
+        assert np.max(np.abs(a - b)) < 1e-12
+
+
+def test_monodromy_matches_finite_differences():
+    """Kernel central differences of the return map vs the exact derivative (complex step)
+    of the NumPy reference's discrete map, on a short pulse-train cycle."""
+    from hybridloop._meanfield_model import MeanfieldModel
+    from hybridloop._meanfield_orbit import monodromy_complex_step, monodromy_fd
+
+    model = MeanfieldModel(small("runs", max_gap=60, max_cluster=20, strain_margin=0.4))
+    omega = 2 * math.pi / 2.0
+    system = model.system(SineLength(0.5, omega), PulseTrain(HIGH, LOW, 0.8, 3.0, omega))
+    x = model.initial_state(system)
+    exact = monodromy_complex_step(system, x, 0.0, 0.02)
+    fd = monodromy_fd(model, system, x, 0.0, 0.02, central=True)
+    assert np.max(np.abs(exact - fd)) < 1e-6 * max(1.0, np.max(np.abs(exact)))
+    # the monodromy keeps the invariants: perturbations of sites are not damped
+    assert np.allclose(model.lattice(-0.5, 0.5).site_weights @ exact,
+                       model.lattice(-0.5, 0.5).site_weights, atol=1e-9)
+
+
+def _mc_reference() -> dict:
+    """Richardson-extrapolated Monte Carlo isometric numbers (tests/data/meanfield_mc.json)."""
+    d = json.loads(DATA.read_text())
+    runs = d["runs"]
+    out = {}
+    for key in runs["0.01"]["isometric"]:
+        vals = {}
+        for q in ("tension", "attached"):
+            a = np.array(runs["0.02"]["isometric"][key][q])
+            b = np.array(runs["0.01"]["isometric"][key][q])
+            ext = 2 * b - a
+            vals[q] = (float(ext.mean()), float(ext.std(ddof=1) / math.sqrt(ext.size)))
+        out[float(key)] = vals
+    return out
+
+
+@pytest.mark.skipif(not DATA.exists(), reason="no stored Monte Carlo reference")
+@pytest.mark.parametrize("closure", ["gaps", "runs"])
+def test_isometric_steady_state_against_stored_monte_carlo(closure):
+    """Within 4 % at every ε of the stored N = 500,000 Monte Carlo (dt → 0 by Richardson),
+    the tolerance measured in docs/meanfield.md (worst miss ~3 % at ε = e^-5)."""
+    from hybridloop._meanfield_model import MeanfieldModel
+
+    model = MeanfieldModel(MeanfieldParams(closure=closure, max_gap=1500))
+    lat = model.lattice(0.0, 0.0)
+    for eps, ref in _mc_reference().items():
+        x = model.steady_state(lat, eps, 0.0)
+        tension = float(lat.tension(x[:, None], 0.0)[0])
+        assert tension == pytest.approx(ref["tension"][0], rel=0.04), eps
+
+
+def test_reduced_live_monte_carlo_at_high_eps():
+    """N = 40,000 (4 rings), dt 0.02 and 0.01 → Richardson; ε = 0.15 tension within
+    1.5 % + 4 SE of the mean field (the stored N = 500,000 comparison is within 1 %)."""
+    from hybridloop._crossbridge import CrossbridgeParams, CrossbridgeRun
+    from hybridloop._meanfield_model import MeanfieldModel
+
+    params = CrossbridgeParams(n=40_000, groups=4)
+    levels = []
+    for dt in (0.02, 0.01):
+        run = CrossbridgeRun(params, 3, dt)
+        run.equilibrate(0.0, HIGH, 30.0)
+        tr = run.advance(IsometricLength(0.0), ConstantStimulus(HIGH), 10.0)
+        levels.append(np.array([tr.extra[f"force_g{g}"][1:].mean() for g in range(4)]))
+    ext = 2 * levels[1] - levels[0]
+    se = ext.std(ddof=1) / 2.0
+    model = MeanfieldModel(MeanfieldParams(max_gap=600))
+    lat = model.lattice(0.0, 0.0)
+    mf = float(lat.tension(model.steady_state(lat, HIGH, 0.0)[:, None], 0.0)[0])
+    assert abs(mf - ext.mean()) < 0.015 * mf + 4 * se
+
+
+def test_unstable_step_is_a_scenario_error():
+    from hybridloop._spec_meanfield import check
+
+    model = {"max_gap": 600, "engine": "taichi"}
+    scenario = {"stimulus": {"type": "pulse-train", "high": 0.15, "low": LOW},
+                "run": {"dt": 0.05}}
+    with pytest.raises(ScenarioError, match="run.dt"):
+        check(model, scenario)
