@@ -18,7 +18,8 @@ from ._version import __version__
 # Commands that live with the code they drive: module → must define HELP, add_arguments, main.
 PLUGIN_COMMANDS = {"poincare": "hybridloop._cli_poincare", "analyze": "hybridloop._cli_analyze"}
 BENCHMARKS = {"crossbridge": "hybridloop._bench_crossbridge",
-              "switched": "hybridloop._bench_switched"}
+              "switched": "hybridloop._bench_switched",
+              "meanfield": "hybridloop._bench_meanfield"}
 
 
 def _available(table: dict[str, str]) -> dict[str, str]:

@@ -231,15 +231,20 @@ class Lattice:
         k4 = self.rhs(X + h * k3, L1, eps)
         return X + (h / 6.0) * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
 
-    def check(self, X: np.ndarray, tol: float = 1e-9, mass_tol: float = 1e-6) -> None:
-        """Raise if a state has lost sites (beyond ``tol``), strain mass against the attached
-        fraction (beyond ``mass_tol``: merged gaps longer than ``max_gap`` keep their sites
-        but not their count, which in the gaps closure is the attached fraction), or has
-        become NaN (a too long step)."""
-        sites, mass = self.invariants(X)
+    def check(self, X: np.ndarray, start: np.ndarray | None = None, tol: float = 1e-9,
+              mass_tol: float = 1e-6) -> None:
+        """Raise if the invariants moved from those of ``start`` (default: a valid state,
+        sites = 1, strain mass = attached) by more than ``tol`` (sites) or ``mass_tol``
+        (merged gaps longer than ``max_gap`` keep their sites but not their count, which
+        in the gaps closure is the attached fraction), or the state is not finite."""
+        X = X.reshape(self.dim, -1)
         if not np.all(np.isfinite(X)):
             raise HybridloopError("mean-field state is not finite: the step dt is too long for "
                                   "the fastest split of long gaps (reduce run.dt or max_gap)")
+        sites, mass = self.invariants(X)
+        if start is not None:
+            s0, m0 = self.invariants(start.reshape(self.dim, -1))
+            sites, mass = sites - s0, mass - m0
         if np.max(np.abs(sites)) > tol or np.max(np.abs(mass)) > mass_tol:
             raise HybridloopError(f"mean-field conservation violated: sites − 1 = "
                                   f"{np.max(np.abs(sites)):.3g}, strain mass − attached = "

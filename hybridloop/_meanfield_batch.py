@@ -77,7 +77,7 @@ def integrate(lat: Lattice, X: np.ndarray, plans: list[Plan], lengths: list[Leng
         out = _integrate_numpy(lat, X, plans, lengths)
     else:
         out = _integrate_taichi(lat, X, plans, lengths, arch, threads)
-    lat.check(out.X)
+    lat.check(out.X, start=X)
     return out
 
 
@@ -158,10 +158,6 @@ def _pair_fields(prefix: str, table, rows: int) -> dict[str, np.ndarray]:
     return {f"{prefix}_lo": lo, f"{prefix}_hi": hi, f"{prefix}_wl": wl, f"{prefix}_wh": wh}
 
 
-def _capacity(k: int, least: int) -> int:
-    return max(least, 1 << max(0, int(k) - 1).bit_length())
-
-
 def _kernel(lat: Lattice, batch: int, arch, threads):
     from ._taichi import init_taichi, taichi_config
 
@@ -171,8 +167,10 @@ def _kernel(lat: Lattice, batch: int, arch, threads):
         _KERNELS.clear()
     from .kernels.meanfield import MeanfieldBatch, MeanfieldConfig
 
-    cfg = MeanfieldConfig(_capacity(batch, 16), _round(lat.n_gap, 16), _round(lat.n_clu, 16),
-                          _round(lat.anchors.size, 32), lat.params.C, BLOCK)
+    # few capacities, so few compilations: 256 trajectories (a monodromy), then by 1024
+    cfg = MeanfieldConfig(256 if batch <= 256 else _round(batch, 1024), _round(lat.n_gap, 16),
+                          _round(lat.n_clu, 16), _round(lat.anchors.size, 32), lat.params.C,
+                          BLOCK)
     if cfg not in _KERNELS:  # sizes are run-time values: one compiled kernel per capacity
         if len(_KERNELS) >= 4:
             _KERNELS.pop(next(iter(_KERNELS)))

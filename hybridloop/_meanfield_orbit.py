@@ -59,6 +59,22 @@ def monodromy_complex_step(system, x, t_s: float, dt: float) -> np.ndarray:
     return Z.imag / h
 
 
+def nontrivial_multipliers(lat, M: np.ndarray) -> np.ndarray:
+    """Eigenvalues of M on the invariant set's tangent space {δ: W δ = 0}.
+
+    The two conserved quantities (sites; strain mass − attached fraction) give two
+    multipliers exactly 1 (their perturbations persist): they are not dynamics and are left
+    out. M maps that space into itself (W M = W), so Qᵀ M Q with an orthonormal basis Q of
+    it carries the remaining n − 2 multipliers.
+    """
+    from scipy.linalg import null_space
+
+    W = np.vstack([lat.site_weights, np.r_[-lat.attached_weights[:lat.n_lat],
+                                           np.ones(lat.anchors.size)]])
+    Q = null_space(W)
+    return np.linalg.eigvals(Q.T @ M @ Q)
+
+
 def find_orbit(model, system, phase: float, x0, *, dt: float, transient: int = 3,
                newton_tol: float = 1e-10, max_newton: int = 12, tolerance: float = 1e-6,
                max_cycles: int = 40) -> PoincareResult:
@@ -85,7 +101,7 @@ def find_orbit(model, system, phase: float, x0, *, dt: float, transient: int = 3
         raise HybridloopError(f"mean-field orbit: Newton did not converge in {max_newton} "
                               f"steps (|P(x) − x| = {residual:.3g})")
     M = monodromy_fd(model, system, x, t_s, dt)
-    mult = np.linalg.eigvals(M)
+    mult = nontrivial_multipliers(system.lattice, M)
     mult = mult[np.argsort(-np.abs(mult), kind="stable")]
     work = float(_cycle(model, system, x, t_s, dt)[1][0])
     iterates, distances, converged = _iterate(model, system, x0, x, t_s, dt, tolerance,
@@ -124,11 +140,11 @@ def sampled_cycle(model, system, x, t0: float, n: int, dt: float):
     return np.array(states), np.array(forces), modes
 
 
-def orbit_loop(model, system, result: PoincareResult, n: int, dt: float):
-    """(Loop over phases 2πk/n, Trace of the cycle [0, T), switch events)."""
+def orbit_loop(model, system, phase: float, x, n: int, dt: float):
+    """(Loop over phases 2πk/n, Trace of the cycle [0, T), states) of the orbit through x at
+    the section ``phase``."""
     T = system.period
-    t_s = section_time(system, result.section_phase)
-    x = result.fixed_point
+    t_s = section_time(system, phase)
     if t_s > 0:  # move along the orbit to the cycle start
         plan = make_plan(system.stimulus, t_s, T, dt)
         x = integrate(system.lattice, x, [plan], [system.length], engine=model.engine,
@@ -147,9 +163,8 @@ def basis_loop(model, length, level: float, n: int = 256, dt: float | None = Non
     """The periodic orbit at constant ε = level as a sampled loop."""
     dt = dt or model.dt_default
     system = model.system(length, ConstantStimulus(level))
-    result = find_orbit(model, system, 0.0, model.initial_state(system), dt=dt, transient=2,
-                        max_cycles=0)
-    return orbit_loop(model, system, result, n, dt)[0]
+    x = periodic_orbits(model, [system], 0.0)[0][0]
+    return orbit_loop(model, system, 0.0, x, n, dt)[0]
 
 
 def periodic_orbits(model, systems, t_section=0.0, *, steps_per_cycle: int = 0,
@@ -194,7 +209,7 @@ def orbit_study(model, length, stimulus, phase, *, dt: float, n: int = 256,
     x0 = model.initial_state(system)
     result = find_orbit(model, system, phase, x0, dt=dt, transient=transient,
                         tolerance=tolerance, max_cycles=max_cycles)
-    loop, trace, states = orbit_loop(model, system, result, n, dt)
+    loop, trace, states = orbit_loop(model, system, phase, result.fixed_point, n, dt)
     lat = system.lattice
     jumps = []
     for sw in system.switches:

@@ -123,8 +123,10 @@ class MeanfieldBatch:
         """k[b, s, base + ·] += scale · Σ_pairs n_a n_b spread on (lo, hi)."""
         for q in range(n * n):
             prod = self.z[b, base + q // n] * self.z[b, base + q % n] * scale
-            self.k[b, s, base + lo[q]] += wl[q] * prod
-            self.k[b, s, base + hi[q]] += wh[q] * prod
+            ilo = base + lo[q]
+            self.k[b, s, ilo] = self.k[b, s, ilo] + wl[q] * prod
+            ihi = base + hi[q]
+            self.k[b, s, ihi] = self.k[b, s, ihi] + wh[q] * prod
 
     @ti.func
     def shift(self, b, base, n, lo: ti.template(),
@@ -132,9 +134,11 @@ class MeanfieldBatch:
         """k[b, s, base + ·] += scale · (U n − n)."""
         for g in range(n):
             v = self.z[b, base + g] * scale
-            self.k[b, s, base + lo[g]] += wl[g] * v
-            self.k[b, s, base + hi[g]] += wh[g] * v
-            self.k[b, s, base + g] -= v
+            ilo = base + lo[g]
+            self.k[b, s, ilo] = self.k[b, s, ilo] + wl[g] * v
+            ihi = base + hi[g]
+            self.k[b, s, ihi] = self.k[b, s, ihi] + wh[g] * v
+            self.k[b, s, base + g] = self.k[b, s, base + g] - (v)
 
     @ti.func
     def rhs(self, b, L, s: ti.i32):
@@ -165,7 +169,7 @@ class MeanfieldBatch:
             self.merge(b, 0, ng, self.gm_lo, self.gm_hi, self.gm_wl, self.gm_wh,
                        g_mean / (rho if rho > 0.0 else 1.0), s)
             for g in range(ng):
-                self.k[b, s, g] -= 2.0 * g_mean * self.z[b, g]
+                self.k[b, s, g] = self.k[b, s, g] - (2.0 * g_mean * self.z[b, g])
         else:
             self.runs_part(b, g_mean, s)
         flux = self.rate[b, 0]
@@ -194,22 +198,23 @@ class MeanfieldBatch:
         r_single, r_edge, r_inner = 0.0, 0.0, 0.0
         for m in range(nc):
             c = self.z[b, ng + m]
-            self.k[b, s, ng + m] -= 2.0 * r_fill * c * inv_qc + g_mean * self.d_loss[m] * c
+            self.k[b, s, ng + m] = (self.k[b, s, ng + m] - 2.0 * r_fill * c * inv_qc
+                                    - g_mean * self.d_loss[m] * c)
             acc = 0.0
             for m2 in range(nc):
                 acc += self.DP[m, m2] * self.z[b, ng + m2]
-            self.k[b, s, ng + m] += g_mean * acc
+            self.k[b, s, ng + m] = self.k[b, s, ng + m] + (g_mean * acc)
             r_single += g_mean * self.d_single[m] * c
             r_edge += g_mean * self.d_edge[m] * c
             r_inner += g_mean * self.d_inner[m] * c
-        self.k[b, s, ng] += r_new
+        self.k[b, s, ng] = self.k[b, s, ng] + (r_new)
         self.merge(b, 0, ng, self.gm_lo, self.gm_hi, self.gm_wl, self.gm_wh,
                    r_single * inv_q * inv_q, s)
         self.shift(b, 0, ng, self.gu_lo, self.gu_hi, self.gu_wl, self.gu_wh,
                    r_edge * inv_q, s)
         for g in range(ng):
-            self.k[b, s, g] -= 2.0 * r_single * self.z[b, g] * inv_q
-        self.k[b, s, 0] += r_inner
+            self.k[b, s, g] = self.k[b, s, g] - (2.0 * r_single * self.z[b, g] * inv_q)
+        self.k[b, s, 0] = self.k[b, s, 0] + (r_inner)
 
     @ti.func
     def stage(self, b, t, src: ti.i32, factor, s: ti.i32):
@@ -217,7 +222,7 @@ class MeanfieldBatch:
         for i in range(self.sizes[0] + self.sizes[1] + self.sizes[2]):
             self.z[b, i] = self.x[b, i]
             if factor != 0.0:
-                self.z[b, i] += factor * self.k[b, src, i]
+                self.z[b, i] = self.z[b, i] + (factor * self.k[b, src, i])
         force = self.rhs(b, self.length(b, t), s)
         self.kw[b, s] = -force * self.velocity(b, t)
 
@@ -256,10 +261,11 @@ class MeanfieldBatch:
                     self.stage(b, t + 0.5 * h, 1, 0.5 * h, 2)
                     self.stage(b, t + h, 2, h, 3)
                     for i in range(dim):
-                        self.x[b, i] += h / 6.0 * (self.k[b, 0, i] + 2.0 * self.k[b, 1, i]
-                                                   + 2.0 * self.k[b, 2, i] + self.k[b, 3, i])
-                    self.work[b] += h / 6.0 * (self.kw[b, 0] + 2.0 * self.kw[b, 1]
-                                               + 2.0 * self.kw[b, 2] + self.kw[b, 3])
+                        self.x[b, i] = self.x[b, i] + h / 6.0 * (
+                            self.k[b, 0, i] + 2.0 * self.k[b, 1, i] + 2.0 * self.k[b, 2, i]
+                            + self.k[b, 3, i])
+                    self.work[b] = self.work[b] + h / 6.0 * (
+                        self.kw[b, 0] + 2.0 * self.kw[b, 1] + 2.0 * self.kw[b, 2] + self.kw[b, 3])
                 for i in range(dim):
                     self.z[b, i] = self.x[b, i]
                 self.rec_force[b, s] = self.tension(b, self.length(b, t + h))

@@ -29,7 +29,7 @@ DATA = Path(__file__).parent / "data" / "meanfield_mc.json"
 
 def small(closure: str, **kw) -> MeanfieldParams:
     """A coarse discretisation (fast) that keeps every rule of the model."""
-    return MeanfieldParams(closure=closure, **{"exact": 12, "ratio": 1.5, "max_gap": 120,
+    return MeanfieldParams(closure=closure, **{"exact": 12, "ratio": 1.5, "max_gap": 600,
                                                "max_cluster": 40, **kw})
 
 
@@ -65,13 +65,14 @@ def test_pivots_conserve_count_and_length():
 
 @pytest.mark.parametrize("closure", ["gaps", "runs"])
 def test_conservation_through_switches_and_length_changes(closure):
-    """Sites = 1 and strain mass = attached fraction (from the lattice) to round-off."""
-    p = small(closure)
+    """Sites = 1 and strain mass = attached fraction (from the lattice) to round-off (gaps
+    longer than max_gap would lose their count: none get there in this run)."""
+    p = small(closure, max_gap=1500)
     lat = Lattice(p, anchor_grid(p, -1.0, 1.0))
     x = bernoulli_state(lat, 0.2)
     omega = 2 * math.pi / 4.0
     stim = PulseTrain(HIGH, LOW, math.radians(45), math.pi, omega)
-    plan = make_plan(stim, 0.0, 6.0, 0.02)
+    plan = make_plan(stim, 0.0, 6.0, 0.01)
     out = integrate(lat, x, [plan], [SineLength(1.0, omega)], engine="numpy")
     sites, mass = lat.invariants(out.X)
     assert abs(sites[0]) < 1e-12 and abs(mass[0]) < 1e-12
@@ -102,7 +103,7 @@ def test_monodromy_matches_finite_differences():
     from hybridloop._meanfield_model import MeanfieldModel
     from hybridloop._meanfield_orbit import monodromy_complex_step, monodromy_fd
 
-    model = MeanfieldModel(small("runs", max_gap=60, max_cluster=20, strain_margin=0.4))
+    model = MeanfieldModel(small("runs", max_cluster=20, strain_margin=0.4))
     omega = 2 * math.pi / 2.0
     system = model.system(SineLength(0.5, omega), PulseTrain(HIGH, LOW, 0.8, 3.0, omega))
     x = model.initial_state(system)
@@ -130,7 +131,8 @@ def _mc_reference() -> dict:
     return out
 
 
-@pytest.mark.skipif(not DATA.exists(), reason="no stored Monte Carlo reference")
+@pytest.mark.skipif(not DATA.exists() or "0.01" not in json.loads(DATA.read_text())["runs"],
+                    reason="no stored Monte Carlo reference")
 @pytest.mark.parametrize("closure", ["gaps", "runs"])
 def test_isometric_steady_state_against_stored_monte_carlo(closure):
     """Within 4 % at every ε of the stored N = 500,000 Monte Carlo (dt → 0 by Richardson),

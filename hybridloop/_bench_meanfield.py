@@ -1,0 +1,108 @@
+"""``hybridloop bench meanfield``: mean-field periodic orbits against the Monte Carlo's loop.
+
+Times, on the Taichi kernel: (1) one periodic orbit of the paper's pulse-train work loop at
+T = 40 (ε 0.15 / e^-5, φ_A 45°, φ_B 180°, A = 1) by Newton on the Poincaré return map,
+multipliers included; (2) a ``grid × grid`` (φ_A, φ_B) work map of periodic orbits in one
+batch. Beside them, the Monte Carlo (N = ``--mc-n``, dt 0.02) is timed over
+``--mc-cycles`` cycles of the same work loop from its equilibrated state (the flow chart
+needs >= 5 cycles to call a loop steady); the ratio is Monte Carlo time / mean-field orbit
+time. Kernel compilation is timed separately (first call), the rest is the best of
+``--repeat`` runs.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import json
+import math
+import sys
+import time
+
+HELP = "mean-field sarcomere: periodic orbit and work map vs the Monte Carlo's work loop"
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--grid", type=int, default=32, help="phases per axis (default 32)")
+    parser.add_argument("--period", type=float, default=40.0, help="cycle period (default 40)")
+    parser.add_argument("--mc-n", type=int, default=500_000, help="Monte Carlo motors")
+    parser.add_argument("--mc-cycles", type=int, default=5, help="Monte Carlo cycles timed")
+    parser.add_argument("--repeat", type=int, default=1, help="best of this many runs")
+    parser.add_argument("--threads", type=int, help="CPU threads for Taichi")
+    parser.add_argument("--json", action="store_true", help="print one JSON object")
+
+
+def _orbit(model, period: float):
+    from ._meanfield_orbit import find_orbit
+    from ._protocol import PulseTrain, SineLength
+
+    omega = 2 * math.pi / period
+    system = model.system(SineLength(1.0, omega), PulseTrain(
+        0.15, math.exp(-5.0), math.radians(45.0), math.pi, omega))
+    started = time.perf_counter()
+    res = find_orbit(model, system, math.radians(45.0), model.initial_state(system),
+                     dt=model.dt_default, max_cycles=0)
+    return time.perf_counter() - started, res
+
+
+def _work_map(model, period: float, grid: int):
+    import numpy as np
+
+    from ._protocol import PulseTrain, SineLength
+
+    omega = 2 * math.pi / period
+    length = SineLength(1.0, omega)
+    phases = 2 * math.pi * np.arange(grid) / grid
+    systems = [model.system(length, PulseTrain(0.15, math.exp(-5.0), a, b, omega))
+               for a in phases for b in phases if a != b]
+    started = time.perf_counter()
+    _, works = model.periodic_orbits(systems, 0.0)
+    return time.perf_counter() - started, works
+
+
+def _monte_carlo(n: int, period: float, cycles: int, threads):
+    from ._crossbridge import CrossbridgeParams, CrossbridgeRun
+    from ._protocol import PulseTrain, SineLength
+
+    omega = 2 * math.pi / period
+    run = CrossbridgeRun(CrossbridgeParams(n=n, groups=4), 0, 0.02, threads=threads)
+    run.equilibrate(0.0, math.exp(-5.0), 20.0)
+    started = time.perf_counter()
+    run.advance(SineLength(1.0, omega), PulseTrain(0.15, math.exp(-5.0), math.radians(45.0),
+                                                   math.pi, omega), cycles * period)
+    return time.perf_counter() - started
+
+
+def main(args: argparse.Namespace) -> int:
+    with contextlib.redirect_stdout(sys.stderr):
+        out = _measure(args)
+    if args.json:
+        json.dump(out, sys.stdout, indent=2)
+        print()
+    else:
+        for key, value in out.items():
+            print(f"{key:28s} {value}")
+    return 0
+
+
+def _measure(args) -> dict:
+    from ._meanfield import MeanfieldParams
+    from ._meanfield_model import MeanfieldModel
+    from ._taichi import init_taichi
+
+    init_taichi(threads=args.threads, default_fp="f64")
+    model = MeanfieldModel(MeanfieldParams(), reach=(-1.0, 1.0), threads=args.threads)
+    first, res = _orbit(model, args.period)  # includes kernel compilation
+    orbit_s = min(_orbit(model, args.period)[0] for _ in range(args.repeat))
+    map_s, works = _work_map(model, args.period, args.grid)
+    mc_s = _monte_carlo(args.mc_n, args.period, args.mc_cycles, args.threads)
+    return {"period": args.period, "state_dim": int(res.fixed_point.size),
+            "orbit_seconds": round(orbit_s, 3), "orbit_first_call_seconds": round(first, 3),
+            "orbit_net_work": res.work, "max_abs_multiplier": res.max_abs_multiplier,
+            "work_map_grid": args.grid, "work_map_orbits": int(works.size),
+            "work_map_seconds": round(map_s, 3),
+            "orbits_per_second": round(works.size / map_s, 2),
+            "monte_carlo_n": args.mc_n, "monte_carlo_cycles": args.mc_cycles,
+            "monte_carlo_seconds": round(mc_s, 3),
+            "ratio_monte_carlo_over_orbit": round(mc_s / orbit_s, 2),
+            "threads": args.threads}
