@@ -45,7 +45,7 @@ class MeanfieldParams:
     closure: str = "runs"
     exact: int = 22  # run lengths held exactly up to here (2C), geometric pivots beyond
     ratio: float = 1.2  # pivot growth beyond ``exact``
-    max_gap: int = 600  # last gap pivot
+    max_gap: int = 1500  # last gap pivot
     max_cluster: int = 100  # last cluster pivot (runs closure)
     strain_step: float = 0.05  # anchor grid step (model length)
     strain_margin: float = 0.6  # grid reach beyond the anchors of strain 0 (6σ at D = 100)
@@ -110,6 +110,17 @@ class Lattice:
         else:
             w[:self.n_gap] = 1.0
         return w
+
+    @cached_property
+    def invariant_rows(self) -> np.ndarray:
+        """Rows W of the linear invariants W x (constant along every trajectory): sites,
+        strain mass − attached fraction, and in the runs closure clusters − gaps."""
+        mass = np.r_[-self.attached_weights[:self.n_lat], np.ones(self.anchors.size)]
+        rows = [self.site_weights, mass]
+        if self.n_clu:
+            rows.append(np.r_[-np.ones(self.n_gap), np.ones(self.n_clu),
+                              np.zeros(self.anchors.size)])
+        return np.vstack(rows)
 
     def attached(self, X: np.ndarray) -> np.ndarray:
         return self.attached_weights @ X

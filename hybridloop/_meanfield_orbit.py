@@ -62,16 +62,14 @@ def monodromy_complex_step(system, x, t_s: float, dt: float) -> np.ndarray:
 def nontrivial_multipliers(lat, M: np.ndarray) -> np.ndarray:
     """Eigenvalues of M on the invariant set's tangent space {δ: W δ = 0}.
 
-    The two conserved quantities (sites; strain mass − attached fraction) give two
-    multipliers exactly 1 (their perturbations persist): they are not dynamics and are left
-    out. M maps that space into itself (W M = W), so Qᵀ M Q with an orthonormal basis Q of
-    it carries the remaining n − 2 multipliers.
+    The conserved quantities (``Lattice.invariant_rows``: sites; strain mass − attached
+    fraction; in the runs closure also clusters − gaps) give multipliers exactly 1 (their
+    perturbations persist): they are not dynamics and are left out. M maps that space into
+    itself (W M = W), so Qᵀ M Q with an orthonormal basis Q of it carries the others.
     """
     from scipy.linalg import null_space
 
-    W = np.vstack([lat.site_weights, np.r_[-lat.attached_weights[:lat.n_lat],
-                                           np.ones(lat.anchors.size)]])
-    Q = null_space(W)
+    Q = null_space(lat.invariant_rows)
     return np.linalg.eigvals(Q.T @ M @ Q)
 
 

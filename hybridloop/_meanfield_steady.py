@@ -1,8 +1,8 @@
 """Isometric steady states of the mean-field lattice: relaxation, then constrained Newton.
 
-The right-hand side has two linear invariants (sites = 1; strain mass = attached
-fraction), so its Jacobian is singular along them; Newton's step solves the stacked system
-``[J; wᵀ] δ = [−f; c − w·x]`` in the least-squares sense, which keeps the invariants and
+The right-hand side has linear invariants (sites = 1; strain mass = attached fraction;
+clusters = gaps in the runs closure: ``Lattice.invariant_rows``), so its Jacobian is
+singular along them; Newton's step solves the stacked system ``[J; W] δ = [−f; c − W x]`` in the least-squares sense, which keeps the invariants and
 selects the steady state of this invariant set.
 """
 
@@ -24,13 +24,12 @@ def jacobian(lat: Lattice, x: np.ndarray, L: float, eps: float) -> np.ndarray:
 
 
 def steady_state(lat: Lattice, x0: np.ndarray, eps: float, L: float, *,
-                 relax: Callable | None = None, duration: float = 30.0, tol: float = 1e-11,
+                 relax: Callable | None = None, duration: float = 30.0, tol: float = 1e-9,
                  max_newton: int = 30) -> np.ndarray:
     """f(x) = 0 on the invariant set of x0, from x0 relaxed for ``duration`` by ``relax``."""
     x = relax(lat, x0, eps, L, duration) if relax is not None else np.array(x0, dtype=float)
-    W = np.vstack([lat.site_weights, np.r_[-lat.attached_weights[:lat.n_lat],
-                                           np.ones(lat.anchors.size)]])
-    target = np.array([1.0, 0.0])
+    W = lat.invariant_rows
+    target = W @ x  # keep the invariants of the start (sites = 1, mass = attached, ...)
     for _ in range(max_newton):
         f = lat.rhs(x, L, eps)
         if np.max(np.abs(f)) <= tol:
@@ -39,10 +38,10 @@ def steady_state(lat: Lattice, x0: np.ndarray, eps: float, L: float, *,
         A = np.vstack([J, W])
         b = np.concatenate([-f, target - W @ x])
         dx = np.linalg.lstsq(A, b, rcond=None)[0]
-        step = 1.0
-        while np.any(x + step * dx < -1e-12) and step > 1e-3:  # stay non-negative
+        step, floor = 1.0, -1e-9 * float(np.max(np.abs(x)))
+        while np.any(x + step * dx < floor) and step > 1e-3:  # stay (nearly) non-negative
             step *= 0.5
-        x = np.maximum(x + step * dx, 0.0)
+        x = x + step * dx
     else:
         raise HybridloopError(f"mean-field steady state at ε = {eps:g}: Newton did not "
                               f"converge (|f| = {np.max(np.abs(f)):.3g})")

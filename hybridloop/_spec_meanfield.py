@@ -21,9 +21,10 @@ FIELDS = {
                    "sites", lo=2, hi=200),
     "ratio": Field("float", 1.2, "growth of the run-length pivots beyond `exact`", "",
                    lo=1.01, hi=2.0),
-    "max_gap": Field("int", 600, "longest gap on the pivots (sites are conserved beyond; "
-                     "RK4 is stable for dt·(high·max_gap + 3) < 2.7)", "sites", lo=8,
-                     hi=100_000),
+    "max_gap": Field("int", 1500, "longest gap on the pivots (a longer merged gap keeps its "
+                     "sites, not its count: at ε = e^-5 under a sine of amplitude 1, 600 loses "
+                     "~1e-7 gaps per 1/k_a, 1500 none measurable); RK4 is stable for "
+                     "dt·(high·max_gap + 3) < 2.7", "sites", lo=8, hi=100_000),
     "max_cluster": Field("int", 100, "longest cluster of attached motors on the pivots",
                          "motors", lo=4, hi=10_000),
     "strain_step": Field("float", 0.05, "anchor grid step of the attached strains (<= σ/2 = "
@@ -38,8 +39,7 @@ FIELDS = {
 }
 
 # dt = 0.01: RK4 on the fastest split of long gaps (rate ≈ ε·max_gap) needs
-# dt·(ε_high·max_gap + 3) < 2.7; 0.15 · 600 · 0.01 + 0.03 = 0.93. The time-step error of the
-# loops is then < 1e-6 (docs/meanfield.md).
+# dt·(ε_high·max_gap + 3) < 2.7; 0.15 · 1500 · 0.01 + 0.03 = 2.28.
 RUN_DEFAULTS = {"dt": 0.01}
 
 
