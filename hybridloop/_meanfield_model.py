@@ -99,7 +99,9 @@ class MeanfieldModel(Model):
         return self._steady[key].copy()
 
     def _relax(self, lat: Lattice, X: np.ndarray, eps: float, L: float, duration: float):
-        plan = make_plan(ConstantStimulus(eps), 0.0, duration, self.dt_default)
+        """Isometric relaxation towards the steady state, at an RK4-stable step."""
+        dt = min(self.dt_default, 2.5 / (eps * self.params.max_gap + 3.0))
+        plan = make_plan(ConstantStimulus(eps), 0.0, duration, dt)
         return integrate(lat, X, [plan], [IsometricLength(L)], engine=self.engine,
                          arch=self.arch, threads=self.threads).X[:, 0]
 

@@ -176,3 +176,54 @@ def test_unstable_step_is_a_scenario_error():
                 "run": {"dt": 0.05}}
     with pytest.raises(ScenarioError, match="run.dt"):
         check(model, scenario)
+
+
+def _richardson(a, b):
+    a, b = np.asarray(a), np.asarray(b)
+    se = np.sqrt(4 * b.std(axis=0, ddof=1) ** 2 + a.std(axis=0, ddof=1) ** 2) / math.sqrt(
+        a.shape[0])
+    return (2 * b - a).mean(axis=0), se
+
+
+@pytest.mark.skipif(not DATA.exists() or "0.01" not in json.loads(DATA.read_text())["runs"],
+                    reason="no stored Monte Carlo reference")
+def test_switch_transients_against_stored_monte_carlo():
+    """RMS error < 5 % of each transient's range (measured: 0.8 % on, 1.6 % off)."""
+    from hybridloop._meanfield_model import MeanfieldModel
+
+    runs = json.loads(DATA.read_text())["runs"]
+    t = np.array(runs["0.01"]["transient"]["t"])
+    ref, _ = _richardson(runs["0.02"]["transient"]["tension"],
+                         runs["0.01"]["transient"]["tension"])
+    pulse = PulseTrain(HIGH, LOW, 2 * math.pi * 0.1, 2 * math.pi * 0.5, 2 * math.pi / 100.0)
+    tr = MeanfieldModel().simulate(IsometricLength(0.0), pulse, t_stop=100.0, dt=0.01)
+    f = np.interp(t, tr.t, tr.force)
+    for window in ((t >= 10) & (t < 50), t >= 50):
+        span = ref[window].max() - ref[window].min()
+        assert np.sqrt(np.mean((f[window] - ref[window]) ** 2)) < 0.05 * span
+
+
+@pytest.mark.skipif(not DATA.exists() or "0.01" not in json.loads(DATA.read_text())["runs"],
+                    reason="no stored Monte Carlo reference")
+def test_fig6_work_loop_at_t40_against_stored_monte_carlo():
+    """The periodic work loop at T = 40: r >= 0.99 and W within 3 SEM + 2 % (measured:
+    r 0.9998, W 0.1203 against 0.1204 ± 0.0012)."""
+    from hybridloop._meanfield_model import MeanfieldModel
+
+    runs = json.loads(DATA.read_text())["runs"]
+    a, b = runs["0.02"]["loops"]["40"], runs["0.01"]["loops"]["40"]
+    ref, _ = _richardson(a["work_loop"]["force"], b["work_loop"]["force"])
+    w_ref, w_se = _richardson(a["work_loop"]["net_work"], b["work_loop"]["net_work"])
+    omega = 2 * math.pi / 40.0
+    model = MeanfieldModel(reach=(-1.0, 1.0))
+    system = model.system(SineLength(1.0, omega),
+                          PulseTrain(HIGH, LOW, math.radians(45), math.pi, omega))
+    x, w = model.periodic_orbits([system], 0.0)
+    tr = MeanfieldModel(reach=(-1.0, 1.0)).new_run(0, 0.01)
+    tr.load(x[0])
+    trace = tr.advance(system.length, system.stimulus, 40.0)
+    from hybridloop._work import pearson_r
+
+    force = trace.loop(omega, 0, len(ref)).force
+    assert pearson_r(ref, force) >= 0.99
+    assert abs(w[0] - w_ref) < 3 * w_se + 0.02 * abs(w_ref)
