@@ -7,7 +7,8 @@ batch. Beside them, the Monte Carlo (N = ``--mc-n``, dt 0.02) is timed over
 ``--mc-cycles`` cycles of the same work loop from its equilibrated state (the flow chart
 needs >= 5 cycles to call a loop steady); the ratio is Monte Carlo time / mean-field orbit
 time. Kernel compilation is timed separately (first call), the rest is the best of
-``--repeat`` runs.
+``--repeat`` runs. The orbit is also timed by return-map iteration alone (what a loop
+needs: no monodromy, no multipliers).
 """
 
 from __future__ import annotations
@@ -43,6 +44,18 @@ def _orbit(model, period: float):
     res = find_orbit(model, system, math.radians(45.0), model.initial_state(system),
                      dt=model.dt_default, max_cycles=0)
     return time.perf_counter() - started, res
+
+
+def _orbit_plain(model, period: float):
+    """The same orbit by return-map iteration alone (no monodromy, no multipliers)."""
+    from ._protocol import PulseTrain, SineLength
+
+    omega = 2 * math.pi / period
+    system = model.system(SineLength(1.0, omega), PulseTrain(
+        0.15, math.exp(-5.0), math.radians(45.0), math.pi, omega))
+    started = time.perf_counter()
+    _, work = model.periodic_orbits([system], 0.0)
+    return time.perf_counter() - started, float(work[0])
 
 
 def _work_map(model, period: float, grid: int):
@@ -94,15 +107,19 @@ def _measure(args) -> dict:
     model = MeanfieldModel(MeanfieldParams(), reach=(-1.0, 1.0), threads=args.threads)
     first, res = _orbit(model, args.period)  # includes kernel compilation
     orbit_s = min(_orbit(model, args.period)[0] for _ in range(args.repeat))
+    plain_s, plain_w = min(_orbit_plain(model, args.period) for _ in range(args.repeat))
     map_s, works = _work_map(model, args.period, args.grid)
     mc_s = _monte_carlo(args.mc_n, args.period, args.mc_cycles, args.threads)
     return {"period": args.period, "state_dim": int(res.fixed_point.size),
             "orbit_seconds": round(orbit_s, 3), "orbit_first_call_seconds": round(first, 3),
             "orbit_net_work": res.work, "max_abs_multiplier": res.max_abs_multiplier,
+            "orbit_by_iteration_seconds": round(plain_s, 3),
+            "orbit_by_iteration_net_work": plain_w,
             "work_map_grid": args.grid, "work_map_orbits": int(works.size),
             "work_map_seconds": round(map_s, 3),
             "orbits_per_second": round(works.size / map_s, 2),
             "monte_carlo_n": args.mc_n, "monte_carlo_cycles": args.mc_cycles,
             "monte_carlo_seconds": round(mc_s, 3),
             "ratio_monte_carlo_over_orbit": round(mc_s / orbit_s, 2),
+            "ratio_monte_carlo_over_orbit_by_iteration": round(mc_s / plain_s, 2),
             "threads": args.threads}
