@@ -118,11 +118,11 @@ def test_the_fig_s1_orbit_has_a_transient_and_its_closed_form_multiplier(tmp_pat
 
 def test_the_orbit_figure_shows_the_transient(tmp_path):
     from hybridloop.figures.switched import orbit_figure
-    from hybridloop.workflows.switched import orbit_study, section_phase
+    from hybridloop.workflows.switched import section_phase
 
     scenario = load_scenario(FIG_S1, ["run.samples_per_cycle=128"])
     an = scenario["analysis"]
-    study = orbit_study(scenario.model(), scenario.length_protocol(),
+    study = scenario.model().orbit_study(scenario.length_protocol(),
                         scenario.stimulus_protocol(), section_phase(scenario),
                         dt=scenario["run"]["dt"], n=128, tolerance=an["tolerance"],
                         max_cycles=an["max_cycles"], transient=an["transient"])

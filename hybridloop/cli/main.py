@@ -24,7 +24,8 @@ BENCHMARKS = {"crossbridge": "hybridloop.cli.bench.crossbridge",
               "switched": "hybridloop.cli.bench.switched",
               "analyze": "hybridloop.cli.bench.analyze",
               "continuation": "hybridloop.cli.bench.continuation",
-              "sweep": "hybridloop.cli.bench.sweep"}
+              "sweep": "hybridloop.cli.bench.sweep",
+              "meanfield": "hybridloop.cli.bench.meanfield"}
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -55,7 +55,7 @@ def _compute(args: argparse.Namespace) -> tuple[dict, str]:
     from ..figures.switched import orbit_figure
     from ..scenario.load import load_scenario
     from ..scenario.shipped import find_scenario
-    from ..workflows.switched import orbit_study, section_phase
+    from ..workflows.switched import section_phase
 
     scenario = load_scenario(find_scenario(args.file), args.overrides)
     where = str(scenario.source)
@@ -69,7 +69,7 @@ def _compute(args: argparse.Namespace) -> tuple[dict, str]:
         from ..system.figfile import prepare_folder
 
         prepare_folder(Path(args.png).parent, "--png")
-    study = orbit_study(scenario.model(), scenario.length_protocol(),
+    study = scenario.model().orbit_study(scenario.length_protocol(),
                         scenario.stimulus_protocol(), section_phase(scenario, args.section),
                         dt=scenario["run"]["dt"], n=scenario["run"]["samples_per_cycle"],
                         tolerance=an.get("tolerance", 1e-6),

@@ -4,6 +4,7 @@ piecewise-smooth switched system (modes, switching planes, jumps) whose loops ar
 from __future__ import annotations
 
 import abc
+from typing import Protocol
 
 import numpy as np
 
@@ -11,6 +12,8 @@ from ..core.progress import QUIET, Progress
 from ..core.protocol import Length, Stimulus
 from ..core.trace import Trace
 from ..loops.basis import BasisLoop
+from ..switched.orbit_study import study_orbit
+from ..switched.poincare import OrbitStudy
 from ..switched.system import SwitchedSystem
 
 
@@ -58,3 +61,40 @@ class SwitchedModel(Model):
     def level_bases(self, length: Length, high: float, low: float
                     ) -> tuple[BasisLoop, BasisLoop]:
         """Basis loops at the constant stimulus levels ``high`` and ``low``."""
+
+    def orbit_study(self, length: Length, stimulus: Stimulus, phase: float, **options
+                    ) -> OrbitStudy:
+        """The periodic orbit at the section ``phase`` (``switched.orbit_study``); a model
+        with its own orbit solver (the mean-field sarcomere's batch) overrides it."""
+        return study_orbit(self, length, stimulus, phase, **options)
+
+    def periodic_orbits(self, systems: list[SwitchedSystem], t_section: float = 0.0,
+                        **options) -> tuple[np.ndarray, np.ndarray]:
+        """Fixed points and net work of many systems' orbits in one batch (the Taichi batch of
+        linear-state modes, ``switched.batch.periodic_orbits``, unless overridden)."""
+        from ..switched.batch import periodic_orbits
+
+        return periodic_orbits(systems, t_section, **options)
+
+
+class EnsembleRun(Protocol):
+    """A run that the Fig 6 flow chart drives (``new_run(seed, dt)`` of the crossbridge
+    Monte Carlo and of its mean-field limit): continued by repeated ``advance`` calls.
+
+    - ``equilibrate(length, eps, duration, progress)`` isometric pre-run, clock reset to 0;
+    - ``state()`` / ``load(*state)`` save and restore the ensemble;
+    - ``use_stream(purpose)`` draw from the seed's stream ``purpose`` from now on;
+    - ``advance(length, stimulus, t_stop)`` the trace up to ``t_stop``, its first sample
+      repeating the previous call's last.
+    """
+
+    def equilibrate(self, length: float, eps: float, duration: float, progress=...) -> Trace:
+        ...
+
+    def state(self) -> tuple: ...
+
+    def load(self, *state) -> None: ...
+
+    def use_stream(self, purpose: int) -> None: ...
+
+    def advance(self, length: Length, stimulus: Stimulus, t_stop: float) -> Trace: ...

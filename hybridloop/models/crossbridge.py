@@ -235,6 +235,11 @@ class CrossbridgeModel(Model):
         return CrossbridgeModel(replace(self.params, **changes), arch=self.arch,
                                 threads=self.threads)
 
+    def new_run(self, seed: int, dt: float) -> CrossbridgeRun:
+        """A continuation run (``models.base.EnsembleRun``) of this model: what the flow
+        chart drives, one per replica and protocol."""
+        return CrossbridgeRun(self.params, seed, dt, arch=self.arch)
+
     def start(self, length: Length, stimulus: Stimulus, *, dt: float, seed: int = 0,
               progress: Progress = QUIET) -> CrossbridgeRun:
         """A run at t = 0 in the documented initial state (equilibrated at L(0), ε(0))."""

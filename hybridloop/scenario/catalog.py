@@ -19,6 +19,7 @@ SPEC_MODULES = (
     "hybridloop.scenario.specs.flowchart",
     "hybridloop.scenario.specs.recorded_flowchart",
     "hybridloop.scenario.specs.continuation",
+    "hybridloop.scenario.specs.meanfield",
 )
 
 _loaded = False

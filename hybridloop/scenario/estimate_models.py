@@ -31,7 +31,7 @@ def _period(data: dict) -> float | None:
 def _trace_columns(model: dict) -> int:
     if model["type"] == "crossbridge":
         return 5 + 2 * model["groups"]
-    if model["type"] in ("maxwell", "sls", "hill"):
+    if model["type"] in ("maxwell", "sls", "hill", "crossbridge-meanfield"):
         return 6 + _dim(model)
     return 4
 
@@ -60,7 +60,7 @@ def simulation(data: dict, est, t_stop: float, copies: float = 1.0, keep_trace: 
         est.memory_bytes += model["n"] * 48  # one ensemble at a time
         est.keys.append("model.n")
         rows = steps / model["decimate"]
-    elif kind in ("maxwell", "sls", "hill"):
+    elif kind in ("maxwell", "sls", "hill", "crossbridge-meanfield"):
         est.add("integration steps", steps * copies)
         rows = steps
     else:
@@ -132,7 +132,7 @@ def _flowchart(data: dict, est) -> None:
                    keep_trace=False, keys=("analysis.periods", "analysis.max_cycles"))
     longest = an["max_cycles"] * max(an["periods"]) / run["dt"]
     est.memory_bytes += 2 * longest * _trace_columns(model) * F64  # one joined trace
-    est.memory_bytes += 2 * replicas * model["n"] * 9  # the equilibrated states kept
+    est.memory_bytes += 2 * replicas * model.get("n", 0) * 9  # the Monte Carlo states kept
 
 
 def _leave_one_out(data: dict, est) -> None:

@@ -35,7 +35,6 @@ from ..loops.basis import HarmonicBasis, SampledBasis
 from ..loops.fourier import fourier_moduli
 from ..loops.splice import interpolated_splice, splice
 from ..loops.steady import detect_steady
-from ..models.crossbridge import CrossbridgeRun
 from ..scenario.load import Scenario
 from .runner import RunContext
 
@@ -111,7 +110,7 @@ def _equilibrated(model, setup: Setup, seed: int, ctx: RunContext) -> dict:
     the isometric force levels per sub-ensemble (mean over the pre-run's last third)."""
     states: dict = {"levels": {}}
     for eps in (setup.high, setup.low):
-        run = CrossbridgeRun(model.params, seed, setup.dt, arch=model.arch)
+        run = model.new_run(seed, setup.dt)
         trace = run.equilibrate(setup.offset, eps, model.params.equilibrate,
                                 progress=ctx.progress)
         states[eps] = run.state()
@@ -129,7 +128,7 @@ def _measure(ctx: RunContext, model, setup: Setup, spec: dict, states, length, s
     start_eps = float(stimulus(0.0))
     rows, attached, lengths, transients, reached, first = [], [], [], [], [], None
     for seed in setup.seeds:
-        run = CrossbridgeRun(model.params, seed, setup.dt, arch=model.arch)
+        run = model.new_run(seed, setup.dt)
         run.load(*states[seed][start_eps])
         # each protocol is a separate experiment: its own random stream, not a shared one
         run.use_stream(purpose=2 + zlib.crc32(f"{period:.12g}:{label}".encode()))

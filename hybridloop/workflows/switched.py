@@ -20,8 +20,7 @@ import numpy as np
 
 from ..core.errors import HybridloopError
 from ..core.phase import TWO_PI, phase_grid
-from ..core.protocol import ConstantStimulus, PulseTrain, SineLength
-from ..core.trace import Loop, Trace
+from ..core.protocol import PulseTrain, SineLength
 from ..core.work import pearson_r
 from ..figures.switched import orbit_figure, work_map_figure
 from ..loops.basis import SampledBasis
@@ -29,69 +28,7 @@ from ..loops.shape import splice_net_work
 from ..loops.splice import splice
 from ..models.base import SwitchedModel
 from ..scenario.load import Scenario
-from ..switched.integrate import integrate
-from ..switched.poincare import OrbitStudy, PoincareResult, find_orbit, section_time
-from ..switched.system import SwitchedSystem
 from .runner import RunContext
-
-
-def _cycle_samples(system: SwitchedSystem, x: np.ndarray, t0: float, n: int):
-    """One cycle from the state ``x`` at ``t0`` (a multiple of T), sampled at 2πk/n."""
-    T = system.period
-    times = t0 + T * np.arange(n) / n
-    sol = integrate(system, x, t0, t0 + T, dt=_dt(system, n), samples=times)
-    return sol
-
-
-def _dt(system: SwitchedSystem, n: int) -> float:
-    return system.period / max(n, 64)
-
-
-def periodic_loop(system: SwitchedSystem, result: PoincareResult, n: int):
-    """(Loop, Trace, Solution) of the periodic orbit over the cycle [T, 2T) (phase 0 to 2π)."""
-    T = system.period
-    t_s = section_time(system, result.section_phase)
-    to_zero = integrate(system, result.fixed_point, t_s, T, dt=_dt(system, n),
-                        mode=system.mode_before(t_s)) if t_s > 0 else None
-    x0 = to_zero.x_final if to_zero else result.fixed_point
-    sol = _cycle_samples(system, x0, T, n)
-    L, v = system.length(sol.t), system.length.velocity(sol.t)
-    extra = {f"state_{i + 1}": sol.x[:, i] for i in range(system.dim)}
-    extra["velocity"] = v
-    loop = Loop(phase_grid(n), L, sol.force, extra)
-    mode_a = np.array([m == "A" for m in sol.mode], dtype=float)
-    trace = Trace(sol.t - T, L, mode_a, sol.force, extra)
-    return loop, trace, sol
-
-
-def orbit_study(model, length, stimulus, phase: float, *, dt: float, n: int = 256,
-                tolerance: float = 1e-6, max_cycles: int = 200,
-                transient: int = 3) -> OrbitStudy:
-    """Return map at ``phase``, the periodic orbit, its jumps, basis orbits and transient."""
-    system = model.system(length, stimulus)
-    result = find_orbit(system, phase, model.initial_state(system), dt=dt, transient=transient,
-                        tolerance=tolerance, max_cycles=max_cycles)
-    loop, trace, sol = periodic_loop(system, result, n)
-    jumps = [(ev, system.force(ev.mode_before, ev.t, ev.x_minus),
-              system.force(ev.mode_after, ev.t, ev.x_plus))
-             for ev in sol.events if ev.kind == "switch"]
-    bases = {}
-    if isinstance(stimulus, PulseTrain):
-        for name, level in (("A", stimulus.high), ("B", stimulus.low)):
-            basis_system = model.system(length, ConstantStimulus(level))
-            basis = find_orbit(basis_system, 0.0, model.initial_state(basis_system), dt=dt,
-                               transient=transient, tolerance=tolerance, max_cycles=2)
-            bases[name] = periodic_loop(basis_system, basis, n)[0]
-    converged = result.cycles_to_converge
-    shown = min(max_cycles if converged is None else converged, 8) + 2
-    t_s = section_time(system, phase)
-    run = integrate(system, model.initial_state(system), t_s, t_s + shown * system.period,
-                    dt=dt, mode=system.mode_before(t_s),
-                    samples=t_s + system.period / n * np.arange(shown * n))
-    switch_phases = {sw.name: float(np.mod(sw.phase, TWO_PI)) for sw in system.switches
-                     if sw.target is not None}
-    return OrbitStudy(system, result, loop, trace, jumps, bases,
-                      (system.omega * run.t, run.x[:, 0]), switch_phases)
 
 
 def section_phase(scenario: Scenario, degrees: float | None = None) -> float:
@@ -110,7 +47,7 @@ def section_phase(scenario: Scenario, degrees: float | None = None) -> float:
 def orbit(scenario: Scenario, ctx: RunContext) -> None:
     """The ``orbit`` analysis: metrics of the return map, the orbit's trace, one figure."""
     an = scenario["analysis"]
-    study = orbit_study(scenario.model(), scenario.length_protocol(),
+    study = scenario.model().orbit_study(scenario.length_protocol(),
                         scenario.stimulus_protocol(), section_phase(scenario),
                         dt=scenario["run"]["dt"], n=scenario["run"]["samples_per_cycle"],
                         tolerance=an["tolerance"], max_cycles=an["max_cycles"],
@@ -183,8 +120,6 @@ def work_map(scenario: Scenario, ctx: RunContext) -> None:
 def _work_map_orbits(scenario: Scenario, ctx: RunContext, model: SwitchedModel, pa, pb,
                      sweep_lengths) -> tuple[np.ndarray, float, int]:
     """Net work of every grid and sweep orbit in one Taichi batch: (works, seconds, count)."""
-    from ..switched.batch import periodic_orbits
-
     length, stim = scenario.length_protocol(), scenario.stimulus_protocol()
     systems = [model.system(length, PulseTrain(stim.high, stim.low, a, b, length.omega))
                for a, b in zip(pa, pb, strict=True)]
@@ -193,7 +128,7 @@ def _work_map_orbits(scenario: Scenario, ctx: RunContext, model: SwitchedModel, 
     ctx.progress.note(f"work map: {len(systems)} periodic orbits in one Taichi batch")
     started = time.perf_counter()
     try:
-        _, works = periodic_orbits(systems, 0.0, steps_per_cycle=scenario["analysis"][
+        _, works = model.periodic_orbits(systems, 0.0, steps_per_cycle=scenario["analysis"][
             "steps_per_cycle"], arch=scenario.taichi_arch, threads=ctx.threads)
     except np.linalg.LinAlgError as exc:  # a singular return map (multiplier exactly 1)
         raise HybridloopError(f"work map: a periodic orbit could not be solved ({exc})") from None
