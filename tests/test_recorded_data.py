@@ -224,3 +224,19 @@ def test_only_explicit_options_that_do_not_apply_are_refused():
     with pytest.raises(ScenarioError, match=r"applies to source = \"twitch-file\" only.*"
                                             r"drop data\.activation\.fit_latency"):
         validate(raw)
+
+
+def test_a_loop_from_a_recording_uses_whole_cycles_only():
+    """Without data.keep the last lo cycle of a clean 5 Hz sine at 1 kHz (250 samples, not
+    200: it runs to the record's end) enters no loop (issue 13: whole cycles only)."""
+    from hybridloop.data.recording import Recording
+    from hybridloop.fitting.loopsets import _whole_range
+
+    fs, f = 1000.0, 5.0
+    t = np.arange(int(3.6 * fs / f)) / fs
+    rec = Recording(t, 0.5 * np.sin(2 * np.pi * f * t), np.cos(2 * np.pi * f * t),
+                    np.zeros_like(t), fs, {"time": "s", "length": "mm", "force": "mN"},
+                    cycle_frequency=f)
+    bounds = rec.cycle_bounds("lo")
+    assert [e - s for s, e in bounds] == [200, 200, 250]
+    assert _whole_range(rec, bounds, "lo") == (1, 2)
