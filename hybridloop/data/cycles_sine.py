@@ -121,9 +121,19 @@ def trains_in(rec, start: int, stop: int) -> np.ndarray:
     middles lie in ``[t[start − 1], t[stop − 1])`` (split sample to next split sample)."""
     lo = rec.time[max(start - 1, 0)]
     hi = rec.time[stop - 1]
-    spans = np.asarray(trains(rec), dtype=float).reshape(-1, 2)
-    middle = spans.sum(axis=1) / 2
-    return spans[(middle >= lo) & (middle < hi), 0]
+    spans, middle = _train_spans(rec)
+    first, last = np.searchsorted(middle, [lo, hi], side="left")  # middles in [lo, hi)
+    return spans[first:last, 0]
+
+
+def _train_spans(rec) -> tuple[np.ndarray, np.ndarray]:
+    """The trains as an (n, 2) array and their middles (in time order), once per recording:
+    every cycle asks, and converting the list each time made long recordings quadratic."""
+    cached = rec.__dict__.get("_train_spans")
+    if cached is None:
+        spans = np.asarray(trains(rec), dtype=float).reshape(-1, 2)
+        cached = rec.__dict__["_train_spans"] = (spans, spans.sum(axis=1) / 2)
+    return cached
 
 
 def train_spikes(rec, first: float, until: float, spike_interval: float = 0.0) -> np.ndarray:
