@@ -162,12 +162,19 @@ def find_orbit(system: SwitchedSystem, phase: float, x0, *, dt: float, transient
 
 
 def _iterate(system, x0, x_star, phase, dt, tolerance, max_cycles, mode):
+    return iterate_towards(lambda x: return_map(system, x, phase, dt=dt, mode=mode)[0], x0,
+                           x_star, tolerance, max_cycles)
+
+
+def iterate_towards(step, x0, x_star, tolerance: float, max_cycles: int):
+    """Iterates ``x ← step(x)`` from ``x0`` until within ``tolerance`` (relative) of the fixed
+    point ``x_star``: (iterates, distances, cycles to converge or None) for the figure."""
     scale = tolerance * max(1.0, float(np.linalg.norm(x_star)))
     x = np.asarray(x0, dtype=float)
     iterates, distances = [x], [float(np.linalg.norm(x - x_star))]
     converged = 0 if distances[0] <= scale else None
     while converged is None and len(iterates) <= max_cycles:
-        x = return_map(system, x, phase, dt=dt, mode=mode)[0]
+        x = step(x)
         iterates.append(x)
         distances.append(float(np.linalg.norm(x - x_star)))
         if distances[-1] <= scale:

@@ -21,7 +21,7 @@ from ...core.phase import TWO_PI
 from ...core.protocol import ConstantStimulus, PulseTrain
 from ...core.trace import Loop, Trace
 from ...switched.integrate import Event
-from ...switched.poincare import PoincareResult, _predicted, section_time
+from ...switched.poincare import PoincareResult, _predicted, iterate_towards, section_time
 from .batch import Plan, integrate, make_plan
 
 
@@ -111,17 +111,8 @@ def find_orbit(model, system, phase: float, x0, *, dt: float, transient: int = 3
 
 
 def _iterate(model, system, x0, x_star, t_s, dt, tolerance, max_cycles):
-    scale = tolerance * max(1.0, float(np.linalg.norm(x_star)))
-    x = np.asarray(x0, dtype=float)
-    iterates, distances = [x], [float(np.linalg.norm(x - x_star))]
-    converged = 0 if distances[0] <= scale else None
-    while converged is None and len(iterates) <= max_cycles:
-        x = _cycle(model, system, x, t_s, dt)[0][:, 0]
-        iterates.append(x)
-        distances.append(float(np.linalg.norm(x - x_star)))
-        if distances[-1] <= scale:
-            converged = len(iterates) - 1
-    return np.array(iterates), np.array(distances), converged
+    return iterate_towards(lambda x: _cycle(model, system, x, t_s, dt)[0][:, 0], x0, x_star,
+                           tolerance, max_cycles)
 
 
 def sampled_cycle(model, system, x, t0: float, n: int, dt: float):
