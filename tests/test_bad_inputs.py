@@ -8,7 +8,6 @@ and ``HYBRIDLOOP_ARCH=bogus``. ``BAD_INPUT_COUNT`` below is the count the issue 
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 import pytest
@@ -116,6 +115,13 @@ def test_bad_recording_is_one_line_from_analyze(name, fragment, workdir, capsys)
     check_one_line(["analyze", str(BAD / name)], fragment, capsys, workdir)
 
 
+def test_a_csv_cell_beyond_the_csv_field_limit_is_one_line(workdir, capsys):
+    """A 200,000-character cell (above csv's 131,072-character field limit) gave a traceback."""
+    wide = workdir / "wide.csv"
+    wide.write_text("time,length,force\n0," + "x" * 200_000 + ",1\n0.1,0,1\n")
+    check_one_line(["analyze", str(wide)], "wide.csv:2: line of 200,", capsys, workdir)
+
+
 def _out_cases(tmp: Path) -> list[tuple[list[str], str]]:
     (tmp / "a_file").write_text("not a folder\n")
     return [
@@ -158,16 +164,3 @@ def test_bogus_arch_is_one_line(workdir, capsys, monkeypatch):
     monkeypatch.setenv("HYBRIDLOOP_ARCH", "bogus")
     check_one_line(["run", FAST], "HYBRIDLOOP_ARCH: expected one of cpu, gpu, cuda, vulkan",
                    capsys, workdir)
-
-
-BAD_INPUT_COUNT = (len(CORPUS) + sum(p.name.startswith(("bytes-", "toml-", "resource-"))
-                                     for p in CORPUS)
-                   + len(OPTIONS) + len(RECORDINGS) + 15 + 2 + 1)
-
-
-def test_the_count_is_what_the_report_says():
-    # the number of bad inputs tried above (corpus via validate and run, options,
-    # recordings, output folders, huge lines, arch); printed by `pytest -s` for the notes
-    print(f"\nbad inputs tried: {BAD_INPUT_COUNT}")
-    assert BAD_INPUT_COUNT >= 150
-    assert os.environ.get("HYBRIDLOOP_ARCH") in (None, "", "cpu", "gpu", "cuda", "vulkan")

@@ -46,9 +46,7 @@ def test_steady_state_at_eps_one_is_the_huxley_model(closure):
     lat = Lattice(p, anchor_grid(p, 0.0, 0.0))
     x = steady_state(lat, bernoulli_state(lat, 0.35), 1.0, 0.0)
     cf = huxley_closed_form(p)
-    assert float(lat.tension(x[:, None], 0.0)[0]) == pytest.approx(cf["tension"], abs=1e-4)
-    assert float(lat.attached(x[:, None])[0]) == pytest.approx(cf["attached"], abs=1e-4)
-    # and the discretisation error itself is far below that
+    assert float(lat.attached(x[:, None])[0]) == pytest.approx(cf["attached"], abs=1e-8)
     assert float(lat.tension(x[:, None], 0.0)[0]) == pytest.approx(cf["tension"], abs=1e-8)
 
 

@@ -229,8 +229,8 @@ def test_only_explicit_options_that_do_not_apply_are_refused():
 def test_a_loop_from_a_recording_uses_whole_cycles_only():
     """Without data.keep the last lo cycle of a clean 5 Hz sine at 1 kHz (250 samples, not
     200: it runs to the record's end) enters no loop (issue 13: whole cycles only)."""
+    from hybridloop.data.cycles import whole_range
     from hybridloop.data.recording import Recording
-    from hybridloop.fitting.loopsets import _whole_range
 
     fs, f = 1000.0, 5.0
     t = np.arange(int(3.6 * fs / f)) / fs
@@ -239,4 +239,4 @@ def test_a_loop_from_a_recording_uses_whole_cycles_only():
                     cycle_frequency=f)
     bounds = rec.cycle_bounds("lo")
     assert [e - s for s, e in bounds] == [200, 200, 250]
-    assert _whole_range(rec, bounds, "lo") == (1, 2)
+    assert whole_range(rec, bounds, "lo") == (1, 2)

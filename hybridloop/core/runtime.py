@@ -8,6 +8,8 @@ import os
 import sys
 from dataclasses import dataclass
 
+import numpy as np
+
 _STATE: dict[str, object] = {}
 _PREFERRED: dict[str, object] = {}
 
@@ -134,6 +136,15 @@ class KernelCache:
 
     def clear(self) -> None:
         self._items.clear()
+
+
+def padded(values, shape: tuple[int, ...]) -> np.ndarray:
+    """``values`` in the leading corner of a zero array of ``shape`` (its dtype kept): host
+    tables sized up to a compiled kernel's capacity."""
+    values = np.asarray(values)
+    out = np.zeros(shape, dtype=values.dtype)
+    out[tuple(slice(0, k) for k in values.shape)] = values
+    return out
 
 
 def _backend_name(ti) -> str:

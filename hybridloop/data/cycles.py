@@ -176,3 +176,17 @@ def write_cycle_samples(path, rec: Recording, analysis: CycleAnalysis) -> None:
     table = cycle_sample_table(rec, analysis)
     np.savetxt(path, table, delimiter=",", header=",".join(SAMPLE_COLUMNS), comments="",
                fmt=["%d"] + ["%.10g"] * (len(SAMPLE_COLUMNS) - 1))
+
+
+def whole_range(rec: Recording, bounds: list[tuple[int, int]], definition: str,
+                tolerance: float = WHOLE_TOLERANCE) -> tuple[int, int]:
+    """First and last whole cycle of ``bounds`` (the rule of ``analyze_cycles``): without a
+    selection, a recording's partial first or last cycle enters no loop or activation."""
+    period = rec.sample_rate / rec.frequency()
+    whole = [k for k, (s, e) in enumerate(bounds, start=1)
+             if abs((e - s) - period) <= tolerance * period]
+    if not whole:
+        raise DataFileError(f"no whole {definition} cycle (a whole cycle has {period:.0f} "
+                            f"± {tolerance * period:.0f} samples); name cycles in the "
+                            "selection to use them anyway", file=rec.file)
+    return whole[0], whole[-1]

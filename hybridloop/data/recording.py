@@ -228,35 +228,9 @@ class Recording:
                                         2 * np.pi * self.frequency())
         return c, float(np.hypot(s, co)), float(np.arctan2(co, s))
 
-    def stimulus_onsets(self, start: int = 0, stop: int | None = None) -> np.ndarray:
-        """Times (s) where the stimulus channel rises above 0.5 within ``start:stop``."""
-        on = self.stimulus[start:stop] > 0.5
-        rising = np.flatnonzero(on & ~np.concatenate([[False], on[:-1]]))
-        if start > 0 and on.size and on[0] and self.stimulus[start - 1] > 0.5:
-            rising = rising[rising > 0]  # a pulse running on from the previous cycle
-        return self.time[start + rising]
-
-    def train_starts(self) -> np.ndarray:
-        """Times (s) of the first pulse of each stimulus train: an onset more than a quarter
-        cycle after the previous one (every onset when the frequency is unknown)."""
-        cached = self.__dict__.get("_train_starts")
-        if cached is None:  # computed once: every cycle asks (cost linear, not quadratic)
-            cached = self.__dict__["_train_starts"] = self._train_starts()
-        return cached
-
-    def _train_starts(self) -> np.ndarray:
-        onsets = self.stimulus_onsets()
-        if onsets.size == 0:
-            return onsets
-        try:
-            gap = 0.25 / self.frequency()
-        except DataFileError:
-            return onsets
-        return onsets[np.concatenate([[True], np.diff(onsets) > gap])]
-
     def stimulus_phase(self, start: int, stop: int) -> float | None:
         """Length phase (degrees in [0, 360)) of the first train that drives the cycle
-        (``_cycles_sine.trains_in``: a train just before the boundary drives the next one)."""
+        (``cycles_sine.trains_in``: a train just before the boundary drives the next one)."""
         from .cycles_sine import trains_in
 
         inside = trains_in(self, start, stop)
@@ -334,11 +308,12 @@ def read_csv(path: str | Path, *, time_unit: str = "s", length_unit: str = "mm",
         if unit not in units:
             raise DataFileError(f"{kind} unit must be one of {', '.join(units)}, "
                                 f"got {unit!r}", file=str(path))
-    from ..system.textio import check_text_file, finite_table
+    from ..system.textio import MAX_CSV_LINE, check_text_file, finite_table
     from .csvread import read_header, read_rows  # fast C parser, line-numbered errors
 
     error = partial(DataFileError, file=str(path))
-    check_text_file(path, error, what="CSV recording")  # bytes checked, then released
+    # bytes checked, then released; lines below the csv module's field limit (131072)
+    check_text_file(path, error, what="CSV recording", max_line=MAX_CSV_LINE)
     header = read_header(path)
     names = _column_names(path, [header])
     table = read_rows(path, header)

@@ -61,9 +61,3 @@ def energy_unit(length_unit: str, force_unit: str) -> tuple[str, float]:
         if math.isclose(factor, value, rel_tol=1e-12) and symbol != name:
             return f"{name} ({symbol})", factor
     return name, factor
-
-
-def work_in_units(work_joule: float, length_unit: str, force_unit: str) -> dict:
-    """``{"value": W / factor, "unit": name}``: a work in J restated in recording units."""
-    name, factor = energy_unit(length_unit, force_unit)
-    return {"value": work_joule / factor, "unit": name}

@@ -153,8 +153,10 @@ def warn_long_pulses(recs, act: dict) -> None:
 def kept_cycles(rec, definition: str, keep) -> tuple[list[tuple[int, int]], float]:
     """The kept cycles' sample ranges and the phase offset ψ of their sine fit (the phase
     reference of ``loop_from_recording``)."""
+    from ..data.cycles import whole_range
+
     bounds = rec.cycle_bounds(definition)
-    lo, hi = keep or (1, len(bounds))
+    lo, hi = keep or whole_range(rec, bounds, definition)
     kept = bounds[lo - 1:hi]
     _, _, psi = rec.sine_fit(kept[0][0], kept[-1][1])
     return kept, psi

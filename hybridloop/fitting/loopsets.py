@@ -16,6 +16,7 @@ import numpy as np
 
 from ..core.errors import DataFileError
 from ..core.phase import TWO_PI, phase_grid
+from ..data.cycles import whole_range
 from . import loo
 from .twitch import Twitch, TwitchFit, activations, fit_recording
 
@@ -37,21 +38,6 @@ def twitch_from_config(act: dict, base_dir: Path, csv_options: dict | None = Non
     return fit.twitch, fit
 
 
-def _whole_range(rec, bounds: list[tuple[int, int]], definition: str) -> tuple[int, int]:
-    """First and last whole cycle (``data.cycles.WHOLE_TOLERANCE`` of a period): without a
-    ``keep``, a recording's partial first or last cycle enters no loop."""
-    from ..data.cycles import WHOLE_TOLERANCE
-
-    period = rec.sample_rate / rec.frequency()
-    whole = [k for k, (s, e) in enumerate(bounds, start=1)
-             if abs((e - s) - period) <= WHOLE_TOLERANCE * period]
-    if not whole:
-        raise DataFileError(f"no whole {definition} cycle (a whole cycle has {period:.0f} "
-                            f"± {WHOLE_TOLERANCE * period:.0f} samples); name cycles in "
-                            "data.keep to use them anyway", file=rec.file)
-    return whole[0], whole[-1]
-
-
 def loop_from_recording(rec, definition: str, keep, n_phase: int,
                         spike_interval: float = 0.0) -> loo.LoopData:
     """The mean of the kept cycles on the phase grid, with its spikes (``spike_interval``
@@ -59,7 +45,7 @@ def loop_from_recording(rec, definition: str, keep, n_phase: int,
     from ..data.cycles_sine import train_spikes, trains_in
 
     bounds = rec.cycle_bounds(definition)
-    lo, hi = keep or _whole_range(rec, bounds, definition)
+    lo, hi = keep or whole_range(rec, bounds, definition)
     if hi > len(bounds):
         raise DataFileError(f"cycles {lo}:{hi} requested but the recording has "
                             f"{len(bounds)} complete {definition} cycles", file=rec.file)

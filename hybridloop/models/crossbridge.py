@@ -21,7 +21,7 @@ per motor per step); ``tests/test_crossbridge_convergence.py`` measures it.
 from __future__ import annotations
 
 import weakref
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -230,10 +230,6 @@ class CrossbridgeModel(Model):
         spec = scenario["model"]
         fields = {k: spec[k] for k in CrossbridgeParams.__dataclass_fields__ if k in spec}
         return cls(CrossbridgeParams(**fields), arch=scenario["run"].get("arch"))
-
-    def with_params(self, **changes) -> CrossbridgeModel:
-        return CrossbridgeModel(replace(self.params, **changes), arch=self.arch,
-                                threads=self.threads)
 
     def new_run(self, seed: int, dt: float) -> CrossbridgeRun:
         """A continuation run (``models.base.EnsembleRun``) of this model: what the flow

@@ -13,6 +13,8 @@ import abc
 
 import numpy as np
 
+from ..core.runtime import padded
+
 
 class CrossbridgeEngine(abc.ABC):
     """Contract of a crossbridge engine.
@@ -77,9 +79,9 @@ class TaichiEngine(CrossbridgeEngine):
         block = self.config.block
         kern = self.kernel
         kern.key[None] = self.key
-        kern.p_att.from_numpy(_pad(p_att, block))
-        kern.length.from_numpy(_pad(length, block))
-        kern.rate.from_numpy(_pad(rate, block))
+        kern.p_att.from_numpy(padded(p_att, (block, *p_att.shape[1:])))
+        kern.length.from_numpy(padded(length, (block,)))
+        kern.rate.from_numpy(padded(rate, (block, *rate.shape[1:])))
         done = 0
         while done < k:
             steps = min(LAUNCH_STEPS, k - done)
@@ -88,10 +90,5 @@ class TaichiEngine(CrossbridgeEngine):
             done += steps
         return kern.obs.to_numpy()[:k].copy()  # (steps, groups, 2)
 
-
-def _pad(values: np.ndarray, rows: int) -> np.ndarray:
-    out = np.zeros((rows, *values.shape[1:]))
-    out[:values.shape[0]] = values
-    return out
 
 

@@ -21,7 +21,7 @@ import numpy as np
 from ..core.errors import HybridloopError
 from ..core.phase import sample_count, steps_for
 from ..core.protocol import IsometricLength, SineLength
-from ..core.runtime import KernelCache
+from ..core.runtime import KernelCache, padded
 from .modes import LinearMode
 from .system import SwitchedSystem
 
@@ -95,12 +95,6 @@ def _kernel(config, arch, threads):
                      samples=_capacity(config.samples) if config.samples else 0,
                      segments=_capacity(config.segments, 4))
     return _KERNELS.get(config, SwitchedBatch)
-
-
-def _padded(arr: np.ndarray, shape: tuple[int, ...]) -> np.ndarray:
-    out = np.zeros(shape, dtype=arr.dtype)
-    out[tuple(slice(0, k) for k in arr.shape)] = arr
-    return out
 
 
 def _check(system: SwitchedSystem) -> tuple[float, float, float]:
@@ -189,13 +183,13 @@ def run_batch(systems: list[SwitchedSystem], x0, t_start=0.0, cycles: int = 1, *
     kernel = _kernel(config, arch, threads)
     for name, arr in tab["fields"].items():
         field = getattr(kernel, name)
-        field.from_numpy(_padded(arr, field.shape))
+        field.from_numpy(padded(arr, field.shape))
     x0 = np.broadcast_to(np.asarray(x0, dtype=float), (nb, tab["dim"]))
-    kernel.x.from_numpy(_padded(x0, kernel.x.shape))
-    kernel.n_samples.from_numpy(_padded(np.full(nb, samples, dtype=np.int32),
+    kernel.x.from_numpy(padded(x0, kernel.x.shape))
+    kernel.n_samples.from_numpy(padded(np.full(nb, samples, dtype=np.int32),
                                         kernel.n_samples.shape))
     if samples:
-        kernel.sample_dt.from_numpy(_padded(np.full(nb, float(sample_dt)),
+        kernel.sample_dt.from_numpy(padded(np.full(nb, float(sample_dt)),
                                             kernel.sample_dt.shape))
     kernel.run(cycles, nb)
     result = BatchResult(kernel.x.to_numpy()[:nb], kernel.work.to_numpy()[:nb, :cycles],

@@ -23,8 +23,7 @@ def _cycle_samples(system: SwitchedSystem, x: np.ndarray, t0: float, n: int):
     """One cycle from the state ``x`` at ``t0`` (a multiple of T), sampled at 2πk/n."""
     T = system.period
     times = t0 + T * np.arange(n) / n
-    sol = integrate(system, x, t0, t0 + T, dt=_dt(system, n), samples=times)
-    return sol
+    return integrate(system, x, t0, t0 + T, dt=_dt(system, n), samples=times)
 
 
 def _dt(system: SwitchedSystem, n: int) -> float:

@@ -155,7 +155,7 @@ def find_orbit(system: SwitchedSystem, phase: float, x0, *, dt: float, transient
     multipliers = multipliers[np.argsort(-np.abs(multipliers), kind="stable")]
     iterates, distances, converged = _iterate(system, x0, x, phase, dt, tolerance, max_cycles,
                                               mode)
-    predicted = _predicted(distances[0], x, multipliers, tolerance)
+    predicted = predicted_cycles(distances[0], x, multipliers, tolerance)
     return PoincareResult(phase, system.period, mode, x, M, multipliers,
                           float(np.linalg.norm(px - x)), steps, iterates, distances,
                           tolerance, converged, predicted, sol.work)
@@ -182,7 +182,7 @@ def iterate_towards(step, x0, x_star, tolerance: float, max_cycles: int):
     return np.array(iterates), np.array(distances), converged
 
 
-def _predicted(d0, x_star, multipliers, tolerance) -> float | None:
+def predicted_cycles(d0, x_star, multipliers, tolerance) -> float | None:
     """Cycles for a perturbation d0 to shrink to tolerance at the rate max|μ| per cycle."""
     scale = tolerance * max(1.0, float(np.linalg.norm(x_star)))
     mu = float(np.max(np.abs(multipliers))) if multipliers.size else 0.0

@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 MAX_LINE = 1_000_000  # characters: far above any header or data row (a CSV row is ~50)
+MAX_CSV_LINE = 100_000  # below the csv module's field limit (131072): one line, never _csv.Error
 MAX_SCENARIO_BYTES = 10_000_000  # a scenario is a few kB; a larger file is not one
 
 

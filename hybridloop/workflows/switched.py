@@ -88,11 +88,11 @@ def work_map(scenario: Scenario, ctx: RunContext) -> None:
     sweep_lengths = [SineLength(length.amplitude, w, length.offset) for w in omegas]
     works, batch_s, count = _work_map_orbits(scenario, ctx, model, pa, pb, sweep_lengths)
     K = an["harmonics"]
-    ma, mb = (b.moduli(K) for b in _level_bases(model, length, stim))
+    ma, mb = (b.moduli(K) for b in model.level_bases(length, stim.high, stim.low))
     pred = np.array([splice_net_work(ma, mb, a, b) for a, b in zip(pa, pb, strict=True)])
     sweep_pred = []
     for sl in sweep_lengths:
-        ma_w, mb_w = (b.moduli(K) for b in _level_bases(model, sl, stim))
+        ma_w, mb_w = (b.moduli(K) for b in model.level_bases(sl, stim.high, stim.low))
         sweep_pred.append(splice_net_work(ma_w, mb_w, stim.phi_on, stim.phi_off))
     grid_sim = np.full((n, n), np.nan)
     grid_pred = np.full((n, n), np.nan)
@@ -134,10 +134,6 @@ def _work_map_orbits(scenario: Scenario, ctx: RunContext, model: SwitchedModel, 
         raise HybridloopError(f"work map: a periodic orbit could not be solved ({exc})") from None
     return works, time.perf_counter() - started, len(systems)
 
-
-def _level_bases(model: SwitchedModel, length, stim):
-    """Basis loops of the two stimulus levels (exact closed forms where the model has them)."""
-    return model.level_bases(length, stim.high, stim.low)
 
 
 def _write_csvs(ctx, pa, pb, sim, pred, omegas, sweep_sim, sweep_pred) -> None:

@@ -17,6 +17,7 @@ import numpy as np
 from ...core.errors import HybridloopError
 from ...core.phase import steps_for
 from ...core.protocol import IsometricLength, Length, SineLength, Stimulus
+from ...core.runtime import KernelCache, padded
 from .rhs import Lattice
 
 
@@ -114,7 +115,7 @@ def _step_with_work(lat, x, t, h, length, eps):
 
 # ------------------------------------------------------------------ the Taichi side
 
-_KERNELS: dict = {}
+_KERNELS = KernelCache(keep=4)  # one compiled kernel per capacity
 BLOCK = 512  # steps per launch
 
 
@@ -158,42 +159,28 @@ def _pair_fields(prefix: str, table, rows: int) -> dict[str, np.ndarray]:
 
 
 def _kernel(lat: Lattice, batch: int, arch, threads):
-    from ...core.runtime import init_taichi, taichi_config
+    from ...core.runtime import init_taichi
 
-    before = taichi_config()
     init_taichi(arch=arch, threads=threads, default_fp="f64")
-    if before is not None and before != taichi_config():
-        _KERNELS.clear()
     from ...kernels.meanfield import MeanfieldBatch, MeanfieldConfig
 
     # few capacities, so few compilations: 256 trajectories (a monodromy), then by 1024
     cfg = MeanfieldConfig(256 if batch <= 256 else _round(batch, 1024), _round(lat.n_gap, 16),
                           _round(lat.n_clu, 16), _round(lat.anchors.size, 32), lat.params.C,
                           BLOCK)
-    if cfg not in _KERNELS:  # sizes are run-time values: one compiled kernel per capacity
-        if len(_KERNELS) >= 4:
-            _KERNELS.pop(next(iter(_KERNELS)))
-        _KERNELS[cfg] = [MeanfieldBatch(cfg), None]
-    entry = _KERNELS[cfg]
-    kern = entry[0]
-    if entry[1] is not lat:  # load this lattice's tables
+    kern = _KERNELS.get(cfg, MeanfieldBatch)  # sizes are run-time values
+    if getattr(kern, "loaded_lattice", None) is not lat:  # load this lattice's tables
         for name, arr in tables(lat).items():
             field = getattr(kern, name)
-            field.from_numpy(_padded(np.asarray(arr), field.shape))
+            field.from_numpy(padded(arr, field.shape))
         kern.sizes.from_numpy(np.array([lat.n_gap, lat.n_clu, lat.anchors.size],
                                        dtype=np.int32))
-        entry[1] = lat
+        kern.loaded_lattice = lat
     return kern
 
 
 def _round(k: int, step: int) -> int:
     return max(step, -(-int(k) // step) * step)
-
-
-def _padded(arr: np.ndarray, shape: tuple[int, ...]) -> np.ndarray:
-    out = np.zeros(shape, dtype=arr.dtype)
-    out[tuple(slice(0, k) for k in arr.shape)] = arr
-    return out
 
 
 def _integrate_taichi(lat, X, plans, lengths, arch, threads) -> BatchOut:
@@ -202,8 +189,8 @@ def _integrate_taichi(lat, X, plans, lengths, arch, threads) -> BatchOut:
     cap = kern.cfg.batch
     sine = np.array([_sine(L) for L in lengths])
     for name, col in zip(("amp", "omega", "offset"), sine.T, strict=True):
-        getattr(kern, name).from_numpy(_pad(col, cap))
-    kern.x.from_numpy(_padded(X.T, kern.x.shape))
+        getattr(kern, name).from_numpy(padded(np.asarray(col, dtype=float), (cap,)))
+    kern.x.from_numpy(padded(X.T, kern.x.shape))
     kern.work.from_numpy(np.zeros(cap))
     kern.last_eps.from_numpy(np.full(cap, -1.0))  # recombine the tables at the first step
     total = max(p.steps for p in plans)
@@ -230,8 +217,3 @@ def _integrate_taichi(lat, X, plans, lengths, arch, threads) -> BatchOut:
     return BatchOut(kern.x.to_numpy()[:nb, :lat.dim].T.copy(), kern.work.to_numpy()[:nb].copy(),
                     [np.concatenate(f) for f in forces], [np.concatenate(a) for a in atts])
 
-
-def _pad(arr: np.ndarray, rows: int) -> np.ndarray:
-    out = np.zeros((rows, *arr.shape[1:]))
-    out[:arr.shape[0]] = arr
-    return out

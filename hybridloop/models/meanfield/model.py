@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ...core.errors import HybridloopError
+from ...core.phase import steps_for
 from ...core.progress import QUIET, Progress
 from ...core.protocol import ConstantStimulus, IsometricLength, Length, SineLength, Stimulus
 from ...core.trace import Trace
@@ -211,7 +212,7 @@ class MeanfieldRun:
         if t_stop <= self.t:
             force, att, times = np.array([f0]), np.array([a0]), np.array([self.t])
         else:
-            n = max(1, int(np.ceil((t_stop - self.t) / self.dt - 1e-9)))
+            n = steps_for(t_stop - self.t, self.dt)
             t_end = self.t + n * self.dt
             plan = make_plan(stimulus, self.t, t_end, self.dt)
             out = integrate(lat, self.X, [plan], [length], engine=self.model.engine,

@@ -17,11 +17,11 @@ from __future__ import annotations
 import numpy as np
 
 from ...core.errors import HybridloopError
-from ...core.phase import TWO_PI
+from ...core.phase import TWO_PI, phase_grid
 from ...core.protocol import ConstantStimulus, PulseTrain
 from ...core.trace import Loop, Trace
 from ...switched.integrate import Event
-from ...switched.poincare import PoincareResult, _predicted, iterate_towards, section_time
+from ...switched.poincare import PoincareResult, iterate_towards, predicted_cycles, section_time
 from .batch import Plan, integrate, make_plan
 
 
@@ -107,7 +107,7 @@ def find_orbit(model, system, phase: float, x0, *, dt: float, transient: int = 3
                                               max_cycles)
     return PoincareResult(phase, system.period, mode, x, M, mult, residual, steps, iterates,
                           distances, tolerance, converged,
-                          _predicted(distances[0], x, mult, tolerance), work)
+                          predicted_cycles(distances[0], x, mult, tolerance), work)
 
 
 def _iterate(model, system, x0, x_star, t_s, dt, tolerance, max_cycles):
@@ -144,7 +144,7 @@ def orbit_loop(model, system, phase: float, x, n: int, dt: float):
     L, v = system.length(t), system.length.velocity(t)
     extra = {"state_1": states[:, 0], "attached": system.lattice.attached(states.T),
              "velocity": v}
-    loop = Loop(TWO_PI * np.arange(n) / n, L, force, extra)
+    loop = Loop(phase_grid(n), L, force, extra)
     trace = Trace(t, L, np.array([m == "A" for m in modes], dtype=float), force, extra)
     return loop, trace, states
 
