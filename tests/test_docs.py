@@ -126,3 +126,12 @@ def test_architecture_lists_every_module_of_the_tree():
     assert not tree - listed, f"add to ARCHITECTURE.md's module tables: {sorted(tree - listed)}"
     assert not listed - tree, f"ARCHITECTURE.md lists modules that are gone: " \
                               f"{sorted(listed - tree)}"
+
+
+def test_every_module_path_named_in_the_docs_exists():
+    """`hybridloop/x/y.py` and `kernels/x.py` paths in the docs are files of the tree."""
+    named = re.compile(r"\b((?:hybridloop|kernels)/[\w/]+\.py)\b")
+    files = [ROOT / "README.md", ROOT / "ARCHITECTURE.md", *ROOT.glob("docs/*.md")]
+    missing = [f"{p.name}: {m}" for p in files for m in named.findall(p.read_text())
+               if not (ROOT / m).is_file()]
+    assert not missing, missing

@@ -64,8 +64,8 @@ def test_validate_estimate_prints_memory_work_and_time(capsys):
     assert cli(["validate", "--estimate", "--json", str(BASIS)]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["work"]["motor-steps"] == pytest.approx(1.05e9)
-    assert out["seconds"] == pytest.approx(sum(v / E.THROUGHPUT[u]
-                                               for u, v in out["work"].items()))
+    # docs/reliability.md states "about 7.6 s" for this file (motor-steps dominate)
+    assert out["seconds"] == pytest.approx(7.6, abs=0.1)
     assert out["work"]["cycle loops"] == pytest.approx(3 * 6)  # 3 replicas × 6 cycles
     assert {"memory_bytes", "keys", "machine_memory_bytes"} <= set(out)
     assert cli(["validate", "--estimate", str(BASIS), "--set", "run.cycles=1000000000"]) == 2

@@ -17,6 +17,7 @@ import sys
 
 from ..core.errors import ScenarioError
 from ..scenario.specs.switched import _SWITCHED
+from .args import finite_float  # the step options are checked with the analysis's keys
 
 HELP = "continue a switched model's periodic orbit in one scenario key (folds, doublings)"
 
@@ -25,8 +26,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("file", help="scenario file (a switched model), or a shipped name")
     parser.add_argument("--parameter", required=True, metavar="KEY",
                         help="dotted scenario key, e.g. length.omega or stimulus.on")
-    parser.add_argument("--from", dest="start", type=float, required=True, metavar="A")
-    parser.add_argument("--to", dest="stop", type=float, required=True, metavar="B")
+    parser.add_argument("--from", dest="start", type=finite_float, required=True, metavar="A")
+    parser.add_argument("--to", dest="stop", type=finite_float, required=True, metavar="B")
     parser.add_argument("--step", type=float, help="first step (parameter units)")
     parser.add_argument("--min-step", type=float)
     parser.add_argument("--max-step", type=float)

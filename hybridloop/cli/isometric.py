@@ -12,7 +12,7 @@ from __future__ import annotations
 import argparse
 import json
 
-from ..core.errors import HybridloopError
+from .args import positive_float
 
 HELP = "stimulus, peak, rise and relaxation times and forces of isometric twitches/tetani"
 
@@ -27,7 +27,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--relax", default=None, metavar="PERCENTS",
                         help="set points of the relaxation (default 90,50 for a twitch, none "
                         "for a tetanus, as workloopR)")
-    parser.add_argument("--gear-ratio", type=float, default=1.0, metavar="G",
+    parser.add_argument("--gear-ratio", type=positive_float, default=1.0, metavar="G",
                         help="lever gear ratio: length / G, force × G (default 1)")
     parser.add_argument("--kind", choices=("twitch", "tetanus"), default=None,
                         help="experiment kind of a CSV file (a .ddf says it; default twitch)")
@@ -44,8 +44,6 @@ def main(args: argparse.Namespace) -> int:
 
     rise = parse_percentages(args.rise, "--rise")
     relax = None if args.relax is None else parse_percentages(args.relax, "--relax")
-    if not args.gear_ratio > 0:
-        raise HybridloopError(f"--gear-ratio must be > 0, got {args.gear_ratio:g}")
     results = []
     for name in args.files:
         options = {} if name.lower().endswith(".ddf") else {

@@ -11,6 +11,8 @@ import argparse
 import sys
 from pathlib import Path
 
+from .args import positive_int
+
 HELP = "run a scenario's [sweep] points on Dask (local cluster or --scheduler)"
 
 
@@ -22,12 +24,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         "replaces the file's axis of that key, or adds one (fastest)")
     parser.add_argument("--set", dest="overrides", action="append", default=[],
                         metavar="KEY=VALUE", help="override one key of every point")
-    parser.add_argument("--workers", type=int, help="local worker processes (default: one "
+    parser.add_argument("--workers", type=positive_int, help="local worker processes (default: one "
                         "per core; Taichi threads per worker = cores / workers)")
     parser.add_argument("--scheduler", metavar="ADDRESS|FILE",
                         help="use a running Dask cluster: tcp://host:8786 or a scheduler file")
-    parser.add_argument("--threads", type=int, help="Taichi threads per point (default: the "
-                        "cores shared among the workers of each host)")
+    parser.add_argument("--threads", type=positive_int, help="Taichi threads per point "
+                        "(default: the cores shared among the workers of each host)")
     parser.add_argument("--out", help="sweep folder (default: runs/<scenario name>)")
     parser.add_argument("--resume", action="store_true",
                         help="run only the points missing from --out")
@@ -43,11 +45,8 @@ def main(args: argparse.Namespace) -> int:
     from ..sweep.engine import SweepInterrupted, run_sweep, signals_interrupt
     from ..sweep.plan import plan_sweep
     from ..sweep.progress import SweepProgress
+    from ..system.outdir import reserve_unique
 
-    for name in ("workers", "threads"):
-        value = getattr(args, name)
-        if value is not None and value < 1:
-            raise HybridloopError(f"--{name} expects an integer >= 1, got {value}")
     if args.workers and args.scheduler:
         raise HybridloopError("--workers sizes the local cluster; with --scheduler the "
                               "cluster's own workers run the points")
@@ -60,7 +59,7 @@ def main(args: argparse.Namespace) -> int:
         out = Path(args.out)
     else:
         base = Path("runs") / plan.name
-        out = base if args.resume else _free_folder(base)
+        out = base if args.resume else reserve_unique(base)
     progress = SweepProgress(len(plan.points), quiet=args.quiet)
     try:
         with signals_interrupt():
@@ -75,7 +74,7 @@ def main(args: argparse.Namespace) -> int:
     if not args.quiet:
         print(f"sweep: {counts['done']} done, {counts['failed']} failed -> {out}",
               file=sys.stderr)
-        print(out)
+    print(out)  # the last line on stdout, also with --quiet (as `run` does)
     return 1 if counts["failed"] else 0
 
 
@@ -83,12 +82,3 @@ def _command(args: argparse.Namespace) -> dict:
     """The invocation, for the manifest."""
     keys = ("file", "over", "overrides", "workers", "scheduler", "threads", "out", "resume")
     return {k: getattr(args, k) for k in keys}
-
-
-def _free_folder(base: Path) -> Path:
-    """``runs/<name>``, or ``runs/<name>-2``, ... so a default sweep never joins another."""
-    candidate, k = base, 1
-    while candidate.exists():
-        k += 1
-        candidate = base.with_name(f"{base.name}-{k}")
-    return candidate

@@ -14,7 +14,7 @@ The tolerance separates the two cases found in practice: whole cycles differ fro
 period by a sample or two (0.3 %), broken ones by about a quarter cycle (21-25 %).
 
 The work of a cycle and its two net powers ("work": work ÷ duration, hybridloop's
-default; "workloopR": the mean of F·v̂, ``_workloopr``) are computed here in one pass over
+default; "workloopR": the mean of F·v̂, ``data.workloopr``) are computed here in one pass over
 each cycle's samples, so the cost is linear in the recording's length.
 """
 

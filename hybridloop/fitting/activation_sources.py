@@ -3,7 +3,7 @@
 Sources (``data.activation.source``):
 
 * ``"twitch-file"``: a twitch fitted to an isometric twitch recording, superposed over the
-  stimulus spikes (``_twitch``); ``"parameters"``: the same with given twitch constants;
+  stimulus spikes (``fitting.twitch``); ``"parameters"``: the same with given twitch constants;
 * ``"column"``: a column of each recording (a calcium trace, a model's thin-filament
   drive), phase-averaged like the force and divided by one common maximum over the set;
 * ``"isometric-file"``: isometric recordings under the same stimulus, one per loop or one

@@ -1,7 +1,7 @@
 """Leave-one-out fits of the stimulated basis loop (Methods C, paper Fig 5).
 
 Every loop i of a set differs only in its stimulus (timing or pattern). With an activation
-``a_i(φ)`` built from the twitch (``_twitch``) the force is modelled as
+``a_i(φ)`` built from the twitch (``fitting.twitch``) the force is modelled as
 
     F_i(φ) = a_i(φ)·F_A(φ) + (1 − a_i(φ))·F_B(φ),
     F_X(φ) = F_X0 + ΔL_i Σ_k (E′_X,k sin kφ + E″_X,k cos kφ),
@@ -11,7 +11,7 @@ E″_A). The basis parameters enter linearly and are solved by least squares; th
 onset ``delay`` (s, shifts every spike) and the saturation λ of a non-linear summation
 are found around them by ``scipy.optimize.least_squares`` (variable projection). Fold i
 fits all loops but i and predicts loop i; its score is the standard Pearson r
-(``_work.pearson_r``) and the net work of measured and predicted loops. Two naive
+(``core.work.pearson_r``) and the net work of measured and predicted loops. Two naive
 predictions give the scores a scale: the mean of the other loops at the same phase, and
 that mean after shifting each other loop by its difference in stimulus phase.
 """

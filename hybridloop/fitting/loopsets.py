@@ -41,7 +41,7 @@ def twitch_from_config(act: dict, base_dir: Path, csv_options: dict | None = Non
 def loop_from_recording(rec, definition: str, keep, n_phase: int,
                         spike_interval: float = 0.0) -> loo.LoopData:
     """The mean of the kept cycles on the phase grid, with its spikes (``spike_interval``
-    s > 0: pulses are trains, ``_cycles_sine.train_spikes``) and amplitude."""
+    s > 0: pulses are trains, ``data.cycles_sine.train_spikes``) and amplitude."""
     from ..data.cycles_sine import train_spikes, trains_in
 
     bounds = rec.cycle_bounds(definition)

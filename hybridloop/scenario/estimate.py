@@ -32,7 +32,7 @@ THROUGHPUT = {
     "motor-steps (numpy)": 1.4e7,  # its vectorised NumPy twin
     "integration steps": 2.0e6,  # switched models, per state copy
     "samples": 5.0e6,            # closed-form materials and phase grids (NumPy)
-    "cycle loops": 150.0,        # one cycle cut out, resampled and reduced (Python, per cycle)
+    "cycle loops": 115.0,        # one cycle cut out, resampled and reduced (Python, per cycle)
 }
 MOTOR_BYTES = 48  # Taichi fields + NumPy stash per crossbridge (uint8 flag, f64 strains, keys)
 MAX_SECONDS = 30 * 86400.0

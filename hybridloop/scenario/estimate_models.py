@@ -1,4 +1,5 @@
-"""Cost models of ``_estimate``: what each analysis simulates, on the resolved scenario dict.
+"""Cost models of ``scenario.estimate``: what each analysis simulates, on the resolved
+scenario dict.
 
 Each function adds to an ``Estimate``: bytes held at once, work by unit, the largest step
 count of one simulation and the keys that drive them. Counts follow the workflows: the

@@ -101,7 +101,7 @@ def load_scenario(path: str | Path, overrides: list[str] | None = None, *,
 
     Raises ``ScenarioError`` whose message is one line naming the file and the key; also
     when the run would need more memory than the machine has or more work than any
-    sensible run (``_estimate``), unless ``force``.
+    sensible run (``scenario.estimate``), unless ``force``.
     """
     overrides = _argcheck.overrides(overrides)
     path = Path(path)

@@ -1,7 +1,7 @@
 """Declarative scenario schema: fields with kinds, units, ranges and defaults; typed sections.
 
 A section such as ``[model]`` is *typed*: its ``type`` key selects a ``Variant`` whose fields
-apply. Variants are registered by spec modules (see ``_catalog.py``), so each model or
+apply. Variants are registered by spec modules (see ``scenario.catalog.py``), so each model or
 analysis keeps its schema next to its own code and the README reference is generated
 from the same objects (``hybridloop schema``).
 """

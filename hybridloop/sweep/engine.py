@@ -1,6 +1,6 @@
 """Run a sweep's points on ``dask.distributed``: an embedded local cluster or an existing one.
 
-The client submits one task per missing point (``_sweep_task.run_point``: base scenario text
+The client submits one task per missing point (``sweep.task.run_point``: base scenario text
 and overrides in, summary and folder archive out) and writes each finished point as an
 ordinary run folder ``points/pNNNN`` (temporary sibling, then a rename), then rewrites
 ``sweep.json``; so an interrupted sweep keeps every finished point and ``--resume`` runs only

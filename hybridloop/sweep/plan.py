@@ -66,13 +66,17 @@ class SweepPlan:
 
 def scenario_from_text(text: str, overrides: dict[str, Any], base_dir: str,
                        name: str) -> Scenario:
-    """The point's scenario: base text + overrides, validated like ``--set`` values."""
+    """The point's scenario: base text + overrides, validated like ``--set`` values (the
+    resource limits of ``scenario.estimate`` included)."""
+    from ..scenario.estimate import check_resources
     from ..scenario.load import tomllib
 
     raw = tomllib.loads(text)
     for key, value in overrides.items():
         set_dotted(raw, key, value)
-    return validate(raw, source=Path(base_dir) / f"{name}.toml")
+    scenario = validate(raw, source=Path(base_dir) / f"{name}.toml")
+    check_resources(scenario)
+    return scenario
 
 
 def point_seed(seed: int, index: int) -> int:

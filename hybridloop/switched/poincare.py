@@ -8,7 +8,7 @@ states are pre-jump states. A spliced periodic orbit is a fixed point ``x* = P(x
 ``find_orbit`` iterates ``P`` a few times (transient), then runs Newton's method
 ``x ← x − (M − I)⁻¹ (P(x) − x)`` with the monodromy ``M = ∂P/∂x`` from the variational
 equations (jump Jacobians at switching planes, saltation matrices at state guards; see
-``_switched_ref``). Its eigenvalues are the Floquet multipliers μ, independent of the
+``switched.integrate``). Its eigenvalues are the Floquet multipliers μ, independent of the
 section (the monodromies at two sections are similar); the time constants are
 ``τ = −T / ln|μ|`` and perturbations shrink by ``max|μ|`` per cycle. ``cycles_to_converge``
 counts the return-map iterations from the initial state until the distance to ``x*`` is at

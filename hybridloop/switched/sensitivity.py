@@ -2,7 +2,7 @@
 
 A family ``p ↦ SwitchedSystem`` (``Family``) has the return map ``P(x; p)``: the state one
 length cycle (or ``cycles`` cycles) after the section ``ω t ≡ φ_s(p)``. Beside ``P`` and the
-monodromy ``M = ∂P/∂x`` (``_switched_ref``'s variational equations: jump Jacobians at
+monodromy ``M = ∂P/∂x`` (``switched.integrate``'s variational equations: jump Jacobians at
 switching planes, saltation matrices at state guards) this integrates the parameter
 sensitivity ``s(t) = ∂x(t; p)/∂p`` along the same RK4 steps:
 

@@ -57,7 +57,7 @@ class Reservation:
         except OSError as exc:
             if exc.errno not in (errno.ENOTEMPTY, errno.EEXIST):
                 raise
-        fresh = _reserve_unique(self.out)
+        fresh = reserve_unique(self.out)
         os.rename(self.tmp, fresh)
         print(f"hybridloop: {self.out} was filled by someone else while the run worked; the "
               f"results are in {fresh}", file=sys.stderr)
@@ -82,7 +82,7 @@ def reserve(out: Path, *, unique: bool = False, overwrite: bool = False) -> Rese
     remove_stale(out.parent)
     replace = False
     if unique:
-        out = _reserve_unique(out)
+        out = reserve_unique(out)
     else:
         try:
             os.mkdir(out)
@@ -139,7 +139,9 @@ def _name_max(folder: Path) -> int:
     return 255
 
 
-def _reserve_unique(base: Path) -> Path:
+def reserve_unique(base: Path) -> Path:
+    """Create and return the first free of ``base``, ``base-2``, ... (``os.mkdir`` is atomic:
+    concurrent callers get different folders)."""
     k = 1
     while True:
         candidate = base if k == 1 else base.with_name(f"{base.name}-{k}")

@@ -1,6 +1,6 @@
 """Sample files of a scenario (``length.file``): a CSV with a header row and columns t, value.
 
-Read through ``_textio`` (UTF-8 text, no NUL, no BOM, bounded lines) and checked cell by cell,
+Read through ``system.textio`` (UTF-8 text, no NUL, no BOM, bounded lines) and checked cell by cell,
 so every problem is one ``ScenarioError`` naming the key, the file and the line.
 """
 

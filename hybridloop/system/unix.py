@@ -1,6 +1,6 @@
 """The command line as a Unix tool: signals and closed pipes end it with one line at most.
 
-* SIGINT, SIGTERM, SIGHUP (``_signals``): one line on stderr, exit status 128 + signal;
+* SIGINT, SIGTERM, SIGHUP (``system.signals``): one line on stderr, exit status 128 + signal;
   the run's temporary folder is removed on the way out (nothing half-written);
 * a closed stdout (``hybridloop list | head -1``): no traceback, no message, exit status
   141 = 128 + SIGPIPE, as for tools that SIGPIPE ends;

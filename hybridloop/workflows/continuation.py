@@ -5,7 +5,7 @@ parameter value, the Poincaré section, whether the key reaches the vector field
 section is the switch-on plane φ_A, except when φ_A itself moves alone (then φ_B); with
 ``fixed_duty`` both planes move and the section moves with φ_A. The run writes
 ``tables/branch.csv`` (one row per branch point), ``metrics.branch_points`` and
-``metrics.special_points``, and the figures of ``_figures_continuation``.
+``metrics.special_points``, and the figures of ``figures.continuation``.
 """
 
 from __future__ import annotations

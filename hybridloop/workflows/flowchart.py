@@ -11,7 +11,7 @@ Per period T (ω = 2π/T), each replica runs, from equilibrated isometric states
 5. with ``small_amplitude`` > 0, basis loops at that amplitude reduced to moduli and scaled
    to the large amplitude, used for the same predictions (Fig 6 supplement).
 Every run stops once the periodic steady state is detected at the Poincaré section φ = 0
-(``_steady``) and ``steady_cycles`` stationary cycles are in. Replicas are the model's
+(``loops.steady``) and ``steady_cycles`` stationary cycles are in. Replicas are the model's
 independent sub-ensembles (``model.groups``) times the scenario's ``run.replicas`` seeds;
 each replica goes through the whole chart, so every comparison has an error bar.
 """

@@ -2,7 +2,7 @@
 
 Cycle accounting: with an integer ``run.discard`` the model runs ``discard + cycles`` length
 cycles and the first ``discard`` are dropped; with ``discard = "auto"`` it runs ``cycles``
-cycles and drops the transient detected at the Poincaré section (``_steady``).
+cycles and drops the transient detected at the Poincaré section (``loops.steady``).
 """
 
 from __future__ import annotations

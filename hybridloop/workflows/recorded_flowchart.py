@@ -1,5 +1,5 @@
 """The paper's Fig 6 flow chart on recordings: predict work loops from two basis loops and
-the isometric response to the pulse train, as ``_flowchart`` does on the Monte Carlo.
+the isometric response to the pulse train, as ``workflows.flowchart`` does on the Monte Carlo.
 
 Every sinusoidal record (basis A, basis B, each work loop) is phase-averaged over its kept
 cycles on the grid φ_k = 2πk/n, phase from the least-squares sine fit of its length

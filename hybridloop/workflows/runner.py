@@ -91,7 +91,7 @@ def run_scenario(scenario: Scenario, out: str | Path, *, progress: Progress = QU
     """Run the scenario's analysis and leave a complete run folder at ``out``.
 
     The folder is reserved atomically and built under a temporary sibling that is renamed
-    onto it when complete, so a failed or interrupted run leaves nothing (``_outdir``).
+    onto it when complete, so a failed or interrupted run leaves nothing (``system.outdir``).
     ``unique`` takes the first free of ``out``, ``out-2``, ...; otherwise an existing ``out``
     is an error unless ``overwrite`` and it is a run folder. It holds ``scenario.toml``
     (resolved), ``summary.json``, ``traces/*.csv`` and ``figures/*.png``. Returns the folder.

@@ -20,16 +20,21 @@ import math
 import sys
 import time
 
+from ..args import positive_float, positive_int
+
 HELP = "mean-field sarcomere: periodic orbit and work map vs the Monte Carlo's work loop"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--grid", type=int, default=32, help="phases per axis (default 32)")
-    parser.add_argument("--period", type=float, default=40.0, help="cycle period (default 40)")
-    parser.add_argument("--mc-n", type=int, default=500_000, help="Monte Carlo motors")
-    parser.add_argument("--mc-cycles", type=int, default=5, help="Monte Carlo cycles timed")
-    parser.add_argument("--repeat", type=int, default=1, help="best of this many runs")
-    parser.add_argument("--threads", type=int, help="CPU threads for Taichi")
+    parser.add_argument("--grid", type=positive_int, default=32,
+                        help="phases per axis (default 32)")
+    parser.add_argument("--period", type=positive_float, default=40.0,
+                        help="cycle period (default 40)")
+    parser.add_argument("--mc-n", type=positive_int, default=500_000, help="Monte Carlo motors")
+    parser.add_argument("--mc-cycles", type=positive_int, default=5,
+                        help="Monte Carlo cycles timed")
+    parser.add_argument("--repeat", type=positive_int, default=1, help="best of this many runs")
+    parser.add_argument("--threads", type=positive_int, help="CPU threads for Taichi")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
 
 

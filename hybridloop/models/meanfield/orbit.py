@@ -1,7 +1,7 @@
 """Periodic orbits of the mean-field sarcomere on a Poincaré section, in batches.
 
 The return map ``P`` integrates one length cycle from the section ``ωt ≡ φ_s`` with
-segment-exact RK4 steps (``_meanfield_batch``); a switch at the section is applied at the
+segment-exact RK4 steps (``models.meanfield.batch``); a switch at the section is applied at the
 start of the cycle (identity jump: the state is continuous). ``find_orbit`` iterates P
 ``transient`` times, then runs Newton's chord method ``x ← x − (M − I)⁻¹ (P(x) − x)`` with
 the monodromy M from central differences of P, all 2n perturbed cycles in one batch of
@@ -192,7 +192,7 @@ def periodic_orbits(model, systems, t_section=0.0, *, steps_per_cycle: int = 0,
 
 def orbit_study(model, length, stimulus, phase, *, dt: float, n: int = 256,
                 tolerance: float = 1e-6, max_cycles: int = 40, transient: int = 3):
-    """The ``orbit`` analysis's study (see ``_workflows_switched.OrbitStudy``)."""
+    """The ``orbit`` analysis's study (see ``workflows.switched.OrbitStudy``)."""
     from ...switched.poincare import OrbitStudy
 
     system = model.system(length, stimulus)

@@ -1,7 +1,7 @@
 """Schema of ``[analysis] type = "continuation"``: a branch of spliced periodic orbits.
 
 The branch follows one scenario key (``parameter``) from ``start`` to ``stop``; see
-``_continuation`` for the method and ``_workflows_continuation`` for what a run writes.
+``switched.continuation`` for the method and ``workflows.continuation`` for what a run writes.
 """
 
 from __future__ import annotations
