@@ -68,6 +68,7 @@ class MeanfieldBatch:
         self.d_edge, self.d_inner = ti.field(f64, shape=nc1), ti.field(f64, shape=nc1)
         self.att_w = ti.field(f64, shape=nc1)  # cluster lengths (attached motors per cluster)
         self.anchor = ti.field(f64, shape=na)
+        self.g0 = ti.field(f64, shape=na)  # detachment rate at L = 0: exp(−E(a + 1))/K
         self.sizes = ti.field(i32, shape=3)  # gap pivots, cluster pivots (0: gaps closure), grid
         self.par = ti.field(f64, shape=3)  # D, E, K
         self.amp, self.omega, self.offset = (ti.field(f64, shape=nb) for _ in range(3))
@@ -87,6 +88,14 @@ class MeanfieldBatch:
         self.Fw = ti.field(f64, shape=(nb, ng, ng))  # Σ_k w_k F[k] at the current ε
         self.Rw = ti.field(f64, shape=(nb, N_RATES, ng))
         self.last_eps = ti.field(f64, shape=nb)
+        # the frozen linear part of an integrating-factor step (kernels/meanfield_lawson.py):
+        # zero for RK4, where they leave the right-hand side unchanged bit for bit
+        self.gp = ti.field(f64, shape=(nb, na))  # strains' frozen detachment rate
+        self.gg = ti.field(f64, shape=(nb, na))  # scratch: g(a + L) of the current stage
+        self.wg = ti.field(f64, shape=(nb, na))  # scratch: attachment weights at L
+        self.gref = ti.field(f64, shape=nb)  # clusters' frozen ḡ
+        self.use_f = ti.field(i32, shape=nb)  # 0: the gap fragmentation is all in the factor
+        self.rec_x = ti.field(f64, shape=(S, cfg.dim))  # column 0's state after each step
 
     # ------------------------------------------------------------------ pieces
     @ti.func
@@ -120,13 +129,21 @@ class MeanfieldBatch:
     @ti.func
     def merge(self, b, base, n, lo: ti.template(),
               hi: ti.template(), wl: ti.template(), wh: ti.template(), scale, s: ti.i32):
-        """k[b, s, base + ·] += scale · Σ_pairs n_a n_b spread on (lo, hi)."""
-        for q in range(n * n):
-            prod = self.z[b, base + q // n] * self.z[b, base + q % n] * scale
-            ilo = base + lo[q]
-            self.k[b, s, ilo] = self.k[b, s, ilo] + wl[q] * prod
-            ihi = base + hi[q]
-            self.k[b, s, ihi] = self.k[b, s, ihi] + wh[q] * prod
+        """k[b, s, base + ·] += scale · Σ_pairs n_a n_b spread on (lo, hi).
+
+        (a, b) and (b, a) merge into the same run, so each unordered pair is visited once
+        with weight 2 (the tables are symmetric), and an empty run is skipped: the inner
+        loop is the kernel's hottest."""
+        for a in range(n):
+            za = self.z[b, base + a] * scale
+            if za != 0.0:
+                for c in range(a, n):
+                    q = a * n + c
+                    prod = za * self.z[b, base + c] * (1.0 if c == a else 2.0)
+                    ilo = base + lo[q]
+                    self.k[b, s, ilo] = self.k[b, s, ilo] + wl[q] * prod
+                    ihi = base + hi[q]
+                    self.k[b, s, ihi] = self.k[b, s, ihi] + wh[q] * prod
 
     @ti.func
     def shift(self, b, base, n, lo: ti.template(),
@@ -145,12 +162,17 @@ class MeanfieldBatch:
         """k[b, s, :] = f(z[b, :]) at length L with weights w[b, :]; returns the tension."""
         ng, nc, na = self.sizes[0], self.sizes[1], self.sizes[2]
         off = ng + nc
-        D, E, K = self.par[0], self.par[1], self.par[2]
+        D, E = self.par[0], self.par[1]
         release, wsum = 0.0, 0.0
+        shift = ti.exp(-E * L)  # g(a + L) = g(a) e^{−EL}: one exponential, not one per anchor
         for i in range(na):
             x = self.anchor[i] + L
-            release += ti.exp(-E * (x + 1.0)) / K * self.z[b, off + i]
-            wsum += ti.exp(-0.5 * D * x * x)
+            g = self.g0[i] * shift
+            w = ti.exp(-0.5 * D * x * x)
+            self.gg[b, i] = g
+            self.wg[b, i] = w
+            release += g * self.z[b, off + i]
+            wsum += w
         rho = self.attached(b)
         g_mean = release / (rho if rho > 0.0 else 1.0)
         for j in range(N_RATES):
@@ -160,8 +182,9 @@ class MeanfieldBatch:
             self.rate[b, j] = r
         for g in range(ng):
             acc = 0.0
-            for g2 in range(ng):
-                acc += self.Fw[b, g, g2] * self.z[b, g2]
+            if self.use_f[b] != 0:
+                for g2 in range(g, ng):  # F is upper triangular: runs split into shorter
+                    acc += self.Fw[b, g, g2] * self.z[b, g2]
             self.k[b, s, g] = acc
         for m in range(nc):
             self.k[b, s, ng + m] = 0.0
@@ -174,9 +197,8 @@ class MeanfieldBatch:
             self.runs_part(b, g_mean, s)
         flux = self.rate[b, 0]
         for i in range(na):
-            x = self.anchor[i] + L
-            self.k[b, s, off + i] = (flux * ti.exp(-0.5 * D * x * x) / wsum
-                                     - ti.exp(-E * (x + 1.0)) / K * self.z[b, off + i])
+            self.k[b, s, off + i] = (flux * self.wg[b, i] / wsum
+                                     - (self.gg[b, i] - self.gp[b, i]) * self.z[b, off + i])
         return self.tension(b, L)
 
     @ti.func
@@ -191,6 +213,7 @@ class MeanfieldBatch:
         inv_q = 1.0 / (q_gap if q_gap > 0.0 else 1.0)
         inv_qc = 1.0 / (q_clu if q_clu > 0.0 else 1.0)
         r_fill, r_grow, r_new = self.rate[b, 1], self.rate[b, 2], self.rate[b, 3]
+        g_lin = g_mean - self.gref[b]  # the cluster fragmentation left outside the factor
         self.merge(b, ng, nc, self.cm_lo, self.cm_hi, self.cm_wl, self.cm_wh,
                    r_fill * inv_qc * inv_qc, s)
         self.shift(b, ng, nc, self.cu_lo, self.cu_hi, self.cu_wl, self.cu_wh,
@@ -199,11 +222,11 @@ class MeanfieldBatch:
         for m in range(nc):
             c = self.z[b, ng + m]
             self.k[b, s, ng + m] = (self.k[b, s, ng + m] - 2.0 * r_fill * c * inv_qc
-                                    - g_mean * self.d_loss[m] * c)
+                                    - g_lin * self.d_loss[m] * c)
             acc = 0.0
-            for m2 in range(nc):
+            for m2 in range(m, nc):  # upper triangular: clusters split into shorter
                 acc += self.DP[m, m2] * self.z[b, ng + m2]
-            self.k[b, s, ng + m] = self.k[b, s, ng + m] + (g_mean * acc)
+            self.k[b, s, ng + m] = self.k[b, s, ng + m] + (g_lin * acc)
             r_single += g_mean * self.d_single[m] * c
             r_edge += g_mean * self.d_edge[m] * c
             r_inner += g_mean * self.d_inner[m] * c
@@ -245,28 +268,36 @@ class MeanfieldBatch:
                     acc += self.w[b, kk] * self.R[kk, j, g]
                 self.Rw[b, j, g] = acc
         self.last_eps[b] = eps
+        self.use_f[b] = 1
 
     # ------------------------------------------------------------------ launch
+    @ti.func
+    def record(self, b, s, t_end, keep: ti.i32):
+        """Tension and attached fraction after step s (and column 0's state if ``keep``)."""
+        for i in range(self.sizes[0] + self.sizes[1] + self.sizes[2]):
+            self.z[b, i] = self.x[b, i]
+            if keep != 0 and b == 0:
+                self.rec_x[s, i] = self.x[b, i]
+        self.rec_force[b, s] = self.tension(b, self.length(b, t_end))
+        self.rec_att[b, s] = self.attached(b)
+
     @ti.kernel
-    def run(self, steps: ti.i32, nb: ti.i32):
+    def run(self, steps: ti.i32, nb: ti.i32, keep: ti.i32):
         dim = self.sizes[0] + self.sizes[1] + self.sizes[2]
+        ti.loop_config(block_dim=1)  # one trajectory is heavy: one per task, for any batch
         for b in range(nb):
             for s in range(steps):
                 h, t, eps = self.h[b, s], self.t[b, s], self.eps[b, s]
                 if h > 0.0:
                     if eps != self.last_eps[b]:
                         self.combine(b, eps)
-                    self.stage(b, t, 0, 0.0, 0)
-                    self.stage(b, t + 0.5 * h, 0, 0.5 * h, 1)
-                    self.stage(b, t + 0.5 * h, 1, 0.5 * h, 2)
-                    self.stage(b, t + h, 2, h, 3)
+                    for st in range(4):  # one call site: a quarter of the code to compile
+                        c = 0.0 if st == 0 else (1.0 if st == 3 else 0.5)
+                        self.stage(b, t + c * h, ti.max(st - 1, 0), c * h, st)
                     for i in range(dim):
                         self.x[b, i] = self.x[b, i] + h / 6.0 * (
                             self.k[b, 0, i] + 2.0 * self.k[b, 1, i] + 2.0 * self.k[b, 2, i]
                             + self.k[b, 3, i])
                     self.work[b] = self.work[b] + h / 6.0 * (
                         self.kw[b, 0] + 2.0 * self.kw[b, 1] + 2.0 * self.kw[b, 2] + self.kw[b, 3])
-                for i in range(dim):
-                    self.z[b, i] = self.x[b, i]
-                self.rec_force[b, s] = self.tension(b, self.length(b, t + h))
-                self.rec_att[b, s] = self.attached(b)
+                self.record(b, s, t + h, keep)

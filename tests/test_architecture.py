@@ -82,7 +82,9 @@ def test_every_subpackage_has_a_rank():
 
 @pytest.mark.parametrize("name", sorted(m for m in MODULES if _layer(m) == "kernels"))
 def test_kernels_import_nothing_from_the_package(name):
-    assert _imports(name) - {"hybridloop.kernels"} == set()
+    """Kernel modules may build on each other (a Lawson batch extends the RK4 one), on
+    nothing else of the package."""
+    assert {m for m in _imports(name) if not m.startswith("hybridloop.kernels")} == set()
 
 
 @pytest.mark.parametrize("name", sorted(m for m in MODULES if _layer(m) in RANK))

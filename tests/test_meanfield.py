@@ -78,8 +78,9 @@ def test_conservation_through_switches_and_length_changes(closure):
     assert np.all(out.X > -1e-12)
 
 
-@pytest.mark.parametrize("closure", ["gaps", "runs"])
-def test_kernel_matches_numpy_reference(closure):
+@pytest.mark.parametrize("closure,method", [("gaps", "lawson"), ("runs", "lawson"),
+                                            ("runs", "rk4")])
+def test_kernel_matches_numpy_reference(closure, method):
     p = small(closure)
     lat = Lattice(p, anchor_grid(p, -1.0, 1.0))
     x = np.stack([bernoulli_state(lat, 0.2), bernoulli_state(lat, 0.3)], axis=1)
@@ -87,25 +88,26 @@ def test_kernel_matches_numpy_reference(closure):
     stims = [PulseTrain(HIGH, LOW, math.radians(45), math.pi, w) for w in omegas]
     plans = [make_plan(s, 0.0, 3.0, 0.02) for s in stims]
     lengths = [SineLength(1.0, w) for w in omegas]
-    ref = integrate(lat, x, plans, lengths, engine="numpy")
-    ker = integrate(lat, x, plans, lengths, engine="taichi")
+    ref = integrate(lat, x, plans, lengths, engine="numpy", method=method)
+    ker = integrate(lat, x, plans, lengths, engine="taichi", method=method)
     assert np.max(np.abs(ref.X - ker.X)) < 1e-12
     assert np.allclose(ref.work, ker.work, rtol=0, atol=1e-12)
     for a, b in zip(ref.force, ker.force, strict=True):
         assert np.max(np.abs(a - b)) < 1e-12
 
 
-def test_monodromy_matches_finite_differences():
+@pytest.mark.parametrize("method", ["lawson", "rk4"])
+def test_monodromy_matches_finite_differences(method):
     """Kernel central differences of the return map vs the exact derivative (complex step)
     of the NumPy reference's discrete map, on a short pulse-train cycle."""
     from hybridloop.models.meanfield.model import MeanfieldModel
     from hybridloop.models.meanfield.orbit import monodromy_complex_step, monodromy_fd
 
-    model = MeanfieldModel(small("runs", max_cluster=20, strain_margin=0.4))
+    model = MeanfieldModel(small("runs", max_cluster=20, strain_margin=0.4, integrator=method))
     omega = 2 * math.pi / 2.0
     system = model.system(SineLength(0.5, omega), PulseTrain(HIGH, LOW, 0.8, 3.0, omega))
     x = model.initial_state(system)
-    exact = monodromy_complex_step(system, x, 0.0, 0.02)
+    exact = monodromy_complex_step(model, system, x, 0.0, 0.02)
     fd = monodromy_fd(model, system, x, 0.0, 0.02, central=True)
     assert np.max(np.abs(exact - fd)) < 1e-6 * max(1.0, np.max(np.abs(exact)))
     # the monodromy keeps the invariants: perturbations of sites are not damped
@@ -166,14 +168,21 @@ def test_reduced_live_monte_carlo_at_high_eps():
     assert abs(mf - ext.mean()) < 0.015 * mf + 4 * se
 
 
-def test_unstable_step_is_a_scenario_error():
+@pytest.mark.parametrize("integrator,dt,stimulus,key", [
+    ("rk4", 0.05, "pulse-train", "run.dt"),  # 0.05 · (0.15 · 600 + 3) = 4.65 >= 2.7
+    ("lawson", 0.6, "pulse-train", "run.dt"),
+    ("lawson", 0.1, "sampled", "model.integrator"),
+])
+def test_unusable_step_is_a_scenario_error(integrator, dt, stimulus, key):
     from hybridloop.scenario.specs.meanfield import check
 
-    model = {"max_gap": 600, "engine": "taichi"}
-    scenario = {"stimulus": {"type": "pulse-train", "high": 0.15, "low": LOW},
-                "run": {"dt": 0.05}}
-    with pytest.raises(ScenarioError, match="run.dt"):
+    model = {"max_gap": 600, "engine": "taichi", "integrator": integrator}
+    scenario = {"stimulus": {"type": stimulus, "high": 0.15, "low": LOW},
+                "run": {"dt": dt}}
+    with pytest.raises(ScenarioError, match=key.replace(".", r"\.")):
         check(model, scenario)
+    check({**model, "integrator": "rk4"} if integrator == "lawson" else model,
+          {**scenario, "run": {"dt": 0.01}, "stimulus": {"type": "pulse-train", "high": 0.15}})
 
 
 def _richardson(a, b):

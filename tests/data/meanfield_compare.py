@@ -3,7 +3,9 @@
 ``python tests/data/meanfield_compare.py [--closures runs gaps]`` prints Markdown tables and
 writes meanfield_compare.json. Monte Carlo values are dt → 0 Richardson extrapolations
 ``2 X(0.01) − X(0.02)`` of 4 independent rings of 125,000 (SEM over the rings, combined as
-``sqrt(4 se₁² + se₂²)``); the mean field runs at dt = 0.01 (its step error is < 1e-6).
+``sqrt(4 se₁² + se₂²)``); the mean field runs with its default integrator and step (Lawson,
+dt = 0.1) and, for ``--rk4 CLOSURE``, also with classical RK4 at dt = 0.01 (keyed
+``CLOSURE_rk4``): the two step errors are far below the differences from the Monte Carlo.
 """
 
 from __future__ import annotations
@@ -17,7 +19,7 @@ import numpy as np
 
 from hybridloop.core.protocol import ConstantStimulus, IsometricLength, PulseTrain, SineLength
 from hybridloop.core.work import net_work, pearson_r
-from hybridloop.models.meanfield.batch import integrate, make_plan
+from hybridloop.models.meanfield.batch import make_plan
 from hybridloop.models.meanfield.model import MeanfieldModel
 from hybridloop.models.meanfield.rhs import MeanfieldParams
 
@@ -58,7 +60,7 @@ def transient(mc, models) -> dict:
     out = {"t": t.tolist(), "mc": ref.tolist(), "mc_sem": sem.tolist()}
     on, off = (t >= 10) & (t < 50), t >= 50
     for name, model in models.items():
-        tr = model.simulate(IsometricLength(0.0), pulse, t_stop=100.0, dt=0.01)
+        tr = model.simulate(IsometricLength(0.0), pulse, t_stop=100.0, dt=model.dt_default)
         f = np.interp(t, tr.t, tr.force)
         out[name] = f.tolist()
         for label, w in (("on", on), ("off", off)):
@@ -94,14 +96,14 @@ def loops(mc, models) -> list[dict]:
 def _mf_loops(model, sine, protocols, T, n_phase, tol=1e-9, max_cycles=60) -> dict:
     """Periodic loops (3 columns in one batch, iterated to a fixed point) on n_phase phases."""
     lat = model.lattice(-1.0, 1.0)
-    k = math.ceil(T / n_phase / 0.01)
+    k = math.ceil(T / n_phase / model.dt_default)
     dt = T / (n_phase * k)
     names = list(protocols)
     X = np.stack([model.steady_state(lat, float(s(0.0)), 0.0) for s in protocols.values()],
                  axis=1)
     plans = [make_plan(s, 0.0, T, dt) for s in protocols.values()]
     for _ in range(max_cycles):
-        out = integrate(lat, X, plans, [sine] * len(names), engine=model.engine)
+        out = model.integrate(lat, X, plans, [sine] * len(names))
         change = float(np.max(np.abs(out.X - X)))
         X = out.X
         if change < tol:
@@ -116,9 +118,13 @@ def _mf_loops(model, sine, protocols, T, n_phase, tol=1e-9, max_cycles=60) -> di
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--closures", nargs="+", default=["runs", "gaps"])
+    ap.add_argument("--rk4", nargs="*", default=["runs"], help="closures also run with RK4")
     args = ap.parse_args()
     mc = json.loads((HERE / "meanfield_mc.json").read_text())["runs"]
     models = {c: MeanfieldModel(MeanfieldParams(closure=c, max_gap=1500)) for c in args.closures}
+    models.update({f"{c}_rk4": MeanfieldModel(MeanfieldParams(closure=c, max_gap=1500,
+                                                              integrator="rk4"))
+                   for c in args.rk4})
     result = {"isometric": isometric(mc, models)}
     print(json.dumps(result["isometric"], indent=1), flush=True)
     result["transient"] = transient(mc, models)

@@ -1,11 +1,14 @@
 """Step plans and batch integration of the mean-field lattice: Taichi kernel or NumPy reference.
 
-A plan is the list of RK4 steps of one trajectory: equal steps no longer than ``dt`` over
+A plan is the list of steps of one trajectory: equal steps no longer than ``dt`` over
 [t0, t1], with extra boundaries at every switch of the stimulus (segment-exact stepping, ε
 constant inside a step: the midpoint value), and a flag per step telling whether it ends on
 the uniform sample grid. ``integrate`` advances a batch of columns, each with its own plan and
-sinusoidal or isometric length, on ``kernels/meanfield.py`` (``engine = "taichi"``) or on the
-NumPy reference ``Lattice.step`` (``engine = "numpy"``, also any other length protocol).
+sinusoidal or isometric length, by one of two methods: ``"lawson"`` (the default: the
+integrating-factor RK4 of ``models.meanfield.lawson``, stable at any step) or ``"rk4"``
+(classical RK4, stable for dt·(ε·max_gap + 3) < 2.7), on the Taichi kernels
+(``kernels/meanfield.py``, ``kernels/meanfield_lawson.py``; ``engine = "taichi"``) or on the
+NumPy references (``engine = "numpy"``, also any other length protocol).
 """
 
 from __future__ import annotations
@@ -17,8 +20,10 @@ import numpy as np
 from ...core.errors import HybridloopError
 from ...core.phase import steps_for
 from ...core.protocol import IsometricLength, Length, SineLength, Stimulus
-from ...core.runtime import KernelCache, padded
+from .lawson import DEFECT_LIMIT, LawsonTables, lawson_step
 from .rhs import Lattice
+
+METHODS = ("lawson", "rk4")
 
 
 @dataclass(frozen=True)
@@ -33,9 +38,15 @@ class Plan:
         return self.t.size
 
 
-def make_plan(stimulus: Stimulus, t0: float, t1: float, dt: float) -> Plan:
-    """Equal steps <= dt over [t0, t1], split at the stimulus's switches."""
+def make_plan(stimulus: Stimulus, t0: float, t1: float, dt: float, samples: int = 0) -> Plan:
+    """Equal steps <= dt over [t0, t1], split at the stimulus's switches.
+
+    Every step on the uniform grid is sampled; with ``samples`` = n, the grid holds the n
+    times t0 + (t1 − t0)(k + 1)/n and only steps ending there are sampled.
+    """
     n = steps_for(t1 - t0, dt)
+    if samples:
+        n = samples * -(-n // samples)
     grid = t0 + (t1 - t0) * np.arange(n + 1) / n
     switches = np.asarray(stimulus.switch_times(t0, t1), dtype=float)
     tol = 1e-9 * max(1.0, abs(t1))
@@ -44,19 +55,10 @@ def make_plan(stimulus: Stimulus, t0: float, t1: float, dt: float) -> Plan:
         near = np.min(np.abs(grid[:, None] - inside[None, :]), axis=0) <= tol
         inside = inside[~near]
     edges = np.sort(np.concatenate([grid, inside]))
-    on_grid = np.isin(edges, grid)
+    on_grid = np.isin(edges, grid[::n // samples] if samples else grid)
     mids = 0.5 * (edges[1:] + edges[:-1])
     eps = np.asarray(stimulus(mids), dtype=float)
     return Plan(edges[:-1], np.diff(edges), eps, on_grid[1:])
-
-
-def _sine(length: Length) -> tuple[float, float, float]:
-    if isinstance(length, SineLength):
-        return length.amplitude, length.omega, length.offset
-    if isinstance(length, IsometricLength):
-        return 0.0, 0.0, length.offset
-    raise HybridloopError(f"the Taichi mean-field kernel takes a sine or isometric length, got "
-                          f"{type(length).__name__} (use engine = \"numpy\")")
 
 
 @dataclass
@@ -65,37 +67,65 @@ class BatchOut:
     work: np.ndarray  # (batch,) −∫F dL over the plan
     force: list[np.ndarray]  # per column: tension after every sampled step
     attached: list[np.ndarray]
+    states: np.ndarray | None = None  # (samples, dim): column 0 after every sampled step
+    defect: float = 0.0  # largest invariant defect of a Lawson step before its projection
 
 
 def integrate(lat: Lattice, X: np.ndarray, plans: list[Plan], lengths: list[Length], *,
-              engine: str = "taichi", arch: str | None = None,
-              threads: int | None = None) -> BatchOut:
-    """Advance the columns of X (dim, batch) along their plans; the invariants are checked."""
+              engine: str = "taichi", method: str = "lawson", arch: str | None = None,
+              threads: int | None = None, keep_states: bool = False) -> BatchOut:
+    """Advance the columns of X (dim, batch) along their plans; the invariants are checked.
+
+    ``keep_states`` also returns column 0's state after every sampled step.
+    """
+    if method not in METHODS:
+        raise HybridloopError(f"mean-field integrator: expected one of {METHODS}, got "
+                              f"{method!r}")
     X = np.array(X, dtype=float).reshape(lat.dim, -1)
     if engine == "numpy" or not all(isinstance(L, SineLength | IsometricLength)
                                     for L in lengths):
-        out = _integrate_numpy(lat, X, plans, lengths)
+        out = _integrate_numpy(lat, X, plans, lengths, method, keep_states)
     else:
-        out = _integrate_taichi(lat, X, plans, lengths, arch, threads)
+        from .kernel_io import integrate_taichi
+
+        out = BatchOut(*integrate_taichi(lat, X, plans, lengths, method, arch, threads,
+                                         keep_states))
+    if out.defect > DEFECT_LIMIT or not np.isfinite(out.defect):
+        step = max(float(np.max(p.h)) for p in plans if p.steps)
+        raise HybridloopError(f"mean-field Lawson step: the invariants moved by "
+                              f"{out.defect:.2g} in one step of {step:g} (limit "
+                              f"{DEFECT_LIMIT:g}); reduce run.dt")
     lat.check(out.X, start=X)
     return out
 
 
-def _integrate_numpy(lat, X, plans, lengths) -> BatchOut:
-    cols, works, forces, atts = [], [], [], []
+def _integrate_numpy(lat, X, plans, lengths, method, keep_states) -> BatchOut:
+    tab = LawsonTables(lat, plans) if method == "lawson" else None
+    exps = tab.gap_exps() if tab is not None else None
+    cols, works, forces, atts, states, defect = [], [], [], [], [], 0.0
     for b, (plan, length) in enumerate(zip(plans, lengths, strict=True)):
         x, w, f, a = X[:, b].copy(), 0.0, [], []
-        for t, h, eps, keep in zip(plan.t, plan.h, plan.eps, plan.sample, strict=True):
-            x, dw = _step_with_work(lat, x, t, h, length, eps)
+        for s, (t, h, eps, keep) in enumerate(zip(plan.t, plan.h, plan.eps, plan.sample,
+                                                  strict=True)):
+            if tab is None:
+                x, dw = _step_with_work(lat, x, t, h, length, eps)
+            else:
+                c = tab.choices[b]
+                x, dw, d = lawson_step(tab, exps, x, t, h, int(c.level[s]), int(c.entry[s]),
+                                       float(c.lam[s]), length)
+                defect = max(defect, d)
             w += dw
             if keep:
                 f.append(float(lat.tension(x[:, None], length(t + h))[0]))
                 a.append(float(lat.attached(x[:, None])[0]))
+                if keep_states and b == 0:
+                    states.append(x.copy())
         cols.append(x)
         works.append(w)
         forces.append(np.array(f))
         atts.append(np.array(a))
-    return BatchOut(np.stack(cols, axis=1), np.array(works), forces, atts)
+    return BatchOut(np.stack(cols, axis=1), np.array(works), forces, atts,
+                    np.array(states) if keep_states else None, defect)
 
 
 def _step_with_work(lat, x, t, h, length, eps):
@@ -111,109 +141,3 @@ def _step_with_work(lat, x, t, h, length, eps):
     k4, w4 = f(t + h, x + h * k3)
     return (x + h / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4),
             h / 6.0 * (w1 + 2 * w2 + 2 * w3 + w4))
-
-
-# ------------------------------------------------------------------ the Taichi side
-
-_KERNELS = KernelCache(keep=4)  # one compiled kernel per capacity
-BLOCK = 512  # steps per launch
-
-
-def tables(lat: Lattice) -> dict[str, np.ndarray]:
-    """Dense arrays of the kernel's table fields (``kernels/meanfield.py``)."""
-    from scipy import sparse
-
-    att, C, ng = lat.att, lat.params.C, lat.n_gap
-    out = {"F": np.stack([(Pk - sparse.diags(att.loss[k])).toarray()
-                          for k, Pk in enumerate(att.P)]),
-           "R": np.stack([np.stack([getattr(att, name)[k] for name in
-                                    ("loss", "fill", "edge", "inner")]) for k in range(C + 1)]),
-           "anchor": lat.anchors, "par": np.array([lat.params.D, lat.params.E, lat.params.K])}
-    out.update(_pair_fields("gm", lat.gap_merge, ng))
-    if lat.n_clu:
-        out.update(_pair_fields("cm", lat.clu_merge, lat.n_clu))
-        out.update(_pair_fields("gu", lat.gap_up, ng))
-        out.update(_pair_fields("cu", lat.clu_up, lat.n_clu))
-        det = lat.det
-        out.update({"DP": det.P.toarray(), "d_loss": det.loss, "d_single": det.single,
-                    "d_edge": det.edge, "d_inner": det.inner,
-                    "att_w": lat.clu.x.astype(float)})
-    return out
-
-
-def _pair_fields(prefix: str, table, rows: int) -> dict[str, np.ndarray]:
-    """(lo, hi, w_lo, w_hi) per column of a spreading table with at most two rows each."""
-    T = table.tocsc()
-    cols = T.shape[1]
-    lo, hi = np.zeros(cols, dtype=np.int32), np.zeros(cols, dtype=np.int32)
-    wl, wh = np.zeros(cols), np.zeros(cols)
-    for c in range(cols):
-        r = T.indices[T.indptr[c]:T.indptr[c + 1]]
-        v = T.data[T.indptr[c]:T.indptr[c + 1]]
-        if r.size > 2:
-            raise HybridloopError("a spreading table column has more than two pivots")
-        if r.size:
-            lo[c], wl[c] = r[0], v[0]
-            hi[c], wh[c] = (r[1], v[1]) if r.size == 2 else (r[0], 0.0)
-    return {f"{prefix}_lo": lo, f"{prefix}_hi": hi, f"{prefix}_wl": wl, f"{prefix}_wh": wh}
-
-
-def _kernel(lat: Lattice, batch: int, arch, threads):
-    from ...core.runtime import init_taichi
-
-    init_taichi(arch=arch, threads=threads, default_fp="f64")
-    from ...kernels.meanfield import MeanfieldBatch, MeanfieldConfig
-
-    # few capacities, so few compilations: 256 trajectories (a monodromy), then by 1024
-    cfg = MeanfieldConfig(256 if batch <= 256 else _round(batch, 1024), _round(lat.n_gap, 16),
-                          _round(lat.n_clu, 16), _round(lat.anchors.size, 32), lat.params.C,
-                          BLOCK)
-    kern = _KERNELS.get(cfg, MeanfieldBatch)  # sizes are run-time values
-    if getattr(kern, "loaded_lattice", None) is not lat:  # load this lattice's tables
-        for name, arr in tables(lat).items():
-            field = getattr(kern, name)
-            field.from_numpy(padded(arr, field.shape))
-        kern.sizes.from_numpy(np.array([lat.n_gap, lat.n_clu, lat.anchors.size],
-                                       dtype=np.int32))
-        kern.loaded_lattice = lat
-    return kern
-
-
-def _round(k: int, step: int) -> int:
-    return max(step, -(-int(k) // step) * step)
-
-
-def _integrate_taichi(lat, X, plans, lengths, arch, threads) -> BatchOut:
-    nb = X.shape[1]
-    kern = _kernel(lat, nb, arch, threads)
-    cap = kern.cfg.batch
-    sine = np.array([_sine(L) for L in lengths])
-    for name, col in zip(("amp", "omega", "offset"), sine.T, strict=True):
-        getattr(kern, name).from_numpy(padded(np.asarray(col, dtype=float), (cap,)))
-    kern.x.from_numpy(padded(X.T, kern.x.shape))
-    kern.work.from_numpy(np.zeros(cap))
-    kern.last_eps.from_numpy(np.full(cap, -1.0))  # recombine the tables at the first step
-    total = max(p.steps for p in plans)
-    forces = [[] for _ in range(nb)]
-    atts = [[] for _ in range(nb)]
-    for start in range(0, total, BLOCK):
-        t, h, eps = (np.zeros((cap, BLOCK)) for _ in range(3))
-        for b, p in enumerate(plans):
-            sl = slice(start, min(start + BLOCK, p.steps))
-            k = sl.stop - sl.start
-            if k > 0:
-                t[b, :k], h[b, :k], eps[b, :k] = p.t[sl], p.h[sl], p.eps[sl]
-        kern.t.from_numpy(t)
-        kern.h.from_numpy(h)
-        kern.eps.from_numpy(eps)
-        steps = min(BLOCK, total - start)
-        kern.run(steps, nb)
-        rf, ra = kern.rec_force.to_numpy(), kern.rec_att.to_numpy()
-        for b, p in enumerate(plans):
-            sl = slice(start, min(start + steps, p.steps))
-            keep = p.sample[sl]
-            forces[b].append(rf[b, :sl.stop - sl.start][keep])
-            atts[b].append(ra[b, :sl.stop - sl.start][keep])
-    return BatchOut(kern.x.to_numpy()[:nb, :lat.dim].T.copy(), kern.work.to_numpy()[:nb].copy(),
-                    [np.concatenate(f) for f in forces], [np.concatenate(a) for a in atts])
-

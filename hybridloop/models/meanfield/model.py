@@ -24,7 +24,7 @@ from ...loops.basis import SampledBasis
 from ...switched.modes import Mode
 from ...switched.system import SwitchedSystem, system_for_stimulus
 from ..base import SwitchedModel
-from .batch import integrate, make_plan
+from .batch import BatchOut, Plan, integrate, make_plan
 from .rhs import Lattice, MeanfieldParams, anchor_grid, bernoulli_state
 
 
@@ -39,7 +39,10 @@ def length_range(length: Length, t_stop: float = 0.0) -> tuple[float, float]:
     return float(values.min()), float(values.max())
 
 
-DT_DEFAULT = 0.01  # RK4-stable for the default max_gap at ε ≤ 0.15 (see docs/meanfield.md)
+# the step of each integrator (docs/meanfield.md §4): Lawson's is set by accuracy (force
+# within ~1e-4 of dt → 0), RK4's by the stability of the fastest split of long gaps
+DT_DEFAULTS = {"lawson": 0.1, "rk4": 0.01}
+DT_DEFAULT = DT_DEFAULTS["lawson"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -105,15 +108,23 @@ class MeanfieldModel(SwitchedModel):
         return self._steady[key].copy()
 
     def _relax(self, lat: Lattice, X: np.ndarray, eps: float, L: float, duration: float):
-        """Isometric relaxation towards the steady state, at an RK4-stable step."""
-        dt = min(self.dt_default, 2.5 / (eps * self.params.max_gap + 3.0))
+        """Isometric relaxation towards the steady state (RK4: at a stable step)."""
+        dt = self.dt_default
+        if self.params.integrator == "rk4":
+            dt = min(dt, 2.5 / (eps * self.params.max_gap + 3.0))
         plan = make_plan(ConstantStimulus(eps), 0.0, duration, dt)
-        return integrate(lat, X, [plan], [IsometricLength(L)], engine=self.engine,
-                         arch=self.arch, threads=self.threads).X[:, 0]
+        return self.integrate(lat, X, [plan], [IsometricLength(L)]).X[:, 0]
 
     @property
     def dt_default(self) -> float:
-        return DT_DEFAULT
+        return DT_DEFAULTS[self.params.integrator]
+
+    def integrate(self, lat: Lattice, X: np.ndarray, plans: list[Plan], lengths: list[Length],
+                  *, keep_states: bool = False, threads: int | None = None) -> BatchOut:
+        """``batch.integrate`` with this model's engine, integrator, arch and threads."""
+        return integrate(lat, X, plans, lengths, engine=self.engine,
+                         method=self.params.integrator, arch=self.arch,
+                         threads=threads or self.threads, keep_states=keep_states)
 
     # ------------------------------------------------------------------ Model contract
     def simulate(self, length: Length, stimulus: Stimulus, *, t_stop: float, dt: float,
@@ -215,8 +226,7 @@ class MeanfieldRun:
             n = steps_for(t_stop - self.t, self.dt)
             t_end = self.t + n * self.dt
             plan = make_plan(stimulus, self.t, t_end, self.dt)
-            out = integrate(lat, self.X, [plan], [length], engine=self.model.engine,
-                            arch=self.model.arch, threads=self.model.threads)
+            out = self.model.integrate(lat, self.X, [plan], [length])
             self.X = out.X[:, 0]
             times = self.t + (t_end - self.t) * np.arange(n + 1) / n
             force = np.concatenate([[f0], out.force[0]])

@@ -22,21 +22,26 @@ from ...core.protocol import ConstantStimulus, PulseTrain
 from ...core.trace import Loop, Trace
 from ...switched.integrate import Event
 from ...switched.poincare import PoincareResult, iterate_towards, predicted_cycles, section_time
-from .batch import Plan, integrate, make_plan
+from .batch import Plan, make_plan
+from .lawson import LawsonTables, lawson_step
 
 
-def _cycle(model, system, X, t_s: float, dt: float, engine: str | None = None):
+def _cycle(model, system, X, t_s: float, dt: float):
     """P for the columns of X: (end states, net work per column)."""
     X = np.asarray(X, dtype=float).reshape(system.lattice.dim, -1)
     plan = make_plan(system.stimulus, t_s, t_s + system.period, dt)
-    out = integrate(system.lattice, X, [plan] * X.shape[1], [system.length] * X.shape[1],
-                    engine=engine or model.engine, arch=model.arch, threads=model.threads)
+    out = model.integrate(system.lattice, X, [plan] * X.shape[1], [system.length] * X.shape[1])
     return out.X, out.work
 
 
 def monodromy_fd(model, system, x, t_s: float, dt: float, rel: float = 1e-6,
                  central: bool = False) -> np.ndarray:
-    """∂P/∂x by forward (or central) differences, all n + 1 (2n) cycles in one batch.
+    """∂P/∂x by forward (or central) differences, all n + 1 (2n) cycles in one batch."""
+    return _monodromy(model, system, x, t_s, dt, rel, central)[0]
+
+
+def _monodromy(model, system, x, t_s, dt, rel=1e-6, central=False):
+    """(∂P/∂x, W of the cycle from x; None with central differences).
 
     Steps are relative to each component (at least 1e-3·rel absolute); forward differences
     are accurate to ~1e-6 here, enough for Newton and for the multipliers' moduli.
@@ -45,18 +50,27 @@ def monodromy_fd(model, system, x, t_s: float, dt: float, rel: float = 1e-6,
     h = rel * np.maximum(1e-3, np.abs(x))
     minus = x[:, None] - np.diag(h) if central else x[:, None]
     cols = np.concatenate([x[:, None] + np.diag(h), minus], axis=1)
-    ends = _cycle(model, system, cols, t_s, dt)[0]
+    ends, works = _cycle(model, system, cols, t_s, dt)
     base = ends[:, n:] if central else ends[:, n:n + 1]
-    return (ends[:, :n] - base) / ((2.0 if central else 1.0) * h[None, :])
+    M = (ends[:, :n] - base) / ((2.0 if central else 1.0) * h[None, :])
+    return M, (None if central else float(works[n]))
 
 
-def monodromy_complex_step(system, x, t_s: float, dt: float) -> np.ndarray:
-    """∂P/∂x of the NumPy reference's RK4 return map, exact to round-off (complex steps)."""
+def monodromy_complex_step(model, system, x, t_s: float, dt: float) -> np.ndarray:
+    """∂P/∂x of the NumPy reference's return map (the model's integrator), exact to
+    round-off (complex steps, all columns at once)."""
     lat, length, h = system.lattice, system.length, 1e-30
     plan = make_plan(system.stimulus, t_s, t_s + system.period, dt)
     Z = x[:, None] + 1j * h * np.eye(x.size)
-    for t, step, eps in zip(plan.t, plan.h, plan.eps, strict=True):
-        Z = lat.step(Z, t, step, lambda s: float(length(s)), eps)
+    if model.params.integrator == "rk4":
+        for t, step, eps in zip(plan.t, plan.h, plan.eps, strict=True):
+            Z = lat.step(Z, t, step, lambda s: float(length(s)), eps)
+        return Z.imag / h
+    tab = LawsonTables(lat, [plan])
+    exps, c = tab.gap_exps(), tab.choices[0]
+    for k, (t, step) in enumerate(zip(plan.t, plan.h, strict=True)):
+        Z = lawson_step(tab, exps, Z, t, step, int(c.level[k]), int(c.entry[k]),
+                        float(c.lam[k]), length)[0]
     return Z.imag / h
 
 
@@ -99,10 +113,9 @@ def find_orbit(model, system, phase: float, x0, *, dt: float, transient: int = 3
     else:
         raise HybridloopError(f"mean-field orbit: Newton did not converge in {max_newton} "
                               f"steps (|P(x) − x| = {residual:.3g})")
-    M = monodromy_fd(model, system, x, t_s, dt)
+    M, work = _monodromy(model, system, x, t_s, dt)  # its base column is the orbit's cycle
     mult = nontrivial_multipliers(system.lattice, M)
     mult = mult[np.argsort(-np.abs(mult), kind="stable")]
-    work = float(_cycle(model, system, x, t_s, dt)[1][0])
     iterates, distances, converged = _iterate(model, system, x0, x, t_s, dt, tolerance,
                                               max_cycles)
     return PoincareResult(phase, system.period, mode, x, M, mult, residual, steps, iterates,
@@ -115,19 +128,22 @@ def _iterate(model, system, x0, x_star, t_s, dt, tolerance, max_cycles):
                            tolerance, max_cycles)
 
 
+def sampled_states(model, system, x, t0: float, t1: float, n: int, dt: float) -> np.ndarray:
+    """States at t0 + (t1 − t0)k/n, k = 0..n, from x at t0 (one integration)."""
+    plan = make_plan(system.stimulus, t0, t1, dt, samples=n)
+    out = model.integrate(system.lattice, x, [plan], [system.length], keep_states=True)
+    return np.concatenate([np.asarray(x, dtype=float)[None, :], out.states])
+
+
 def sampled_cycle(model, system, x, t0: float, n: int, dt: float):
     """States and forces at t0 + kT/n (k = 0..n−1) along the orbit from x at t0."""
     lat, T = system.lattice, system.period
-    states, forces, modes = [], [], []
-    for k in range(n):
-        t = t0 + T * k / n
-        states.append(x)
-        forces.append(float(lat.tension(x[:, None], float(system.length(t)))[0]))
-        modes.append(system.mode_before(t + 1e-9 * T))
-        plan = make_plan(system.stimulus, t, t0 + T * (k + 1) / n, dt)
-        x = integrate(lat, x, [plan], [system.length], engine=model.engine, arch=model.arch,
-                      threads=model.threads).X[:, 0]
-    return np.array(states), np.array(forces), modes
+    states = sampled_states(model, system, x, t0, t0 + T, n, dt)[:n]
+    t = t0 + T * np.arange(n) / n
+    forces = np.array([float(lat.tension(xk[:, None], float(system.length(tk)))[0])
+                       for xk, tk in zip(states, t, strict=True)])
+    modes = [system.mode_before(tk + 1e-9 * T) for tk in t]
+    return states, forces, modes
 
 
 def orbit_loop(model, system, phase: float, x, n: int, dt: float):
@@ -137,8 +153,7 @@ def orbit_loop(model, system, phase: float, x, n: int, dt: float):
     t_s = section_time(system, phase)
     if t_s > 0:  # move along the orbit to the cycle start
         plan = make_plan(system.stimulus, t_s, T, dt)
-        x = integrate(system.lattice, x, [plan], [system.length], engine=model.engine,
-                      arch=model.arch, threads=model.threads).X[:, 0]
+        x = model.integrate(system.lattice, x, [plan], [system.length]).X[:, 0]
     states, force, modes = sampled_cycle(model, system, x, T, n, dt)
     t = T * np.arange(n) / n
     L, v = system.length(t), system.length.velocity(t)
@@ -158,7 +173,7 @@ def basis_loop(model, length, level: float, n: int = 256, dt: float | None = Non
 
 
 def periodic_orbits(model, systems, t_section=0.0, *, steps_per_cycle: int = 0,
-                    arch=None, threads=None, tol: float = 1e-9,
+                    threads=None, tol: float = 1e-9,
                     max_cycles: int = 80) -> tuple[np.ndarray, np.ndarray]:
     """(x*, W) of many orbits: plain return-map iterations of the whole batch at once.
 
@@ -178,8 +193,7 @@ def periodic_orbits(model, systems, t_section=0.0, *, steps_per_cycle: int = 0,
                                                               strict=True)], axis=1)
     lengths = [s.length for s in systems]
     for _ in range(max_cycles):
-        out = integrate(lat, X, plans, lengths, engine=model.engine, arch=arch or model.arch,
-                        threads=threads or model.threads)
+        out = model.integrate(lat, X, plans, lengths, threads=threads)
         change = np.max(np.abs(out.X - X) / np.maximum(1e-12, np.abs(X).max(axis=0)))
         X = out.X
         if change <= tol:
@@ -217,12 +231,7 @@ def orbit_study(model, length, stimulus, phase, *, dt: float, n: int = 256,
                 else result.cycles_to_converge, 6) + 2
     per = 32
     t_s = section_time(system, phase)
-    xs = [x0]
-    for k in range(shown * per):
-        plan = make_plan(stimulus, t_s + system.period * k / per,
-                         t_s + system.period * (k + 1) / per, dt)
-        xs.append(integrate(lat, xs[-1], [plan], [length], engine=model.engine,
-                            arch=model.arch, threads=model.threads).X[:, 0])
+    xs = sampled_states(model, system, x0, t_s, t_s + shown * system.period, shown * per, dt)
     transient_phase = system.omega * (t_s + system.period * np.arange(len(xs)) / per)
     switch_phases = {sw.name: float(np.mod(sw.phase, TWO_PI)) for sw in system.switches
                      if sw.target is not None}

@@ -31,6 +31,7 @@ from ...core.errors import HybridloopError
 from .ops import Pivots, attach_tables, detach_tables, merge_table, pivots, shift_table
 
 CLOSURES = ("gaps", "runs")
+INTEGRATORS = ("lawson", "rk4")  # models.meanfield.lawson; classical RK4 (Lattice.step)
 
 
 @dataclass(frozen=True)
@@ -43,6 +44,7 @@ class MeanfieldParams:
     K: float = 0.2
     distance: str = "lattice"
     closure: str = "runs"
+    integrator: str = "lawson"
     exact: int = 22  # run lengths held exactly up to here (2C), geometric pivots beyond
     ratio: float = 1.2  # pivot growth beyond ``exact``
     max_gap: int = 1500  # last gap pivot
@@ -58,6 +60,9 @@ class MeanfieldParams:
     def __post_init__(self) -> None:
         if self.closure not in CLOSURES:
             raise HybridloopError(f"closure: expected one of {CLOSURES}, got {self.closure!r}")
+        if self.integrator not in INTEGRATORS:
+            raise HybridloopError(f"integrator: expected one of {INTEGRATORS}, got "
+                                  f"{self.integrator!r}")
 
 
 def anchor_grid(params: MeanfieldParams, l_min: float, l_max: float) -> np.ndarray:

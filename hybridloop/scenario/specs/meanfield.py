@@ -8,7 +8,7 @@ attached motors live on an anchor grid (``docs/meanfield.md``). Only schema live
 from __future__ import annotations
 
 from ...core.errors import ScenarioError
-from ...models.meanfield.model import DT_DEFAULT
+from ...models.meanfield.model import DT_DEFAULT, DT_DEFAULTS
 from ..schema import POSITIVE as _POS
 from ..schema import Field, Variant
 from .crossbridge import FIELDS as _MC
@@ -18,14 +18,18 @@ FIELDS = {
     "closure": Field("str", "runs", "lattice closure: \"runs\" = clusters and gaps as "
                      "independent alternating runs, \"gaps\" = consecutive gaps between "
                      "attached motors independent", choices=("runs", "gaps")),
+    "integrator": Field("str", "lawson", "time stepping: \"lawson\" = integrating-factor RK4 "
+                        "(stiff parts exact, invariants projected; dt set by accuracy) or "
+                        "\"rk4\" = classical RK4 (needs dt·(high·max_gap + 3) < 2.7, e.g. "
+                        "run.dt = 0.01)", choices=("lawson", "rk4")),
     "exact": Field("int", 22, "run lengths held exactly up to here (geometric pivots beyond)",
                    "sites", lo=2, hi=200),
     "ratio": Field("float", 1.2, "growth of the run-length pivots beyond `exact`", "",
                    lo=1.01, hi=2.0),
     "max_gap": Field("int", 1500, "longest gap on the pivots (a longer merged gap keeps its "
                      "sites, not its count: at ε = e^-5 under a sine of amplitude 1, 600 loses "
-                     "~1e-7 gaps per 1/k_a, 1500 none measurable); RK4 is stable for "
-                     "dt·(high·max_gap + 3) < 2.7", "sites", lo=8, hi=100_000),
+                     "~1e-7 gaps per 1/k_a, 1500 none measurable); integrator \"rk4\" is "
+                     "stable for dt·(high·max_gap + 3) < 2.7", "sites", lo=8, hi=100_000),
     "max_cluster": Field("int", 100, "longest cluster of attached motors on the pivots",
                          "motors", lo=4, hi=10_000),
     "strain_step": Field("float", 0.05, "anchor grid step of the attached strains (<= σ/2 = "
@@ -39,9 +43,11 @@ FIELDS = {
                     "(also any length protocol)", choices=("taichi", "numpy")),
 }
 
-# dt = 0.01: RK4 on the fastest split of long gaps (rate ≈ ε·max_gap) needs
-# dt·(ε_high·max_gap + 3) < 2.7; 0.15 · 1500 · 0.01 + 0.03 = 2.28.
+# dt = 0.1 for the Lawson integrator (accuracy: force within ~1e-4 of dt → 0, docs/meanfield.md
+# §4). RK4 on the fastest split of long gaps (rate ≈ ε·max_gap) needs
+# dt·(ε_high·max_gap + 3) < 2.7, e.g. dt = 0.01: 0.15 · 1500 · 0.01 + 0.03 = 2.28.
 RUN_DEFAULTS = {"dt": DT_DEFAULT}
+LAWSON_DT_MAX = 0.5  # beyond, one step spans a large part of the fastest loop (T = 10)
 
 
 def check(model: dict, scenario: dict) -> None:
@@ -56,16 +62,29 @@ def check(model: dict, scenario: dict) -> None:
                             "sampled), not spikes", key="stimulus.type")
     top = max([stim.get(k, 0.0) for k in ("value", "high", "low")]
               + list(stim.get("values", [])) + [0.0])
-    dt = (scenario.get("run") or {}).get("dt", RUN_DEFAULTS["dt"])
-    if dt * (top * model["max_gap"] + 3.0) >= 2.7:
-        raise ScenarioError(f"run.dt = {dt:g} is unstable for RK4 with ε up to {top:g} and "
-                            f"max_gap = {model['max_gap']}: need dt·(ε·max_gap + 3) < 2.7",
-                            key="run.dt")
+    _check_step(model, scenario, top)
     length = scenario.get("length") or {}
     if length.get("type") == "sampled" and model["engine"] == "taichi":
         raise ScenarioError("the Taichi mean-field kernel takes a sine or isometric length; "
                             "use model.engine = \"numpy\" for a sampled length",
                             key="model.engine")
+
+
+def _check_step(model: dict, scenario: dict, top: float) -> None:
+    dt = (scenario.get("run") or {}).get("dt", RUN_DEFAULTS["dt"])
+    if model["integrator"] == "lawson":
+        if dt > LAWSON_DT_MAX:
+            raise ScenarioError(f"run.dt = {dt:g} is too long for the Lawson integrator: "
+                                f"expected <= {LAWSON_DT_MAX:g} (default "
+                                f"{DT_DEFAULTS['lawson']:g})", key="run.dt")
+        if (scenario.get("stimulus") or {}).get("type") == "sampled":
+            raise ScenarioError("a sampled ε needs model.integrator = \"rk4\" (the Lawson "
+                                "step tabulates one exponential per stimulus level)",
+                                key="model.integrator")
+    elif dt * (top * model["max_gap"] + 3.0) >= 2.7:
+        raise ScenarioError(f"run.dt = {dt:g} is unstable for RK4 with ε up to {top:g} and "
+                            f"max_gap = {model['max_gap']}: need dt·(ε·max_gap + 3) < 2.7 "
+                            f"(e.g. run.dt = {DT_DEFAULTS['rk4']:g})", key="run.dt")
 
 
 MODEL = Variant(
