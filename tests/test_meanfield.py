@@ -203,7 +203,8 @@ def test_switch_transients_against_stored_monte_carlo():
     ref, _ = _richardson(runs["0.02"]["transient"]["tension"],
                          runs["0.01"]["transient"]["tension"])
     pulse = PulseTrain(HIGH, LOW, 2 * math.pi * 0.1, 2 * math.pi * 0.5, 2 * math.pi / 100.0)
-    tr = MeanfieldModel().simulate(IsometricLength(0.0), pulse, t_stop=100.0, dt=0.01)
+    model = MeanfieldModel()
+    tr = model.simulate(IsometricLength(0.0), pulse, t_stop=100.0, dt=model.dt_default)
     f = np.interp(t, tr.t, tr.force)
     for window in ((t >= 10) & (t < 50), t >= 50):
         span = ref[window].max() - ref[window].min()
@@ -226,7 +227,7 @@ def test_fig6_work_loop_at_t40_against_stored_monte_carlo():
     system = model.system(SineLength(1.0, omega),
                           PulseTrain(HIGH, LOW, math.radians(45), math.pi, omega))
     x, w = model.periodic_orbits([system], 0.0)
-    tr = MeanfieldModel(reach=(-1.0, 1.0)).new_run(0, 0.01)
+    tr = model.new_run(0, model.dt_default)
     tr.load(x[0])
     trace = tr.advance(system.length, system.stimulus, 40.0)
     from hybridloop.core.work import pearson_r

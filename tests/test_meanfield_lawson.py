@@ -114,3 +114,52 @@ def test_cluster_eigenbasis_reproduces_expm():
     assert np.allclose(np.triu(V), V) and np.allclose(np.triu(Vinv), Vinv)
     for tau in (0.01, 0.3, 2.0):
         assert np.max(np.abs((V * np.exp(tau * lam)) @ Vinv - expm(tau * D))) < 1e-12
+
+
+def test_floquet_multiplier_is_the_observed_contraction():
+    """Newton's orbit on the Poincaré section (Lawson return map): the largest multiplier's
+    modulus is the rate at which plain iteration approaches the fixed point (ratio of
+    successive distances, within 5 %), and the orbit's work equals the iterated one."""
+    from hybridloop.models.meanfield.model import MeanfieldModel
+    from hybridloop.models.meanfield.orbit import find_orbit
+
+    model = MeanfieldModel(lattice().params, reach=(-1.0, 1.0))
+    period = 10.0
+    omega = 2 * math.pi / period
+    system = model.system(SineLength(1.0, omega),
+                          PulseTrain(HIGH, LOW, math.radians(45), math.pi, omega))
+    res = find_orbit(model, system, math.radians(45), model.initial_state(system),
+                     dt=model.dt_default, tolerance=1e-12, max_cycles=12)
+    d = np.asarray(res.distances)
+    usable = d[(d > 1e-10)]
+    ratios = usable[2:] / usable[1:-1]
+    assert ratios[-1] == pytest.approx(res.max_abs_multiplier, rel=0.05)
+    _, works = model.periodic_orbits([system], 0.0)
+    assert res.work == pytest.approx(works[0], rel=1e-4)  # sections 45° and 0°: grids differ
+
+
+def test_work_map_workflow_equals_the_orbits_it_maps(tmp_path):
+    """``analysis.type = "work-map"`` on the mean field (through the runner, as the CLI does):
+    the cell at the paper's pulse (φ_A 45°, φ_B 180°) is the work of that periodic orbit, and
+    the frequency sweep's value at the scenario's ω is the same orbit's."""
+    import json
+
+    from hybridloop.models.meanfield.model import MeanfieldModel
+    from hybridloop.scenario.load import load_scenario
+    from hybridloop.scenario.shipped import find_scenario
+    from hybridloop.workflows.runner import run_scenario
+
+    sets = ["analysis.grid=8", "analysis.frequencies=2", "analysis.omega_min=0.15707963267948966",
+            "model.exact=12", "model.ratio=1.5", "model.max_cluster=40"]
+    scenario = load_scenario(find_scenario("examples/meanfield_workmap"), sets)
+    folder = run_scenario(scenario, tmp_path / "wm")
+    table = np.loadtxt(folder / "work_map.csv", delimiter=",", skiprows=1)
+    cell = table[(table[:, 0] == 45) & (table[:, 1] == 180), 2]
+    model = MeanfieldModel(lattice().params, reach=(-1.0, 1.0))
+    omega = 2 * math.pi / 40.0
+    system = model.system(SineLength(1.0, omega),
+                          PulseTrain(HIGH, LOW, math.radians(45), math.pi, omega))
+    work = model.periodic_orbits([system], 0.0)[1][0]
+    assert cell[0] == pytest.approx(work, rel=1e-6)
+    sweep = json.loads((folder / "summary.json").read_text())["metrics"]["frequency_sweep"]
+    assert sweep["net_work"][0] == pytest.approx(work, rel=1e-6)

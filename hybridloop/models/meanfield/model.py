@@ -120,10 +120,12 @@ class MeanfieldModel(SwitchedModel):
         return DT_DEFAULTS[self.params.integrator]
 
     def integrate(self, lat: Lattice, X: np.ndarray, plans: list[Plan], lengths: list[Length],
-                  *, keep_states: bool = False, threads: int | None = None) -> BatchOut:
-        """``batch.integrate`` with this model's engine, integrator, arch and threads."""
+                  *, keep_states: bool = False, arch: str | None = None,
+                  threads: int | None = None) -> BatchOut:
+        """``batch.integrate`` with this model's engine, integrator, arch and threads
+        (``arch``/``threads``: overrides)."""
         return integrate(lat, X, plans, lengths, engine=self.engine,
-                         method=self.params.integrator, arch=self.arch,
+                         method=self.params.integrator, arch=arch or self.arch,
                          threads=threads or self.threads, keep_states=keep_states)
 
     # ------------------------------------------------------------------ Model contract

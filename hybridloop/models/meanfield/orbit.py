@@ -173,7 +173,7 @@ def basis_loop(model, length, level: float, n: int = 256, dt: float | None = Non
 
 
 def periodic_orbits(model, systems, t_section=0.0, *, steps_per_cycle: int = 0,
-                    threads=None, tol: float = 1e-9,
+                    arch=None, threads=None, tol: float = 1e-9,
                     max_cycles: int = 80) -> tuple[np.ndarray, np.ndarray]:
     """(x*, W) of many orbits: plain return-map iterations of the whole batch at once.
 
@@ -193,7 +193,7 @@ def periodic_orbits(model, systems, t_section=0.0, *, steps_per_cycle: int = 0,
                                                               strict=True)], axis=1)
     lengths = [s.length for s in systems]
     for _ in range(max_cycles):
-        out = model.integrate(lat, X, plans, lengths, threads=threads)
+        out = model.integrate(lat, X, plans, lengths, arch=arch, threads=threads)
         change = np.max(np.abs(out.X - X) / np.maximum(1e-12, np.abs(X).max(axis=0)))
         X = out.X
         if change <= tol:
