@@ -24,6 +24,12 @@ from dataclasses import dataclass
 import taichi as ti
 
 N_RATES = 4  # attachment flux, fill, grow, new cluster
+# Taichi's CPU backend hands a range-for to its threads in chunks of several hundred
+# iterations (measured with Taichi 1.7.4: no speed-up on 2 threads below ~1024 iterations,
+# whatever ti.loop_config says), so a batch of a few heavy trajectories ran on one thread.
+# Spreading trajectory b over iterations b·SPREAD … (b + 1)·SPREAD − 1, all but the first
+# empty, gives every chunk at most one trajectory: 1.96× on 2 threads from 2 trajectories up.
+SPREAD = 512
 
 
 @dataclass(frozen=True)
@@ -283,21 +289,25 @@ class MeanfieldBatch:
 
     @ti.kernel
     def run(self, steps: ti.i32, nb: ti.i32, keep: ti.i32):
+        for q in range(nb * SPREAD):  # one trajectory per SPREAD iterations: see SPREAD
+            if q % SPREAD == 0:
+                self.advance(q // SPREAD, steps, keep)
+
+    @ti.func
+    def advance(self, b, steps, keep):
         dim = self.sizes[0] + self.sizes[1] + self.sizes[2]
-        ti.loop_config(block_dim=1)  # one trajectory is heavy: one per task, for any batch
-        for b in range(nb):
-            for s in range(steps):
-                h, t, eps = self.h[b, s], self.t[b, s], self.eps[b, s]
-                if h > 0.0:
-                    if eps != self.last_eps[b]:
-                        self.combine(b, eps)
-                    for st in range(4):  # one call site: a quarter of the code to compile
-                        c = 0.0 if st == 0 else (1.0 if st == 3 else 0.5)
-                        self.stage(b, t + c * h, ti.max(st - 1, 0), c * h, st)
-                    for i in range(dim):
-                        self.x[b, i] = self.x[b, i] + h / 6.0 * (
-                            self.k[b, 0, i] + 2.0 * self.k[b, 1, i] + 2.0 * self.k[b, 2, i]
-                            + self.k[b, 3, i])
-                    self.work[b] = self.work[b] + h / 6.0 * (
-                        self.kw[b, 0] + 2.0 * self.kw[b, 1] + 2.0 * self.kw[b, 2] + self.kw[b, 3])
-                self.record(b, s, t + h, keep)
+        for s in range(steps):
+            h, t, eps = self.h[b, s], self.t[b, s], self.eps[b, s]
+            if h > 0.0:
+                if eps != self.last_eps[b]:
+                    self.combine(b, eps)
+                for st in range(4):  # one call site: a quarter of the code to compile
+                    c = 0.0 if st == 0 else (1.0 if st == 3 else 0.5)
+                    self.stage(b, t + c * h, ti.max(st - 1, 0), c * h, st)
+                for i in range(dim):
+                    self.x[b, i] = self.x[b, i] + h / 6.0 * (
+                        self.k[b, 0, i] + 2.0 * self.k[b, 1, i] + 2.0 * self.k[b, 2, i]
+                        + self.k[b, 3, i])
+                self.work[b] = self.work[b] + h / 6.0 * (
+                    self.kw[b, 0] + 2.0 * self.kw[b, 1] + 2.0 * self.kw[b, 2] + self.kw[b, 3])
+            self.record(b, s, t + h, keep)

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import taichi as ti
 
-from .meanfield import N_RATES, MeanfieldBatch, MeanfieldConfig
+from .meanfield import N_RATES, SPREAD, MeanfieldBatch, MeanfieldConfig
 
 N_INV = 3  # sites; strain mass − attached; clusters − gaps (runs closure)
 
@@ -203,14 +203,18 @@ class LawsonBatch(MeanfieldBatch):
     # ------------------------------------------------------------------ launch
     @ti.kernel
     def run_lawson(self, steps: ti.i32, nb: ti.i32, keep: ti.i32):
-        ti.loop_config(block_dim=1)  # one trajectory is heavy: one per task, for any batch
-        for b in range(nb):
-            for s in range(steps):
-                h, t = self.h[b, s], self.t[b, s]
-                if h > 0.0:
-                    e, lam = self.level[b, s], self.lam[b, s]
-                    if e != self.last_level[b] or lam != self.last_lam[b]:
-                        self.load_level(b, e, lam)
-                    self.freeze(b, t, h)
-                    self.lawson(b, t, h, self.entry[b, s])
-                self.record(b, s, t + h, keep)
+        for q in range(nb * SPREAD):  # one trajectory per SPREAD iterations (meanfield.py)
+            if q % SPREAD == 0:
+                self.advance_lawson(q // SPREAD, steps, keep)
+
+    @ti.func
+    def advance_lawson(self, b, steps, keep):
+        for s in range(steps):
+            h, t = self.h[b, s], self.t[b, s]
+            if h > 0.0:
+                e, lam = self.level[b, s], self.lam[b, s]
+                if e != self.last_level[b] or lam != self.last_lam[b]:
+                    self.load_level(b, e, lam)
+                self.freeze(b, t, h)
+                self.lawson(b, t, h, self.entry[b, s])
+            self.record(b, s, t + h, keep)
