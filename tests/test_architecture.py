@@ -161,3 +161,29 @@ def test_every_subpackage_is_installed():
     folders = {".".join(p.parent.relative_to(ROOT).parts)
                for p in (ROOT / "hybridloop").rglob("__init__.py")}
     assert folders <= listed, folders - listed
+
+
+def _resolved_by_name(name: str) -> set[str]:
+    """Modules named by a literal ``resolve("hybridloop.x.y:attr")`` call in ``name``: an
+    import the ast rule above cannot see."""
+    out = set()
+    for node in ast.walk(ast.parse(MODULES[name].read_text())):
+        if not isinstance(node, ast.Call) or not node.args:
+            continue
+        func = node.func
+        called = func.id if isinstance(func, ast.Name) else getattr(func, "attr", "")
+        first = node.args[0]
+        if called == "resolve" and isinstance(first, ast.Constant) and isinstance(
+                first.value, str) and first.value.startswith("hybridloop."):
+            out.add(first.value.partition(":")[0])
+    return out
+
+
+@pytest.mark.parametrize("name", sorted(m for m in MODULES if _layer(m) in RANK))
+def test_imports_by_name_run_one_way_too(name):
+    """``resolve`` with a literal path is an import: it obeys the same direction (the
+    catalogue's factories are data, resolved by the runner above them, and not counted)."""
+    mine = _layer(name)
+    bad = [t for t in _resolved_by_name(name)
+           if _layer(t) in RANK and RANK[_layer(t)] > RANK[mine]]
+    assert not bad, f"{name} ({mine}) resolves a module above it by name: {bad}"

@@ -214,13 +214,19 @@ def start_sweep(path: Path, out: Path) -> subprocess.Popen:
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
 
+def journal_done(out: Path) -> int:
+    """Points the journal records as done (sweep.json is rewritten only every 30 s)."""
+    try:
+        lines = (out / "journal.jsonl").read_text().splitlines()
+    except OSError:
+        return 0
+    return sum(json.loads(line)["status"] == "done" for line in lines if line.endswith("}"))
+
+
 def wait_done(out: Path, count: int, proc: subprocess.Popen, timeout: float = 240) -> int:
     deadline = time.time() + timeout
     while time.time() < deadline and proc.poll() is None:
-        try:
-            done = json.loads((out / "sweep.json").read_text())["counts"]["done"]
-        except (OSError, ValueError, KeyError):
-            done = 0
+        done = journal_done(out)
         if done >= count:
             return done
         time.sleep(0.1)

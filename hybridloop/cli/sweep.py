@@ -8,6 +8,7 @@ interrupted by SIGINT or SIGTERM (the finished points are kept: ``--resume`` goe
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
 from pathlib import Path
 
@@ -42,9 +43,10 @@ def main(args: argparse.Namespace) -> int:
     from ..core.errors import HybridloopError
     from ..scenario.load import load_scenario
     from ..scenario.shipped import find_scenario
-    from ..sweep.engine import SweepInterrupted, run_sweep, signals_interrupt
+    from ..sweep.engine import SweepInterrupted, run_sweep
     from ..sweep.plan import plan_sweep
     from ..sweep.progress import SweepProgress
+    from ..system import signals as _signals
     from ..system.outdir import reserve_unique
 
     if args.workers and args.scheduler:
@@ -62,14 +64,14 @@ def main(args: argparse.Namespace) -> int:
         out = base if args.resume else reserve_unique(base)
     progress = SweepProgress(len(plan.points), quiet=args.quiet)
     try:
-        with signals_interrupt():
-            result = run_sweep(plan, out, workers=args.workers, scheduler=args.scheduler,
-                               resume=args.resume, threads=args.threads, progress=progress,
-                               command=_command(args))
-    except SweepInterrupted as exc:
-        print(f"hybridloop: sweep {exc}; finished points kept in {out} (--resume goes on)",
-              file=sys.stderr)
-        return 128 + exc.signum
+        result = run_sweep(plan, out, workers=args.workers, scheduler=args.scheduler,
+                           resume=args.resume, threads=args.threads, progress=progress,
+                           command=_command(args))
+    except (SweepInterrupted, KeyboardInterrupt) as exc:  # a signal during the outputs, too
+        signum = exc.signum if isinstance(exc, SweepInterrupted) else _signals.signum(exc)
+        print(f"hybridloop: sweep interrupted by {signal.Signals(signum).name}; finished "
+              f"points kept in {out} (--resume goes on)", file=sys.stderr)
+        return 128 + signum
     counts = result["counts"]
     if not args.quiet:
         print(f"sweep: {counts['done']} done, {counts['failed']} failed -> {out}",

@@ -15,6 +15,7 @@ from ..core import protocol as proto
 from ..core.errors import ScenarioError
 from .catalog import resolve, sections
 from .schema import RUN_FIELDS, TOP_LEVEL, check_table
+from .sweep_table import check_sweep
 
 try:
     import tomllib
@@ -193,7 +194,7 @@ def validate(raw: dict[str, Any], source: Path | None = None) -> Scenario:
             data[name] = catalogue[name].validate({})
     _run_checks(data, ["analysis"])
     if "sweep" in raw:  # its shape only; `hybridloop sweep` expands and checks the points
-        data["sweep"] = resolve("hybridloop.sweep.spec:check_sweep")(raw["sweep"])
+        data["sweep"] = check_sweep(raw["sweep"])
     return Scenario(data, source)
 
 

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from ..system.atomic import write_text
 from .catalog import sections
 from .schema import REQUIRED, RUN_FIELDS, TOP_LEVEL, Field
 
@@ -68,4 +69,4 @@ def update_readme(path: Path) -> None:
     readme_block(text)  # checks the markers
     head, rest = text.split(START, 1)
     tail = rest.split(END, 1)[1]
-    path.write_text(f"{head}{START}\n{schema_markdown()}\n{END}{tail}")
+    write_text(path, f"{head}{START}\n{schema_markdown()}\n{END}{tail}")

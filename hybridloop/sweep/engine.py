@@ -2,120 +2,35 @@
 
 The client submits one task per missing point (``sweep.task.run_point``: base scenario text
 and overrides in, summary and folder archive out) and writes each finished point as an
-ordinary run folder ``points/pNNNN`` (temporary sibling, then a rename), then rewrites
-``sweep.json``; so an interrupted sweep keeps every finished point and ``--resume`` runs only
-the others. A point's result depends only on its scenario and seed, never on the worker,
-the number of workers or the order of completion.
+ordinary run folder ``points/pNNNN`` (temporary sibling, then a rename) and appends its line
+to ``journal.jsonl`` (``sweep.json`` is rewritten at most every 30 s while running, and once
+at the end); so an interrupted sweep keeps every finished point and ``--resume`` runs only
+the others (it reads the point folders, not the journal). A point's result depends only on
+its scenario and seed, never on the worker, the number of workers or the order of completion.
 """
 
 from __future__ import annotations
 
-import contextlib
-import logging
-import os
 import signal
 import time
-from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
 from ..core.errors import HybridloopError
-from .outputs import write_csv, write_manifest
+from ..system import signals as _signals
+from .cluster import open_cluster
+from .outputs import MANIFEST_INTERVAL_S, append_journal, write_csv, write_manifest
 from .plan import SweepPlan
 from .progress import SweepProgress
 
 
 class SweepInterrupted(HybridloopError):
-    """SIGINT or SIGTERM arrived: finished points are kept; exit status 128 + signal."""
+    """SIGINT, SIGTERM or SIGHUP arrived (``system.signals``): finished points are kept;
+    exit status 128 + signal."""
 
     def __init__(self, signum: int):
         self.signum = signum
         super().__init__(f"interrupted by {signal.Signals(signum).name}")
-
-
-@contextlib.contextmanager
-def signals_interrupt() -> Iterator[None]:
-    """Turn SIGINT and SIGTERM into ``SweepInterrupted`` (once: clean-up is not cut short)."""
-    def handler(signum, frame):
-        for s in (signal.SIGINT, signal.SIGTERM):
-            signal.signal(s, signal.SIG_IGN)
-        raise SweepInterrupted(signum)
-
-    before = {s: signal.signal(s, handler) for s in (signal.SIGINT, signal.SIGTERM)}
-    try:
-        yield
-    finally:
-        for s, h in before.items():
-            signal.signal(s, h)
-
-
-@contextlib.contextmanager
-def open_cluster(workers: int | None, scheduler: str | None,
-                 threads: int | None) -> Iterator[tuple[Any, dict[str, Any], dict]]:
-    """(client, description, Dask threads per host) of the cluster the points run on."""
-    from distributed import Client
-
-    if scheduler:
-        with _external(Client, scheduler) as found:
-            yield found
-        return
-    from distributed import LocalCluster
-
-    cores = os.cpu_count() or 1
-    n = workers or cores
-    taichi = threads or max(1, cores // n)
-    # Children inherit an ignored SIGINT: Ctrl-C reaches the client, which shuts them down.
-    previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
-    try:
-        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                               host="127.0.0.1", dashboard_address="127.0.0.1:0",
-                               silence_logs=logging.ERROR)
-    finally:
-        signal.signal(signal.SIGINT, previous)
-    try:
-        client = Client(cluster)
-        try:
-            yield client, {"kind": "local", "workers": n, "dask_threads_per_worker": 1,
-                           "taichi_threads": taichi, "cores": cores}, {"threads": taichi}
-        finally:
-            client.close()
-    finally:
-        cluster.close()
-
-
-@contextlib.contextmanager
-def _external(client_type, scheduler: str) -> Iterator[tuple[Any, dict[str, Any], dict]]:
-    try:
-        if Path(scheduler).is_file():
-            client = client_type(scheduler_file=scheduler, timeout="30s")
-        else:
-            client = client_type(scheduler, timeout="30s")
-    except (OSError, TimeoutError, ValueError) as exc:
-        raise HybridloopError(f"--scheduler {scheduler}: cannot connect ({exc})") from None
-    try:
-        try:
-            client.wait_for_workers(1, timeout=120)
-        except TimeoutError:
-            raise HybridloopError(f"--scheduler {scheduler}: no worker joined within "
-                                  "120 s") from None
-        workers = _workers(client)
-        slots: dict[str, int] = {}
-        for address, info in workers.items():  # keyed as _sweep_task._worker_host reads it
-            host = address.rsplit(":", 1)[0]
-            slots[host] = slots.get(host, 0) + int(info.get("nthreads", 1))
-        yield client, {"kind": "external", "address": client.scheduler.address,
-                       "workers": len(workers),
-                       "dask_threads": sum(int(w.get("nthreads", 1))
-                                           for w in workers.values())}, {"slots": slots}
-    finally:
-        client.close()
-
-
-def _workers(client) -> dict[str, dict]:
-    try:
-        return client.scheduler_info(n_workers=-1)["workers"]
-    except TypeError:  # older distributed: every worker by default
-        return client.scheduler_info()["workers"]
 
 
 def prepare_out(plan: SweepPlan, out: Path, resume: bool) -> dict[int, dict[str, Any]]:
@@ -156,42 +71,73 @@ def run_sweep(plan: SweepPlan, out: str | Path, *, workers: int | None = None,
     progress.start(done=len(records), todo=len(todo))
     extra: dict[str, Any] = {"status": "running", "command": command, "cluster": None,
                              "timing": {"started": time.strftime("%Y-%m-%dT%H:%M:%S%z")}}
-    write_manifest(out, plan, records, extra)
+    manifest = ManifestWriter(out, plan, records, extra)
     started, interrupted = time.perf_counter(), None
     try:
         if todo:
-            _run_points(plan, out, todo, records, extra, progress,
-                        (workers, scheduler, threads))
-    except (SweepInterrupted, KeyboardInterrupt) as exc:
-        interrupted = getattr(exc, "signum", signal.SIGINT)
+            _run_points(plan, out, todo, manifest, progress, (workers, scheduler, threads))
+    except KeyboardInterrupt as exc:  # SIGINT, and SIGTERM/SIGHUP as signals.Terminated
+        interrupted = _signals.signum(exc)
     finally:
         progress.finish()
-        failed = any(r["status"] == "failed" for r in records.values())
-        extra["status"] = ("interrupted" if interrupted or len(records) < len(plan.points)
-                           else "failed points" if failed else "complete")
-        extra["timing"]["wall_s"] = round(time.perf_counter() - started, 3)
-        extra["timing"]["points_s"] = round(sum(r.get("seconds", 0.0) for r in records.values()
-                                                if not r.get("resumed")), 3)
-        rows = write_csv(out, plan, records)
-        if figures and any(r["status"] == "done" for r in records.values()):
-            from .figures import sweep_figures
-
-            extra["figures"] = sweep_figures(out, plan, rows)
-        write_manifest(out, plan, records, extra)
+        with _signals.deferred():  # a second signal does not cut the outputs short
+            _finish(plan, out, manifest, bool(interrupted), started, figures)
     if interrupted:
-        raise SweepInterrupted(int(interrupted))
+        raise SweepInterrupted(interrupted)
     return {"status": extra["status"], "folder": str(out),
             "counts": {s: sum(r["status"] == s for r in records.values())
                        for s in ("done", "failed")}}
 
 
-def _run_points(plan, out, todo, records, extra, progress, cluster_args) -> None:
+def _finish(plan: SweepPlan, out: Path, manifest: ManifestWriter, interrupted: bool,
+            started: float, figures: bool) -> None:
+    """The final ``sweep.csv``, maps and ``sweep.json`` (written once, whole)."""
+    records, extra = manifest.records, manifest.extra
+    failed = any(r["status"] == "failed" for r in records.values())
+    extra["status"] = ("interrupted" if interrupted or len(records) < len(plan.points)
+                       else "failed points" if failed else "complete")
+    extra["timing"]["wall_s"] = round(time.perf_counter() - started, 3)
+    extra["timing"]["points_s"] = round(sum(r.get("seconds", 0.0) for r in records.values()
+                                            if not r.get("resumed")), 3)
+    rows = write_csv(out, plan, records)
+    if figures and any(r["status"] == "done" for r in records.values()):
+        from .figures import sweep_figures
+
+        extra["figures"] = sweep_figures(out, plan, rows)
+    manifest.write()
+
+
+class ManifestWriter:
+    """``sweep.json`` while a sweep runs: each finished point is one line appended to the
+    journal (``journal.jsonl``, O(1)); the whole manifest is rewritten at most every
+    ``interval`` seconds (O(points) each time), so a sweep of N points costs O(N), not
+    O(N²), and the manifest is never more than ``interval`` behind the journal."""
+
+    def __init__(self, out: Path, plan: SweepPlan, records: dict[int, dict[str, Any]],
+                 extra: dict[str, Any], interval: float = MANIFEST_INTERVAL_S):
+        self.out, self.plan, self.records, self.extra = out, plan, records, extra
+        self.interval = interval
+        self.write()
+
+    def write(self) -> None:
+        write_manifest(self.out, self.plan, self.records, self.extra)
+        self._written = time.monotonic()
+
+    def add(self, index: int, record: dict[str, Any]) -> None:
+        self.records[index] = record
+        append_journal(self.out, index, record)
+        if time.monotonic() - self._written >= self.interval:
+            self.write()
+
+
+def _run_points(plan, out, todo, manifest: ManifestWriter, progress, cluster_args) -> None:
     from distributed import as_completed
 
     from .task import run_point
 
     with open_cluster(*cluster_args) as (client, info, placement):
-        extra["cluster"] = info
+        manifest.extra["cluster"] = info
+        manifest.write()  # once: the cluster used, before the first point is in
         futures = {client.submit(run_point, {**plan.task(p, placement.get("threads")),
                                              "slots": placement.get("slots")},
                                  pure=False): p for p in todo}
@@ -201,9 +147,8 @@ def _run_points(plan, out, todo, records, extra, progress, cluster_args) -> None
             if record["status"] == "done":
                 store_point(out / "points" / plan.folder(point), record.pop("archive"))
             record.pop("summary", None)
-            records[point.index] = record
+            manifest.add(point.index, record)
             progress.update(record, running=_running(client))
-            write_manifest(out, plan, records, extra)
 
 
 def _result(future) -> dict[str, Any]:

@@ -18,6 +18,7 @@ from typing import Any
 import numpy as np
 
 from ..figures import axes as figs
+from ..system.atomic import replaced
 from .plan import SweepPlan, axis_number
 from .spec import Axis
 
@@ -63,8 +64,11 @@ def sweep_figures(out: Path, plan: SweepPlan, rows: list[dict]) -> list[str]:
             title = f"{plan.name}: {label}" + (f", {note}" if note else "")
             fig.suptitle(title + (f", T = {group:g}" if group is not None else ""), fontsize=9)
             rel = f"figures/sweep_{column}{suffix}.png"
-            fig.savefig(out / rel, dpi=130, bbox_inches="tight")
-            plt.close(fig)
+            try:
+                with replaced(out / rel) as tmp:  # a map is never seen half-written
+                    fig.savefig(tmp, dpi=130, bbox_inches="tight", format="png")
+            finally:
+                plt.close(fig)
             written.append(rel)
     return written
 

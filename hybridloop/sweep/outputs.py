@@ -1,4 +1,5 @@
-"""What a sweep leaves beside ``points/``: ``sweep.json`` (the manifest) and ``sweep.csv``.
+"""What a sweep leaves beside ``points/``: ``sweep.json`` (the manifest), ``sweep.csv`` and
+``journal.jsonl`` (one line per finished point, appended as it finishes).
 
 ``sweep.csv`` is tidy: one row per point × record, where a record is one comparison, one run
 (trace) or the run's scalar metrics of the point's summary; the swept values are columns,
@@ -9,23 +10,20 @@ from __future__ import annotations
 
 import csv
 import json
-import os
 import platform
+import time
 from pathlib import Path
 from typing import Any
 
 from .._version import __version__
+from ..system.atomic import replaced, write_text
 from .plan import SweepPlan
 
 LEADING = ("net_work", "net_work_sem", "pearson_r", "pearson_r_sem", "work_ratio",
            "work_ratio_sem")
 MANIFEST_VERSION = 1
-
-
-def write_atomic(path: Path, text: str) -> None:
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    tmp.write_text(text)
-    os.replace(tmp, path)
+JOURNAL = "journal.jsonl"
+MANIFEST_INTERVAL_S = 30.0  # while running, sweep.json is rewritten at most this often
 
 
 def manifest(plan: SweepPlan, records: dict[int, dict[str, Any]], extra: dict[str, Any]) -> dict:
@@ -54,7 +52,17 @@ def manifest(plan: SweepPlan, records: dict[int, dict[str, Any]], extra: dict[st
 def write_manifest(out: Path, plan: SweepPlan, records: dict, extra: dict) -> None:
     text = json.dumps(manifest(plan, records, extra), indent=1, allow_nan=False,
                       default=_plain)
-    write_atomic(out / "sweep.json", text + "\n")
+    write_text(out / "sweep.json", text + "\n")
+
+
+def append_journal(out: Path, index: int, record: dict[str, Any]) -> None:
+    """One line per finished point (status, error, seconds, host, pid, time), appended and
+    flushed; a resumed sweep appends to it, and the last line of an index is its latest."""
+    line = {"index": index, **{k: record[k] for k in ("status", "error", "seconds", "host",
+                                                       "pid") if k in record},
+            "time": time.strftime("%Y-%m-%dT%H:%M:%S%z")}
+    with open(out / JOURNAL, "a") as handle:
+        handle.write(json.dumps(line, allow_nan=False, default=_plain) + "\n")
 
 
 def _plain(value: Any) -> Any:
@@ -114,10 +122,8 @@ def write_csv(out: Path, plan: SweepPlan, records: dict) -> list[dict]:
                                                                   - {"error"})
     if "error" in seen:
         columns.append("error")
-    tmp = out / f".sweep.csv.{os.getpid()}.tmp"
-    with tmp.open("w", newline="") as handle:
+    with replaced(out / "sweep.csv") as tmp, tmp.open("w", newline="") as handle:
         writer = csv.DictWriter(handle, fieldnames=columns, restval="")
         writer.writeheader()
         writer.writerows({k: ("" if v is None else v) for k, v in row.items()} for row in rows)
-    os.replace(tmp, out / "sweep.csv")
     return rows

@@ -15,16 +15,15 @@ import numpy as np
 
 from ..core.errors import ScenarioError
 from ..scenario.load import Scenario, dump_toml, set_dotted, validate
+from ..scenario.sweep_table import check_sweep, sweep_parts
 from .spec import (
     Axis,
     base_dir_of,
-    check_sweep,
     combinations,
     evaluate,
     expression_names,
     flat_values,
     parse_over,
-    sweep_parts,
     without_sweep,
 )
 

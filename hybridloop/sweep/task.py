@@ -16,6 +16,7 @@ import socket
 import tarfile
 import tempfile
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -89,3 +90,16 @@ def unpack(archive: bytes, folder: Path) -> None:
                 raise ValueError(f"unsafe path in a point archive: {member.name}")
         safe = {"filter": "data"} if hasattr(tarfile, "data_filter") else {}
         tar.extractall(folder, **safe)
+
+
+def run_task(fn: Callable[..., Any], placement: dict[str, Any], *args: Any) -> Any:
+    """A run's task on a worker (``cluster.DaskExecutor``): Taichi threads set as for sweep
+    points (``placement``: the client's threads or the Dask threads per host), no banner."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from ..core.runtime import prefer, quiet_banner
+
+    quiet_banner()
+    prefer(threads=_threads(placement))
+    return fn(*args)

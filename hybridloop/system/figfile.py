@@ -4,10 +4,10 @@ half-written PNG, and an unwritable place is one line naming the option."""
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 from ..core.errors import HybridloopError
+from .atomic import replaced
 
 
 def save_figure(fig, path: Path, option: str) -> Path:
@@ -15,20 +15,17 @@ def save_figure(fig, path: Path, option: str) -> Path:
     import matplotlib.pyplot as plt
 
     path = Path(path)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
     try:
         prepare_folder(path.parent, option)
         if path.is_dir():
             raise HybridloopError(f"{option} {path}: is a folder, expected a file name")
-        fig.savefig(tmp, dpi=130, bbox_inches="tight", format="png")
-        os.replace(tmp, path)
+        with replaced(path) as tmp:
+            fig.savefig(tmp, dpi=130, bbox_inches="tight", format="png")
     except OSError as exc:
         raise HybridloopError(f"{option} {path}: cannot write the figure "
                               f"({exc.strerror or exc})") from None
     finally:
         plt.close(fig)
-        if tmp.exists():
-            tmp.unlink()
     return path
 
 

@@ -59,9 +59,30 @@ def deferred() -> Iterator[None]:
         raise Terminated(int(pending))  # type: ignore[call-overload]
 
 
+def signum(exc: KeyboardInterrupt) -> int:
+    """The signal behind an interrupt: ``Terminated``'s, else SIGINT (Python's own)."""
+    return exc.signum if isinstance(exc, Terminated) else int(signal.SIGINT)
+
+
 def exit_status(exc: KeyboardInterrupt) -> int:
     """128 + signal number (130 for SIGINT, 143 for SIGTERM, 129 for SIGHUP)."""
-    return 128 + (exc.signum if isinstance(exc, Terminated) else int(signal.SIGINT))
+    return 128 + signum(exc)
+
+
+@contextlib.contextmanager
+def sigint_ignored_by_children() -> Iterator[None]:
+    """Processes started in the block inherit an ignored SIGINT, so a terminal's Ctrl-C (sent
+    to the whole process group) reaches only this process, which then stops them in order.
+    Outside the main thread signals cannot be changed, and the block runs as it is."""
+    try:
+        previous = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    except ValueError:  # not the main thread
+        yield
+        return
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
 
 
 def describe(exc: KeyboardInterrupt) -> str:
