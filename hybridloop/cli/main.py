@@ -44,6 +44,12 @@ def build_parser() -> argparse.ArgumentParser:
                      help="replace an existing --out (only if it is a hybridloop run folder)")
     run.add_argument("--force", action="store_true",
                      help="run even beyond the resource limits (see validate --estimate)")
+    run.add_argument("--scheduler", metavar="ADDRESS|FILE", help="flowchart analysis: run "
+                     "its protocols as tasks on a running Dask cluster (tcp://host:8786 or a "
+                     "scheduler file)")
+    run.add_argument("--workers", type=positive_int, help="flowchart analysis: run its "
+                     "protocols on N local Dask worker processes (127.0.0.1, stopped when "
+                     "the run ends; Taichi threads per worker = cores / N or --threads)")
 
     val = sub.add_parser("validate", help="check scenario files against the schema")
     val.add_argument("files", nargs="+")
@@ -128,11 +134,35 @@ def _run(args: argparse.Namespace) -> int:
     # the default runs/<name> is never replaced: the first free of <name>, <name>-2, ...
     out = Path(args.out) if args.out else Path("runs") / scenario.name
     progress = Progress(quiet=args.quiet)
-    folder = run_scenario(scenario, out, progress=progress, threads=args.threads,
-                          overwrite=args.overwrite, unique=not args.out)
+    with _executor(args, scenario) as executor:  # a cluster is reached before any folder
+        folder = run_scenario(scenario, out, progress=progress, threads=args.threads,
+                              overwrite=args.overwrite, unique=not args.out,
+                              executor=executor)
     progress.note(f"wrote {folder}")
     print(folder)  # the last line on stdout, also with --quiet: scripts read the -k suffix
     return 0
+
+
+def _executor(args: argparse.Namespace, scenario):
+    """Where the run's tasks go: here (``core.tasks.SERIAL``), or a Dask cluster."""
+    import contextlib
+
+    from ..core.tasks import SERIAL
+
+    if not (args.scheduler or args.workers):
+        return contextlib.nullcontext(SERIAL)
+    option = "--scheduler" if args.scheduler else "--workers"
+    if args.scheduler and args.workers:
+        raise HybridloopError("--workers sizes a local cluster; with --scheduler the "
+                              "cluster's own workers run the tasks")
+    kind = scenario["analysis"]["type"]
+    if kind != "flowchart":
+        raise HybridloopError(f"{option}: only analysis.type = 'flowchart' runs as tasks, "
+                              f"this scenario's is {kind!r} (run it without {option}, or "
+                              "sweep it with `hybridloop sweep`)")
+    from ..sweep.cluster import open_executor
+
+    return open_executor(args.workers, args.scheduler, args.threads)
 
 
 def _validate(args: argparse.Namespace) -> int:

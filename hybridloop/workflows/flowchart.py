@@ -14,71 +14,28 @@ Every run stops once the periodic steady state is detected at the Poincaré sect
 (``loops.steady``) and ``steady_cycles`` stationary cycles are in. Replicas are the model's
 independent sub-ensembles (``model.groups``) times the scenario's ``run.replicas`` seeds;
 each replica goes through the whole chart, so every comparison has an error bar.
+The experiments are independent tasks (``workflows.flowchart_tasks``) that the run's
+executor runs here one by one or, with ``hybridloop run --scheduler/--workers``, on Dask;
+the results are the same.
 """
 
 from __future__ import annotations
 
 import math
 import time
-import zlib
-from dataclasses import dataclass
 
 import numpy as np
 
 from ..core.phase import phase_grid
-from ..core.protocol import ConstantStimulus, IsometricLength, PulseTrain, SineLength
-from ..core.random import replica_seed
 from ..core.trace import Trace
 from ..core.work import net_work, pearson_r, relative_rms_error
 from ..figures.flowchart import flowchart_figure, small_amplitude_figure
 from ..loops.basis import HarmonicBasis, SampledBasis
 from ..loops.fourier import fourier_moduli
 from ..loops.splice import interpolated_splice, splice
-from ..loops.steady import detect_steady
 from ..scenario.load import Scenario
+from .flowchart_tasks import Measured, Setup, equilibrate_task, measure_task, protocols
 from .runner import RunContext
-
-
-@dataclass(frozen=True)
-class Setup:
-    high: float
-    low: float
-    phi_a: float
-    phi_b: float
-    amplitude: float
-    offset: float
-    dt: float
-    n_phase: int
-    seeds: tuple[int, ...]
-
-    @classmethod
-    def from_scenario(cls, scenario: Scenario) -> Setup:
-        stim, length, run = scenario["stimulus"], scenario["length"], scenario["run"]
-        seeds = tuple(replica_seed(scenario.seed, r) for r in range(run["replicas"]))
-        return cls(stim["high"], stim["low"], math.radians(stim["on"]),
-                   math.radians(stim["off"]), length["amplitude"], length["offset"],
-                   run["dt"], run["samples_per_cycle"], seeds)
-
-
-@dataclass
-class Measured:
-    """One protocol: per-replica phase-averaged force (replicas × phases) and its trace."""
-
-    force: np.ndarray
-    length: np.ndarray
-    attached: np.ndarray
-    transient: int
-    reached: bool
-    trace: Trace
-
-    @property
-    def mean(self) -> np.ndarray:
-        return self.force.mean(axis=0)
-
-    @property
-    def sem(self) -> np.ndarray:
-        r = self.force.shape[0]
-        return self.force.std(axis=0, ddof=1) / math.sqrt(r) if r > 1 else 0 * self.mean
 
 
 def flowchart(scenario: Scenario, ctx: RunContext) -> None:
@@ -86,13 +43,19 @@ def flowchart(scenario: Scenario, ctx: RunContext) -> None:
     setup, spec = Setup.from_scenario(scenario), scenario["analysis"]
     model = scenario.model()
     started = time.perf_counter()
-    states = {seed: _equilibrated(model, setup, seed, ctx) for seed in setup.seeds}
+    pending = _submit(scenario, ctx, setup, model.params.n)
+    states = dict(zip(pending["keys"], ctx.executor.gather(pending["states"]), strict=True))
     columns, timing = [], []
-    for period in spec["periods"]:
-        ctx.progress.note(f"period T = {period:g} (N = {model.params.n:,})")
-        t0 = time.perf_counter()
-        columns.append(_frequency(ctx, model, setup, spec, states, period))
-        timing.append(round(time.perf_counter() - t0, 1))
+    for period, handles in pending["periods"].items():
+        done = ctx.executor.gather(handles)
+        timing.append(round(sum(seconds for _, _, seconds in done), 1))
+        if not ctx.executor.in_process:  # a worker's notes, shown once its results are in
+            for _, notes, _ in done:
+                for note in notes:
+                    ctx.progress.note(note)
+        measured = dict(zip(protocols(setup, spec, period), (m for m, _, _ in done),
+                            strict=True))
+        columns.append(_frequency(ctx, setup, spec, states, period, measured))
     ctx.metrics.update({
         "n": model.params.n, "dt": setup.dt, "replicas": len(setup.seeds) * model.params.groups,
         "frequencies": [c["summary"] for c in columns], "seconds_per_period": timing,
@@ -105,102 +68,35 @@ def flowchart(scenario: Scenario, ctx: RunContext) -> None:
                         small_amplitude_figure(setup, spec, columns))
 
 
-def _equilibrated(model, setup: Setup, seed: int, ctx: RunContext) -> dict:
-    """Isometric states at L = offset after ``model.equilibrate`` at each stimulus level, and
-    the isometric force levels per sub-ensemble (mean over the pre-run's last third)."""
-    states: dict = {"levels": {}}
-    for eps in (setup.high, setup.low):
-        run = model.new_run(seed, setup.dt)
-        trace = run.equilibrate(setup.offset, eps, model.params.equilibrate,
-                                progress=ctx.progress)
-        states[eps] = run.state()
-        late = trace.t >= trace.t[-1] * 2 / 3
-        names = sorted(k for k in trace.extra if k.startswith("force_g")) or [None]
-        states["levels"][eps] = np.array([(trace.extra[g] if g else trace.force)[late].mean()
-                                          for g in names])
-    return states
+def _submit(scenario: Scenario, ctx: RunContext, setup: Setup, n: int) -> dict:
+    """Every experiment of the chart as a task (``ctx.executor``): the equilibrated states
+    per replica seed and stimulus level, then each period's protocols, which start from
+    them. Serially they run here and now, in this order; on a cluster all at once."""
+    ex, text = ctx.executor, scenario.to_toml()
+    source = str(scenario.source) if scenario.source else None
+    progress = ctx.progress if ex.in_process else None  # a worker has no display
+    keys = [(seed, eps) for seed in setup.seeds for eps in (setup.high, setup.low)]
+    states = [ex.submit(equilibrate_task, text, source, seed, eps, progress)
+              for seed, eps in keys]
+    by_key = dict(zip(keys, states, strict=True))
+    periods = {}
+    for period in scenario["analysis"]["periods"]:
+        ctx.progress.note(f"period T = {period:g} (N = {n:,})")
+        periods[period] = []
+        for label, (_, stimulus) in protocols(setup, scenario["analysis"], period).items():
+            start = {seed: by_key[(seed, float(stimulus(0.0)))] for seed in setup.seeds}
+            periods[period].append(ex.submit(measure_task, text, source, period, label,
+                                             start, progress))
+    return {"keys": keys, "states": states, "periods": periods}
 
 
-def _measure(ctx: RunContext, model, setup: Setup, spec: dict, states, length, stimulus,
-             label: str) -> Measured:
-    """Run every replica until steady; phase-average its steady cycles."""
-    omega, period = length.omega, length.period
-    start_eps = float(stimulus(0.0))
-    rows, attached, lengths, transients, reached, first = [], [], [], [], [], None
-    for seed in setup.seeds:
-        run = model.new_run(seed, setup.dt)
-        run.load(*states[seed][start_eps])
-        # each protocol is a separate experiment: its own random stream, not a shared one
-        run.use_stream(purpose=2 + zlib.crc32(f"{period:.12g}:{label}".encode()))
-        pieces = []
-        with ctx.progress.task(f"T = {period:g}: {label}", total=spec["max_cycles"]) as adv:
-            for cycle in range(1, spec["max_cycles"] + 1):
-                pieces.append(run.advance(length, stimulus, cycle * period))
-                adv(1)
-                trace = _join(pieces)
-                # force only: the attached fraction is not measurable in an experiment
-                steady = detect_steady(trace, omega, ("force",), min_tail=spec["steady_cycles"])
-                if steady.reached and cycle >= steady.transient + spec["steady_cycles"]:
-                    break
-        if steady.reached:
-            ctx.progress.note(f"T = {period:g} {label}: steady after {cycle} of at most "
-                              f"{spec['max_cycles']} cycles")
-        else:
-            ctx.progress.note(f"T = {period:g} {label}: no steady state within "
-                              f"{spec['max_cycles']} cycles; the last cycles are used")
-        use = range(min(steady.transient, trace.n_cycles(omega) - spec["steady_cycles"]),
-                    trace.n_cycles(omega))
-        loops = [trace.loop(omega, c, setup.n_phase) for c in use]
-        names = sorted(k for k in trace.extra if k.startswith("force_g")) or [None]
-        rows.extend(np.mean([lp.extra[g] if g else lp.force for lp in loops], axis=0)
-                    for g in names)
-        attached.append(np.mean([lp.extra["attached"] for lp in loops], axis=0))
-        lengths.append(np.mean([lp.length for lp in loops], axis=0))
-        transients.append(int(use[0]))
-        reached.append(steady.reached)
-        first = trace if first is None else first
-    stride = max(1, round(period / setup.dt / spec["trace_samples"]))
-    return Measured(np.array(rows), np.mean(lengths, axis=0), np.mean(attached, axis=0),
-                    max(transients), all(reached), _decimated(first, stride))
-
-
-def _join(pieces: list[Trace]) -> Trace:
-    """One trace from consecutive ``advance`` results (each repeats its first sample)."""
-    first, rest = pieces[0], pieces[1:]
-    cols = {k: np.concatenate([first.columns()[k], *(p.columns()[k][1:] for p in rest)])
-            for k in first.columns()}
-    return Trace(cols.pop("t"), cols.pop("length"), cols.pop("stimulus"), cols.pop("force"),
-                 extra=cols)
-
-
-def _decimated(trace: Trace, stride: int) -> Trace:
-    cols = {k: v[::stride] for k, v in trace.columns().items()}
-    return Trace(cols.pop("t"), cols.pop("length"), cols.pop("stimulus"), cols.pop("force"),
-                 extra=cols)
-
-
-def _frequency(ctx: RunContext, model, setup: Setup, spec: dict, states,
-               period: float) -> dict:
+def _frequency(ctx: RunContext, setup: Setup, spec: dict, states: dict, period: float,
+               measured: dict[str, Measured]) -> dict:
     omega = 2 * math.pi / period
-    sine = SineLength(setup.amplitude, omega, setup.offset)
-    pulse = PulseTrain(setup.high, setup.low, setup.phi_a, setup.phi_b, omega)
-    runs = {
-        "basis_A": (sine, ConstantStimulus(setup.high)),
-        "basis_B": (sine, ConstantStimulus(setup.low)),
-        "isometric": (IsometricLength(setup.offset, omega), pulse),
-        "work_loop": (sine, pulse),
-    }
-    if spec["small_amplitude"] > 0:
-        small = SineLength(spec["small_amplitude"], omega, setup.offset)
-        runs["small_A"] = (small, ConstantStimulus(setup.high))
-        runs["small_B"] = (small, ConstantStimulus(setup.low))
-    measured = {}
-    for name, (length, stimulus) in runs.items():
-        measured[name] = _measure(ctx, model, setup, spec, states, length, stimulus, name)
-        m = measured[name]
+    for name, m in measured.items():
         ctx.write_trace(f"T{period:g}_{name}", m.trace, net_work=net_work(m.length, m.mean),
                         transient_cycles=m.transient, steady_reached=m.reached)
-    levels = {eps: np.concatenate([states[seed]["levels"][eps] for seed in setup.seeds])
+    levels = {eps: np.concatenate([states[(seed, eps)][1] for seed in setup.seeds])
               for eps in (setup.high, setup.low)}
     curves = _predictions(setup, spec, measured, levels)
     summary = {"period": period, "omega": omega,

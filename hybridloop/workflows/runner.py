@@ -15,6 +15,7 @@ from .._version import __version__
 from ..core import argcheck as _argcheck
 from ..core.errors import HybridloopError
 from ..core.progress import QUIET, Progress
+from ..core.tasks import SERIAL, Executor
 from ..core.trace import Trace
 from ..scenario.catalog import resolve, sections
 from ..scenario.load import Scenario
@@ -31,6 +32,7 @@ class RunContext:
     scenario: Scenario
     progress: Progress = QUIET
     threads: int | None = None
+    executor: Executor = SERIAL  # where independent pieces run (core.tasks)
     runs: list[dict[str, Any]] = field(default_factory=list)
     comparisons: list[dict[str, Any]] = field(default_factory=list)
     figures: list[str] = field(default_factory=list)
@@ -87,7 +89,7 @@ class RunContext:
 
 def run_scenario(scenario: Scenario, out: str | Path, *, progress: Progress = QUIET,
                  threads: int | None = None, overwrite: bool = False,
-                 unique: bool = False) -> Path:
+                 unique: bool = False, executor: Executor = SERIAL) -> Path:
     """Run the scenario's analysis and leave a complete run folder at ``out``.
 
     The folder is reserved atomically and built under a temporary sibling that is renamed
@@ -95,6 +97,8 @@ def run_scenario(scenario: Scenario, out: str | Path, *, progress: Progress = QU
     ``unique`` takes the first free of ``out``, ``out-2``, ...; otherwise an existing ``out``
     is an error unless ``overwrite`` and it is a run folder. It holds ``scenario.toml``
     (resolved), ``summary.json``, ``traces/*.csv`` and ``figures/*.png``. Returns the folder.
+    ``executor`` (``core.tasks``) runs the independent pieces of workflows that have them
+    (the flow chart's protocols); the results do not depend on it.
     """
     from ..core.runtime import prefer, scenario_arch
     from ..system import signals as _signals
@@ -109,7 +113,7 @@ def run_scenario(scenario: Scenario, out: str | Path, *, progress: Progress = QU
     try:
         prefer(arch=arch, threads=threads)
         tmp = slot.tmp
-        ctx = RunContext(tmp, scenario, progress=progress, threads=threads)
+        ctx = RunContext(tmp, scenario, progress=progress, threads=threads, executor=executor)
         started = time.perf_counter()
         workflow = resolve(sections()["analysis"].variants[scenario["analysis"]["type"]].factory)
         workflow(scenario, ctx)
@@ -151,6 +155,7 @@ def _summary(ctx: RunContext, elapsed: float) -> dict[str, Any]:
         "figures": ctx.figures,
         "metrics": ctx.metrics,
         "timing": {"seconds": round(elapsed, 3)},
+        **({} if ctx.executor.in_process else {"executor": ctx.executor.describe()}),
     }
 
 
