@@ -5,6 +5,13 @@ from pathlib import Path as _Path
 
 # Taichi prints a banner to stdout on import; keep stdout clean for `--json` output.
 _os.environ.setdefault("ENABLE_TAICHI_HEADER_PRINT", "0")
+# Host-side BLAS (NumPy, SciPy) on one thread unless the user says otherwise: multi-threaded
+# OpenBLAS changes the last bits of dense products with the thread count (measured: the
+# mean-field flow chart differed by 2e-13 between a 2-thread process and a Dask worker,
+# which runs with one), and results must not depend on it. Taichi's kernels still use every
+# core. Only effective before NumPy is first imported (the CLI, a fresh interpreter).
+for _var in ("OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    _os.environ.setdefault(_var, "1")
 
 # Imported from a source checkout (e.g. `python -m hybridloop` in the repository root):
 # find the subpackages that installation maps from top-level folders (kernels/ is

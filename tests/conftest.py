@@ -1,3 +1,4 @@
+import hybridloop  # noqa: F401, I001  (first: one host BLAS thread, set before NumPy loads)
 import matplotlib
 
 matplotlib.use("Agg")

@@ -38,6 +38,31 @@ small_amplitude = 0.25
 max_cycles = 4
 """
 TIMING = ("seconds_per_period", "seconds_total")
+TINY_MEANFIELD = """
+name = "tiny_meanfield_flowchart"
+description = "test: a flow chart on a coarse mean-field lattice"
+[model]
+type = "crossbridge-meanfield"
+exact = 12
+ratio = 1.5
+max_cluster = 40
+[length]
+type = "sine"
+amplitude = 1.0
+[stimulus]
+type = "pulse-train"
+high = 0.15
+low = 0.006737946999085467
+on = 45.0
+off = 180.0
+[run]
+replicas = 1
+[analysis]
+type = "flowchart"
+periods = [10.0]
+small_amplitude = 0.25
+max_cycles = 4
+"""
 
 
 def _files(folder: Path) -> dict[str, bytes]:
@@ -72,6 +97,19 @@ def test_two_local_workers_give_the_serial_run(tmp_path: Path):
     assert cluster["kind"] == "local" and cluster["workers"] == 2
     assert "executor" not in json.loads((tmp_path / "serial" / "summary.json").read_text())
     assert _children() == [], "the local cluster stops when the command ends"
+
+
+def test_the_mean_field_flow_chart_on_workers_is_the_serial_one(tmp_path: Path):
+    """Deterministic model, bitwise: the host's BLAS runs on one thread in both (a Dask
+    worker's default and ``hybridloop``'s), so no last bit depends on where a task ran."""
+    path = tmp_path / "mf.toml"
+    path.write_text(TINY_MEANFIELD)
+    assert cli(["run", str(path), "--out", str(tmp_path / "serial"), "--quiet"]) == 0
+    assert cli(["run", str(path), "--out", str(tmp_path / "dask"), "--quiet",
+                "--workers", "2", "--threads", "1"]) == 0
+    serial, dask = _files(tmp_path / "serial"), _files(tmp_path / "dask")
+    assert len(serial) == 7 and serial == dask
+    assert _results(tmp_path / "serial") == _results(tmp_path / "dask")
 
 
 @pytest.mark.parametrize("address", ["foo://nowhere", "no-such-scheduler.json"])
