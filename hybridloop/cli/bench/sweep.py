@@ -1,11 +1,14 @@
 """``hybridloop bench sweep``: a sweep on 1 and 2 local Dask workers beside a serial loop.
 
 The same points (the crossbridge work loop at ``--points`` stimulus onsets, each a few
-seconds at one Taichi thread) run three ways: a serial loop over ``run_scenario`` in this
-process (the baseline, threads = 1), ``run_sweep`` with one local worker, and with two. The
-sweep's ``overhead_s_per_point`` is (one-worker wall time − serial wall time) / points: what
-Dask, the worker start and the archive round trip cost per point; ``speedup`` is the
-one-worker wall time over the two-worker one (cluster start-up included in both).
+seconds at one Taichi thread) run four ways: a serial loop over ``run_scenario`` in this
+process (the strict baseline, threads = 1), the shell loop a sweep replaces (one
+``hybridloop run FILE --set stimulus.on=… --threads 1`` process per point), ``run_sweep``
+with one local worker, and with two. ``overhead_s_per_point`` is (one-worker wall time −
+in-process loop) / points: what Dask, the worker start and the archive round trip cost per
+point; ``overhead_s_per_point_vs_cli`` is the same against the shell loop (each of its
+processes pays the imports and the kernel load that a worker pays once); ``speedup`` is
+the one-worker wall time over the two-worker one (cluster start-up included in both).
 """
 
 from __future__ import annotations
@@ -72,21 +75,39 @@ def measure(points: int, n: int, cycles: int) -> dict:
         for point in plan.points:
             run_scenario(plan.scenario(point), root / "serial" / plan.folder(point), threads=1)
         serial = time.perf_counter() - t0
+        serial_cli = _cli_loop(path, onsets.split(","), root / "cli")
         walls = {}
         for workers in (1, 2):
             t0 = time.perf_counter()
             run_sweep(plan, root / f"dask{workers}", workers=workers, threads=1, figures=False)
             walls[workers] = time.perf_counter() - t0
         same = all(_work(root / "serial" / plan.folder(p)) == _work(root / "dask2" /
-                   "points" / plan.folder(p)) for p in plan.points)
+                   "points" / plan.folder(p)) == _work(root / "cli" / str(k))
+                   for k, p in enumerate(plan.points))
     return {"points": points, "n": n, "cycles": cycles, "serial_s": round(serial, 3),
             "sweep_1_worker_s": round(walls[1], 3), "sweep_2_workers_s": round(walls[2], 3),
             "seconds_per_point_serial": round(serial / points, 3),
             "speedup": round(walls[1] / walls[2], 3),
             "speedup_vs_serial": round(serial / walls[2], 3),
             "overhead_s_per_point": round((walls[1] - serial) / points, 3),
+            "serial_cli_s": round(serial_cli, 3),
+            "overhead_s_per_point_vs_cli": round((walls[1] - serial_cli) / points, 3),
             "identical_to_serial": same, "cores": os.cpu_count(),
             "load_average_1min_after": os.getloadavg()[0]}
+
+
+def _cli_loop(path: Path, onsets: list[str], out: Path) -> float:
+    """Wall time of the shell loop: one ``hybridloop run`` process per point."""
+    import subprocess
+    import sys
+
+    t0 = time.perf_counter()
+    for k, onset in enumerate(onsets):
+        subprocess.run([sys.executable, "-m", "hybridloop", "run", str(path), "--set",
+                        f"stimulus.on={onset}", "--out", str(out / str(k)), "--threads", "1",
+                        "--quiet"], check=True, stdout=subprocess.DEVNULL,
+                       stderr=subprocess.DEVNULL)
+    return time.perf_counter() - t0
 
 
 def _work(folder: Path) -> float:
@@ -108,6 +129,7 @@ def main(args: argparse.Namespace) -> int:
           f"{result['cycles']} cycles; {result['cores']} cores, load {load_before:.2f})")
     print(f"  serial loop over run : {result['serial_s']:7.1f} s "
           f"({result['seconds_per_point_serial']:.2f} s per point)")
+    print(f"  shell loop over run  : {result['serial_cli_s']:7.1f} s")
     print(f"  sweep, 1 worker      : {result['sweep_1_worker_s']:7.1f} s "
           f"(overhead {result['overhead_s_per_point']:+.2f} s per point)")
     print(f"  sweep, 2 workers     : {result['sweep_2_workers_s']:7.1f} s "
