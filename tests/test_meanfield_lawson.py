@@ -110,7 +110,7 @@ def test_cluster_eigenbasis_reproduces_expm():
 
     lat = lattice()
     V, Vinv, lam = cluster_basis(lat)
-    D = lat.det.P.toarray() - np.diag(lat.det.loss)
+    D = lat.cluster_fragmentation
     assert np.allclose(np.triu(V), V) and np.allclose(np.triu(Vinv), Vinv)
     for tau in (0.01, 0.3, 2.0):
         assert np.max(np.abs((V * np.exp(tau * lam)) @ Vinv - expm(tau * D))) < 1e-12

@@ -11,14 +11,7 @@ import pytest
 
 from hybridloop.cli.main import cli
 
-TINY = """
-name = "tiny_flowchart"
-description = "test: a tiny flow chart, two replicas of two sub-ensembles"
-[model]
-type = "crossbridge"
-n = 600
-groups = 2
-equilibrate = 6.0
+PROTOCOL = """
 [length]
 type = "sine"
 amplitude = 1.0
@@ -28,6 +21,16 @@ high = 0.15
 low = 0.006737946999085467
 on = 45.0
 off = 180.0
+"""
+TINY = """
+name = "tiny_flowchart"
+description = "test: a tiny flow chart, two replicas of two sub-ensembles"
+[model]
+type = "crossbridge"
+n = 600
+groups = 2
+equilibrate = 6.0
+""" + PROTOCOL + """
 [run]
 dt = 0.05
 replicas = 2
@@ -46,15 +49,7 @@ type = "crossbridge-meanfield"
 exact = 12
 ratio = 1.5
 max_cluster = 40
-[length]
-type = "sine"
-amplitude = 1.0
-[stimulus]
-type = "pulse-train"
-high = 0.15
-low = 0.006737946999085467
-on = 45.0
-off = 180.0
+""" + PROTOCOL + """
 [run]
 replicas = 1
 [analysis]
@@ -63,7 +58,6 @@ periods = [10.0]
 small_amplitude = 0.25
 max_cycles = 4
 """
-
 
 def _files(folder: Path) -> dict[str, bytes]:
     return {p.relative_to(folder).as_posix(): p.read_bytes()

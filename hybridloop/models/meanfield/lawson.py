@@ -88,7 +88,7 @@ class LawsonTables:
                                   f"levels in one batch, got {len(levels)} (a sampled ε: use "
                                   f"model.integrator = \"rk4\")")
         self.lat, self.levels = lat, levels
-        frag = [lat._fragmentation(weights_for(lat, e)) for e in levels]
+        frag = [lat.fragmentation(weights_for(lat, e)) for e in levels]
         self.F = np.stack([F.toarray() for F, _ in frag])  # (levels, ng, ng)
         self.R = np.stack([R for _, R in frag])  # (levels, 4, ng): loss, fill, edge, inner
         fastest = max(1.0, float(np.max(-np.diagonal(self.F, axis1=1, axis2=2))))
@@ -144,8 +144,7 @@ def cluster_basis(lat: Lattice) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     if not lat.n_clu:
         basis = (np.zeros((0, 0)), np.zeros((0, 0)), np.zeros(0))
     else:
-        basis = _triangular_eigenbasis(lat.det.P.toarray() - np.diag(lat.det.loss),
-                                       lat.params.max_cluster)
+        basis = _triangular_eigenbasis(lat.cluster_fragmentation, lat.params.max_cluster)
     lat.__dict__["_lawson_basis"] = basis
     return basis
 
@@ -214,7 +213,7 @@ def lawson_step(tab: LawsonTables, exps: np.ndarray, X: np.ndarray, t: float, h:
     gap_e = exps[entry] if entry >= 0 else None
     cq = np.exp(half * tab.lam_c[:, None] * g_ref[None, :])
     strain_f = np.exp(-half * g_mid)
-    D_c = lat.det.P.toarray() - np.diag(lat.det.loss) if nc else None
+    D_c = lat.cluster_fragmentation if nc else None
 
     def expo(V):
         out = np.empty_like(V)

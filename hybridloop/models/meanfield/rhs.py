@@ -117,6 +117,12 @@ class Lattice:
         return w
 
     @cached_property
+    def cluster_fragmentation(self) -> np.ndarray:
+        """D_c = P − diag(loss): the clusters' detachment events per unit ḡ (runs closure),
+        dense and upper triangular (a cluster splits into shorter ones)."""
+        return self.det.P.toarray() - np.diag(self.det.loss)
+
+    @cached_property
     def invariant_rows(self) -> np.ndarray:
         """Rows W of the linear invariants W x (constant along every trajectory): sites,
         strain mass − attached fraction, and in the runs closure clusters − gaps."""
@@ -179,7 +185,7 @@ class Lattice:
         """(Σ_k ε^{k/C}(P_k n − loss_k ∘ n), event rates (loss, fill, edge, inner)) for gaps n."""
         att = self.att
         if np.all(weight == weight[:, :1]):  # one ε for the batch: cached matrices
-            F, R = self._fragmentation(tuple(weight[:, 0]))
+            F, R = self.fragmentation(tuple(weight[:, 0]))
             return F @ n, R @ n
         rates = np.stack([np.einsum("kb,kg,gb->b", weight, getattr(att, name), n)
                           for name in ("loss", "fill", "edge", "inner")])
@@ -189,7 +195,7 @@ class Lattice:
                 dn += weight[k][None, :] * (Pk @ n - att.loss[k][:, None] * n)
         return dn, rates
 
-    def _fragmentation(self, weight: tuple[float, ...]):
+    def fragmentation(self, weight: tuple[float, ...]):
         """(Σ_k w_k (P_k − diag loss_k), the event-rate rows), cached per ε."""
         cache = self.__dict__.setdefault("_frag_cache", {})
         if weight not in cache:
