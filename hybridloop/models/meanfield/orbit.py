@@ -177,8 +177,9 @@ def periodic_orbits(model, systems, t_section=0.0, *, steps_per_cycle: int = 0,
                     max_cycles: int = 80) -> tuple[np.ndarray, np.ndarray]:
     """(x*, W) of many orbits: plain return-map iterations of the whole batch at once.
 
-    The step is the model's dt (``steps_per_cycle`` only refines it); iteration stops when
-    every column moves by less than ``tol`` (relative) in a cycle.
+    The step is the model's dt (``steps_per_cycle`` only refines it); a column leaves the
+    batch once it moves by less than ``tol`` (relative) in a cycle, so the slowest orbits
+    (the high frequencies of a sweep) no longer keep the converged ones cycling.
     """
     lat = systems[0].lattice
     if any(s.lattice is not lat for s in systems):
@@ -191,17 +192,21 @@ def periodic_orbits(model, systems, t_section=0.0, *, steps_per_cycle: int = 0,
         plans.append(make_plan(s.stimulus, t0, t0 + s.period, dt))
     X = np.stack([model.initial_state(s, t0) for s, t0 in zip(systems, t_section,
                                                               strict=True)], axis=1)
-    lengths = [s.length for s in systems]
+    work, active = np.zeros(len(systems)), np.arange(len(systems))
     for _ in range(max_cycles):
-        out = model.integrate(lat, X, plans, lengths, arch=arch, threads=threads)
-        change = np.max(np.abs(out.X - X) / np.maximum(1e-12, np.abs(X).max(axis=0)))
-        X = out.X
-        if change <= tol:
+        out = model.integrate(lat, X[:, active], [plans[i] for i in active],
+                              [systems[i].length for i in active], arch=arch, threads=threads)
+        before = X[:, active]
+        change = (np.max(np.abs(out.X - before), axis=0)
+                  / np.maximum(1e-12, np.abs(before).max(axis=0)))
+        X[:, active], work[active] = out.X, out.work
+        active = active[change > tol]
+        if not active.size:
             break
     else:
-        raise HybridloopError(f"mean-field work map: orbits not converged in {max_cycles} "
-                              f"cycles (relative change {change:.3g})")
-    return X.T, out.work
+        raise HybridloopError(f"mean-field work map: {active.size} orbits not converged in "
+                              f"{max_cycles} cycles (relative change {change.max():.3g})")
+    return X.T, work
 
 
 def orbit_study(model, length, stimulus, phase, *, dt: float, n: int = 256,
