@@ -28,7 +28,8 @@ N_RATES = 4  # attachment flux, fill, grow, new cluster
 # iterations (measured with Taichi 1.7.4: no speed-up on 2 threads below ~1024 iterations,
 # whatever ti.loop_config says), so a batch of a few heavy trajectories ran on one thread.
 # Spreading trajectory b over iterations b·SPREAD … (b + 1)·SPREAD − 1, all but the first
-# empty, gives every chunk at most one trajectory: 1.96× on 2 threads from 2 trajectories up.
+# empty, gives every chunk at most one trajectory (measured on 2 threads: 1.96× for a trivial
+# kernel from 2 trajectories up, 1.6× for 64 mean-field trajectories).
 SPREAD = 512
 
 

@@ -78,13 +78,18 @@ def _children() -> list:
             if "spawn_main" in " ".join(c.cmdline())]
 
 
-def test_two_local_workers_give_the_serial_run(tmp_path: Path):
-    path = tmp_path / "tiny.toml"
-    path.write_text(TINY)
+def _serial_and_dask(tmp_path: Path, text: str) -> tuple[dict, dict]:
+    """The CSV files of one scenario run serially and on 2 local workers."""
+    path = tmp_path / "scenario.toml"
+    path.write_text(text)
     assert cli(["run", str(path), "--out", str(tmp_path / "serial"), "--quiet"]) == 0
     assert cli(["run", str(path), "--out", str(tmp_path / "dask"), "--quiet",
                 "--workers", "2", "--threads", "1"]) == 0
-    serial, dask = _files(tmp_path / "serial"), _files(tmp_path / "dask")
+    return _files(tmp_path / "serial"), _files(tmp_path / "dask")
+
+
+def test_two_local_workers_give_the_serial_run(tmp_path: Path):
+    serial, dask = _serial_and_dask(tmp_path, TINY)
     assert len(serial) == 2 * 7 and serial == dask, "every trace and loop table, byte for byte"
     assert _results(tmp_path / "serial") == _results(tmp_path / "dask")
     cluster = json.loads((tmp_path / "dask" / "summary.json").read_text())["executor"]
@@ -96,12 +101,7 @@ def test_two_local_workers_give_the_serial_run(tmp_path: Path):
 def test_the_mean_field_flow_chart_on_workers_is_the_serial_one(tmp_path: Path):
     """Deterministic model, bitwise: the host's BLAS runs on one thread in both (a Dask
     worker's default and ``hybridloop``'s), so no last bit depends on where a task ran."""
-    path = tmp_path / "mf.toml"
-    path.write_text(TINY_MEANFIELD)
-    assert cli(["run", str(path), "--out", str(tmp_path / "serial"), "--quiet"]) == 0
-    assert cli(["run", str(path), "--out", str(tmp_path / "dask"), "--quiet",
-                "--workers", "2", "--threads", "1"]) == 0
-    serial, dask = _files(tmp_path / "serial"), _files(tmp_path / "dask")
+    serial, dask = _serial_and_dask(tmp_path, TINY_MEANFIELD)
     assert len(serial) == 7 and serial == dask
     assert _results(tmp_path / "serial") == _results(tmp_path / "dask")
 

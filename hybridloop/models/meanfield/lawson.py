@@ -44,7 +44,6 @@ an error instead of a wrong answer. This module is the NumPy reference; the Taic
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -101,20 +100,23 @@ class LawsonTables:
         return self._entries.setdefault((level, tau), len(self._entries))
 
     def _choose(self, plan) -> StepChoice:
-        lookup = {e: i for i, e in enumerate(self.levels)}
-        level = np.array([lookup[float(e)] for e in plan.eps], dtype=np.int32)
+        """Vectorised over the plan's steps: a work map has ~10⁵ of them per cycle."""
+        order = np.argsort(self.levels)  # level of each step: its ε's index in self.levels
+        level = order[np.searchsorted(np.asarray(self.levels), plan.eps, sorter=order)]
+        level = level.astype(np.int32)
         half = 0.5 * np.asarray(plan.h, dtype=float)
         top = float(half.max()) if half.size else 0.0
+        stiff = half >= self.tau_min
+        full = half >= top * (1.0 - 1e-12)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            k = np.rint(-PER_OCTAVE * np.log2(np.where(stiff, half, top) / top))
+        tau = np.where(full, top, top * 2.0 ** (-k / PER_OCTAVE))
+        lam = np.where(stiff, np.where(full, 1.0, tau / np.where(stiff, half, 1.0)), 0.0)
         entry = np.full(half.size, -1, dtype=np.int32)
-        lam = np.zeros(half.size)
-        for s in np.flatnonzero(half >= self.tau_min):
-            if half[s] >= top * (1.0 - 1e-12):
-                tau, lam[s] = top, 1.0
-            else:
-                k = round(-PER_OCTAVE * math.log2(half[s] / top))
-                tau = top * 2.0 ** (-k / PER_OCTAVE)
-                lam[s] = tau / half[s]
-            entry[s] = self._entry(int(level[s]), tau)
+        pairs, where = np.unique(np.stack([level[stiff], tau[stiff]], axis=1), axis=0,
+                                 return_inverse=True)
+        rows = np.array([self._entry(int(e), float(t)) for e, t in pairs], dtype=np.int32)
+        entry[stiff] = rows[np.ravel(where)] if rows.size else entry[stiff]
         return StepChoice(level, entry, lam)
 
     def gap_exps(self) -> np.ndarray:
@@ -173,11 +175,9 @@ def _triangular_eigenbasis(D: np.ndarray, max_cluster: int):
 
 def levels_of(plans) -> list[float]:
     """The distinct ε of a batch of plans, in order of first appearance."""
-    seen: dict[float, None] = {}
-    for plan in plans:
-        for e in plan.eps:
-            seen.setdefault(float(e), None)
-    return list(seen)
+    eps = np.concatenate([np.asarray(p.eps, dtype=float) for p in plans]) if plans else []
+    values, first = np.unique(eps, return_index=True)
+    return [float(v) for v in values[np.argsort(first)]]
 
 
 def mean_detachment(lat: Lattice, X: np.ndarray, L: float) -> np.ndarray:
