@@ -20,6 +20,10 @@ _ROOT = _Path(__file__).resolve().parent.parent
 if (_ROOT / "pyproject.toml").is_file() and (_ROOT / "kernels" / "__init__.py").is_file():
     __path__.append(str(_ROOT))  # noqa: F821 (the package's own __path__)
 
+from .system.frozen import map_frozen_modules as _map_frozen_modules
+
+_map_frozen_modules()  # before Taichi is imported: its import then costs 0.1-0.2 s less
+
 from ._version import __version__
 from .core.errors import DataFileError, DegenerateProtocolError, HybridloopError, ScenarioError
 from .core.protocol import (
