@@ -209,4 +209,10 @@ def _list() -> int:
 
 
 def main() -> None:
-    sys.exit(cli())
+    """The console script and ``python -m hybridloop``: ``cli`` and a quick exit (unlike
+    ``cli``, which tests and scripts call in their own process, nothing runs after it)."""
+    from ..system.shutdown import skip_final_collection
+
+    status = cli()
+    skip_final_collection()
+    sys.exit(status)
