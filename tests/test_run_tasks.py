@@ -8,6 +8,7 @@ import json
 from pathlib import Path
 
 import pytest
+from dask_cluster import dask_cluster
 
 from hybridloop.cli.main import cli
 
@@ -104,6 +105,23 @@ def test_the_mean_field_flow_chart_on_workers_is_the_serial_one(tmp_path: Path):
     serial, dask = _serial_and_dask(tmp_path, TINY_MEANFIELD)
     assert len(serial) == 7 and serial == dask
     assert _results(tmp_path / "serial") == _results(tmp_path / "dask")
+
+
+def test_an_external_cluster_gives_the_serial_run(tmp_path: Path):
+    """``--scheduler`` with a scheduler file, and with its address."""
+    path = tmp_path / "tiny.toml"
+    path.write_text(TINY)
+    assert cli(["run", str(path), "--out", str(tmp_path / "serial"), "--quiet"]) == 0
+    with dask_cluster(tmp_path) as scheduler_file:
+        address = json.loads(scheduler_file.read_text())["address"]
+        for name, where in (("file", str(scheduler_file)), ("address", address)):
+            assert cli(["run", str(path), "--out", str(tmp_path / name), "--quiet",
+                        "--scheduler", where]) == 0
+            assert _files(tmp_path / name) == _files(tmp_path / "serial")
+            assert _results(tmp_path / name) == _results(tmp_path / "serial")
+            executor = json.loads((tmp_path / name / "summary.json").read_text())["executor"]
+            assert executor["kind"] == "external" and executor["workers"] == 2
+            assert executor["address"] == address
 
 
 @pytest.mark.parametrize("address", ["foo://nowhere", "no-such-scheduler.json"])

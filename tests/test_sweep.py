@@ -14,13 +14,16 @@ import time
 from pathlib import Path
 
 import pytest
+from dask_cluster import dask_cluster
 
 from hybridloop import ScenarioError, load_scenario
 from hybridloop.cli.main import cli
+from hybridloop.sweep.cluster import open_cluster
 from hybridloop.sweep.engine import run_sweep
 from hybridloop.sweep.figures import optimum
 from hybridloop.sweep.plan import plan_sweep
 from hybridloop.sweep.spec import parse_over
+from hybridloop.sweep.worker_exit import QuickExit
 from hybridloop.workflows.runner import run_scenario
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -157,6 +160,9 @@ def test_one_worker_two_workers_and_an_external_cluster_agree(tmp_path: Path):
         run_sweep(plan, tmp_path / "ext", scheduler=str(scheduler_file))
         assert json.loads((tmp_path / "ext" / "sweep.json").read_text())["cluster"][
             "workers"] == 2
+        with open_cluster(None, str(scheduler_file), None) as (client, _, _):
+            assert not any(QuickExit.name in names for names in _plugins(client)), (
+                "a cluster the user runs keeps its workers as they are")
     reference = works(tmp_path / "w1")
     assert len(set(reference)) == 4
     assert works(tmp_path / "w2") == reference == works(tmp_path / "ext")
@@ -167,39 +173,21 @@ def test_one_worker_two_workers_and_an_external_cluster_agree(tmp_path: Path):
         assert len(blobs) == 1
 
 
-class dask_cluster:
-    """`dask scheduler` and two `dask worker` processes on localhost, stopped at exit."""
+def _plugins(client) -> list[list[str]]:
+    return list(client.run(lambda dask_worker: sorted(dask_worker.plugins)).values())
 
-    def __init__(self, tmp_path: Path):
-        self.file = tmp_path / "scheduler.json"
-        self.procs: list[subprocess.Popen] = []
 
-    def __enter__(self) -> Path:
-        dask = str(Path(sys.executable).with_name("dask"))
-        self.procs.append(subprocess.Popen(
-            [dask, "scheduler", "--host", "127.0.0.1", "--port", "0", "--no-dashboard",
-             "--scheduler-file", str(self.file)], stderr=subprocess.DEVNULL))
-        deadline = time.time() + 60
-        while not self.file.exists() and time.time() < deadline:
-            time.sleep(0.2)
-        for _ in range(2):
-            self.procs.append(subprocess.Popen(
-                [dask, "worker", "--scheduler-file", str(self.file), "--nthreads", "1",
-                 "--host", "127.0.0.1", "--no-dashboard"], stderr=subprocess.DEVNULL))
-        from distributed import Client
-
-        with Client(scheduler_file=str(self.file)) as client:
-            client.wait_for_workers(2, timeout=60)
-        return self.file
-
-    def __exit__(self, *exc) -> None:
-        for proc in reversed(self.procs):
-            proc.terminate()
-        for proc in self.procs:
-            try:
-                proc.wait(timeout=20)
-            except subprocess.TimeoutExpired:
-                proc.kill()
+def test_local_workers_skip_their_last_garbage_collection():
+    """``QuickExit`` on every worker of a local cluster; its close freezes the heap."""
+    with open_cluster(2, None, 1) as (client, info, _):
+        assert info["kind"] == "local"
+        assert [QuickExit.name in names for names in _plugins(client)] == [True, True]
+    probe = ("import gc; from hybridloop.sweep.worker_exit import QuickExit; "
+             "before = gc.get_freeze_count(); QuickExit().teardown(None); "
+             "print(before == 0, gc.get_freeze_count() > 1000)")
+    out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True,
+                         check=True).stdout.split()
+    assert out == ["True", "True"]
 
 
 def slow_sweep(tmp_path: Path, n_on: int = 4) -> Path:
