@@ -135,20 +135,28 @@ def _run_points(plan, out, todo, manifest: ManifestWriter, progress, cluster_arg
 
     from .task import run_point
 
-    with open_cluster(*cluster_args) as (client, info, placement):
-        manifest.extra["cluster"] = info
-        manifest.write()  # once: the cluster used, before the first point is in
-        futures = {client.submit(run_point, {**plan.task(p, placement.get("threads")),
-                                             "slots": placement.get("slots")},
-                                 pure=False): p for p in todo}
-        for future in as_completed(futures):
-            point = futures[future]
-            record = _result(future)
-            if record["status"] == "done":
-                store_point(out / "points" / plan.folder(point), record.pop("archive"))
-            record.pop("summary", None)
-            manifest.add(point.index, record)
-            progress.update(record, running=_running(client))
+    timing = manifest.extra["timing"]
+    opening, closing = time.perf_counter(), None
+    try:
+        with open_cluster(*cluster_args) as (client, info, placement):
+            timing["cluster_start_s"] = round(time.perf_counter() - opening, 3)
+            manifest.extra["cluster"] = info
+            manifest.write()  # once: the cluster used, before the first point is in
+            futures = {client.submit(run_point, {**plan.task(p, placement.get("threads")),
+                                                 "slots": placement.get("slots")},
+                                     pure=False): p for p in todo}
+            for future in as_completed(futures):
+                point = futures[future]
+                record = _result(future)
+                if record["status"] == "done":
+                    store_point(out / "points" / plan.folder(point), record.pop("archive"))
+                record.pop("summary", None)
+                manifest.add(point.index, record)
+                progress.update(record, running=_running(client))
+            closing = time.perf_counter()
+    finally:
+        if closing is not None:  # every point is in: how long the cluster took to stop
+            timing["cluster_close_s"] = round(time.perf_counter() - closing, 3)
 
 
 def _result(future) -> dict[str, Any]:

@@ -39,13 +39,14 @@ def run_point(task: dict[str, Any]) -> dict[str, Any]:
                                       task["name"])
         with tempfile.TemporaryDirectory(prefix="hybridloop-point-") as tmp:
             folder = run_scenario(scenario, Path(tmp) / "run", threads=_threads(task))
+            seconds = time.perf_counter() - started  # the run's; its archive is the sweep's
             summary = json.loads((folder / "summary.json").read_text())
             archive = _archive(folder)
     except Exception as exc:  # any failure of the point is its recorded one-line error
         return {"index": task["index"], "status": "failed", "error": one_line(exc),
                 "seconds": time.perf_counter() - started, **where}
     return {"index": task["index"], "status": "done", "summary": summary, "archive": archive,
-            "seconds": time.perf_counter() - started, **where}
+            "seconds": seconds, **where}
 
 
 def one_line(exc: BaseException) -> str:
