@@ -61,3 +61,42 @@ def test_winding_number_shades_self_intersecting_loops_by_sign():
     lobe_right = np.sign(net_work(L[phi < np.pi], F[phi < np.pi]))
     assert lobe_right != 0
     np.testing.assert_array_equal(w, [lobe_right, -lobe_right, 0, 0])
+
+
+def _winding_by_angles(x, y, qx, qy):
+    """The textbook reference: the sum of the angles each edge subtends, over 2π."""
+    dx0, dy0 = x[None, :] - qx[:, None], y[None, :] - qy[:, None]
+    dx1, dy1 = np.roll(dx0, -1, axis=1), np.roll(dy0, -1, axis=1)
+    return np.arctan2(dx0 * dy1 - dy0 * dx1, dx0 * dx1 + dy0 * dy1).sum(axis=1) / (2 * np.pi)
+
+
+@pytest.mark.parametrize("turns, direction", [(1, 1), (1, -1), (2, 1), (3, -1)])
+def test_winding_number_on_a_grid_equals_the_angle_sum(turns, direction):
+    """Closed forms (a circle wound ``turns`` times: ±turns inside, 0 outside), a figure
+    eight with a spike, and every grid point against the angle sum, away from the curve."""
+    from hybridloop.figures.axes import winding_number
+
+    phi = np.linspace(0, 2 * np.pi * turns, 300 * turns, endpoint=False)
+    L, F = np.cos(phi), direction * np.sin(phi)
+    inside = winding_number(L, F, np.array([0.0, 0.3, 2.0]), np.array([0.0, -0.4, 0.0]))
+    np.testing.assert_array_equal(inside, [direction * turns, direction * turns, 0])
+    eight = np.sin(phi), np.sin(phi) * np.cos(phi) + 0.3 * (np.abs(phi - 1.0) < 0.05)
+    gx, gy = np.meshgrid(np.linspace(-1.2, 1.2, 61), np.linspace(-0.8, 0.8, 47))
+    for x, y in ((L, F), eight):
+        fast = winding_number(x, y, gx, gy)
+        assert fast.shape == gx.shape
+        slow = _winding_by_angles(x, y, gx.ravel(), gy.ravel()).reshape(gx.shape)
+        clear = _distance_to_polygon(x, y, gx, gy) > 1e-3  # exact on the curve is arbitrary
+        np.testing.assert_allclose(fast[clear], slow[clear], atol=1e-6)
+        assert set(np.unique(fast)) <= set(range(-turns, turns + 1))
+
+
+def _distance_to_polygon(x, y, gx, gy):
+    px, py = gx.ravel()[:, None], gy.ravel()[:, None]
+    ax, ay = x[None, :], y[None, :]
+    bx, by = np.roll(ax, -1, axis=1), np.roll(ay, -1, axis=1)
+    t = np.clip(((px - ax) * (bx - ax) + (py - ay) * (by - ay))
+                / np.maximum((bx - ax) ** 2 + (by - ay) ** 2, 1e-300), 0, 1)
+    d = np.hypot(px - ax - t * (bx - ax), py - ay - t * (by - ay)).min(axis=1)
+    return d.reshape(gx.shape)
+

@@ -11,14 +11,17 @@ the least disturbed one. Every serial loop starts cold, as every worker does.
 
 - ``overhead_s_per_point``: in the fastest one-worker sweep, (wall time − the points' own
   time, as the worker timed them: scenario and run) / points: what Dask costs (the
-  client's import of ``distributed``, the cluster's start and close, the worker's imports,
-  dispatch, the archive round trip), measured within one run and so free of the drift;
-  ``cluster_start_s`` and ``cluster_close_s`` are its largest parts;
+  cluster's start and close, the worker's imports, dispatch, the archive round trip),
+  measured within one run and so free of the drift; ``cluster_start_s`` and
+  ``cluster_close_s`` are its largest parts;
 - ``overhead_s_per_point_vs_serial_loop``: (fastest one-worker sweep − fastest serial loop)
   / points: the same plus the drift between the two runs (±1 s per point on this machine);
 - ``worker_point_time_ratio``: the points' own time in that sweep over the serial loop's;
 - ``speedup``: the one-worker wall time over the two-worker one (cluster start included);
-- ``overhead_s_per_point_vs_cli``: the one-worker sweep against the shell loop.
+- ``overhead_s_per_point_vs_cli``: the one-worker sweep against the shell loop;
+- ``client_import_s``: this process's import of ``distributed``, done before the rounds as
+  the serial loop's imports are done before its clock starts; a ``hybridloop sweep``
+  command pays it once more than the overhead above.
 """
 
 from __future__ import annotations
@@ -74,6 +77,10 @@ def measure(points: int, n: int, cycles: int, repeat: int = 1) -> dict:
     from ...scenario.load import load_scenario
     from ...sweep.plan import plan_sweep
 
+    t0 = time.perf_counter()
+    import distributed  # noqa: F401  (once, before any round: see client_import_s)
+
+    client_import = time.perf_counter() - t0
     with tempfile.TemporaryDirectory(prefix="hybridloop-bench-sweep-") as tmp:
         root = Path(tmp)
         path = root / "bench_sweep.toml"
@@ -96,6 +103,7 @@ def measure(points: int, n: int, cycles: int, repeat: int = 1) -> dict:
             **_summarise(rounds, points), "serial_cli_s": round(serial_cli, 3),
             "overhead_s_per_point_vs_cli": round(
                 (min(r["sweep_1_worker_s"] for r in rounds) - serial_cli) / points, 3),
+            "client_import_s": round(client_import, 3),
             "identical_to_serial": same, "rounds": rounds, "cores": os.cpu_count(),
             "load_average_1min_after": os.getloadavg()[0]}
 
