@@ -65,8 +65,8 @@ type = "loops"
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--points", type=int, default=8, help="sweep points (default 8)")
-    parser.add_argument("--n", type=int, default=40_000, help="motors per point (default "
-                        "40000: ~5 s per point on one thread)")
+    parser.add_argument("--n", type=int, default=60_000, help="motors per point (default "
+                        "60000: 5-7 s per point on one thread of the project's 2-core machine)")
     parser.add_argument("--cycles", type=int, default=6, help="cycles per point (default 6)")
     parser.add_argument("--repeat", type=int, default=2, help="rounds of serial loop, one "
                         "worker and two workers; the fastest of each is kept (default 2)")
