@@ -147,6 +147,12 @@ def test_a_point_is_the_run_with_its_overrides_and_the_csv_holds_it(tmp_path: Pa
     manifest = json.loads((tmp_path / "sw" / "sweep.json").read_text())
     assert manifest["counts"] == {"done": 4, "failed": 0, "missing": 0}
     assert manifest["cluster"]["kind"] == "local" and manifest["cluster"]["workers"] == 1
+    timing = manifest["timing"]
+    seconds = [p["seconds"] for p in manifest["points"]]
+    assert timing["points_s"] == pytest.approx(sum(seconds), abs=1e-2) and min(seconds) > 0
+    assert timing["cluster_start_s"] > 0 and timing["cluster_close_s"] > 0
+    outside = timing["cluster_start_s"] + timing["cluster_close_s"] + timing["points_s"]
+    assert outside < timing["wall_s"], "one worker: the parts fit in the wall time"
     assert (tmp_path / "sw" / "figures" / "sweep_net_work.png").is_file()
 
 
