@@ -27,7 +27,8 @@ def test_the_mapping_is_added_once_and_names_loaded_frozen_modules():
 
     from hybridloop.system.frozen import map_frozen_modules
 
-    assert map_frozen_modules() == 0  # hybridloop's import did it
+    map_frozen_modules()  # frozen modules imported since hybridloop was
+    assert map_frozen_modules() == 0, "each is added once"
     frozen = {k: v for k, v in inspect.modulesbyfile.items() if k.startswith("<frozen ")}
     assert frozen["<frozen importlib._bootstrap_external>"] == "importlib._bootstrap_external"
     assert all(sys.modules[name].__spec__.origin == "frozen" for name in frozen.values()
