@@ -301,3 +301,20 @@ def test_optimum_is_the_largest_or_the_closest_to_one():
     assert optimum([0.1, float("nan"), 0.7, 0.3], "max") == 2
     assert optimum([0.4, 1.3, 0.95, 2.0], "one") == 2
     assert optimum([float("nan")], "max") is None
+
+
+def test_bench_sweep_accounts_for_the_sweeps_time():
+    """``bench sweep`` on tiny points: the same results four ways, and its overhead is the
+    one-worker sweep's wall time outside its points, of which the cluster's start and close
+    are parts."""
+    from hybridloop.cli.bench.sweep import measure
+
+    result = measure(points=2, n=200, cycles=1, repeat=1)
+    assert result["identical_to_serial"] is True
+    (one,) = result["rounds"]
+    outside = one["sweep_1_worker_s"] - one["sweep_1_worker_points_s"]
+    assert result["overhead_s_per_point"] == pytest.approx(outside / 2, abs=2e-3)
+    assert 0 < result["cluster_start_s"] + result["cluster_close_s"] < outside
+    assert result["speedup"] == pytest.approx(
+        one["sweep_1_worker_s"] / one["sweep_2_workers_s"], abs=2e-3)
+

@@ -73,7 +73,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--json", action="store_true", help="print one JSON object")
 
 
-def measure(points: int, n: int, cycles: int, repeat: int = 1) -> dict:
+def measure(points: int, n: int, cycles: int, repeat: int = 2) -> dict:
     from ...scenario.load import load_scenario
     from ...sweep.plan import plan_sweep
 
@@ -164,7 +164,12 @@ def _serial_loop(path: Path, axis: str, out: Path) -> float:
     """Seconds of the serial loop over ``run_scenario`` in a fresh process, from its first
     point on: it starts as cold as a worker (Taichi, its kernels, matplotlib)."""
     done = subprocess.run([sys.executable, "-c", SERIAL_LOOP, str(path), axis, str(out)],
-                          check=True, capture_output=True, text=True)
+                          capture_output=True, text=True)
+    if done.returncode:
+        from ...core.errors import HybridloopError
+
+        last = (done.stderr.strip().splitlines() or ["no message"])[-1]
+        raise HybridloopError(f"bench sweep: the serial loop failed ({last})")
     return round(float(done.stdout.strip().splitlines()[-1]), 3)
 
 
