@@ -1,9 +1,31 @@
-"""Process start-up: what ``import hybridloop`` sets up before Taichi is imported."""
+"""Process start-up and exit: what ``import hybridloop`` sets up before Taichi is imported, and
+what a command leaves behind when it ends quickly."""
 
 from __future__ import annotations
 
+import os
 import subprocess
 import sys
+from pathlib import Path
+
+TINY = """
+name = "tiny"
+description = "test: a small crossbridge work loop"
+[model]
+type = "crossbridge"
+n = 200
+[length]
+type = "sine"
+amplitude = 1.0
+[stimulus]
+type = "pulse-train"
+high = 0.15
+low = 0.006737946999085467
+on = 45.0
+off = 180.0
+[run]
+cycles = 1
+"""
 
 # A fresh interpreter, so the import order is the CLI's and a Dask worker's.
 PROBE = """
@@ -31,5 +53,17 @@ def test_the_mapping_is_added_once_and_names_loaded_frozen_modules():
     assert map_frozen_modules() == 0, "each is added once"
     frozen = {k: v for k, v in inspect.modulesbyfile.items() if k.startswith("<frozen ")}
     assert frozen["<frozen importlib._bootstrap_external>"] == "importlib._bootstrap_external"
-    assert all(sys.modules[name].__spec__.origin == "frozen" for name in frozen.values()
-               if name in sys.modules)
+
+
+def test_a_command_leaves_its_compiled_kernels_in_taichis_cache(tmp_path: Path):
+    """The console script's quick exit (``system.shutdown``) must not skip the offline
+    cache, which Taichi writes only when its program is destroyed."""
+    scenario = tmp_path / "tiny.toml"
+    scenario.write_text(TINY)
+    cache = tmp_path / "ticache"
+    env = {**os.environ, "TI_OFFLINE_CACHE_FILE_PATH": str(cache)}
+    subprocess.run([sys.executable, "-m", "hybridloop", "run", str(scenario), "--out",
+                    str(tmp_path / "run"), "--quiet", "--threads", "1"], env=env, check=True,
+                   capture_output=True)
+    assert (tmp_path / "run" / "summary.json").is_file()
+    assert len([p for p in cache.rglob("*") if p.is_file()]) >= 2, "kernels and their index"

@@ -106,6 +106,21 @@ def init_taichi(arch: str | None = None, threads: int | None = None, default_fp:
     return ti
 
 
+def release_taichi() -> None:
+    """Destroy Taichi's program, if it was initialised, before the process ends: Taichi
+    writes the kernels it compiled to its offline cache then. (At exit it does so only when
+    the program is garbage-collected, which ``system.shutdown`` skips.) Kernel objects made
+    before are invalid afterwards (``KernelCache`` empties itself)."""
+    if _STATE.get("config") is None:
+        return
+    import taichi as ti
+
+    ti.reset()
+    _STATE.pop("config")
+    _STATE.pop("backend", None)
+    _STATE["generation"] = int(_STATE.get("generation", 0)) + 1
+
+
 class KernelCache:
     """Compiled Taichi objects (kernels and their fields) keyed by their frozen config.
 

@@ -47,7 +47,7 @@ def open_cluster(workers: int | None, scheduler: str | None,
         try:
             from .worker_exit import QuickExit
 
-            client.register_plugin(QuickExit())  # its close: 0.47 s -> 0.07 s (measured)
+            client.register_plugin(QuickExit())  # its close: 0.47 s -> 0.08-0.10 s (measured)
             yield client, {"kind": "local", "workers": n, "dask_threads_per_worker": 1,
                            "taichi_threads": taichi, "cores": cores}, {"threads": taichi}
         finally:

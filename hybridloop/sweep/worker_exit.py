@@ -12,7 +12,8 @@ from ..system.shutdown import skip_final_collection
 
 
 class QuickExit(WorkerPlugin):
-    """At the worker's close, freeze its heap: its exit then collects no garbage."""
+    """At the worker's close, release Taichi (its kernel cache is written) and freeze the
+    heap: the exit then collects no garbage."""
 
     name = "hybridloop-quick-exit"
 
