@@ -64,14 +64,16 @@ def test_pivots_conserve_count_and_length():
 @pytest.mark.parametrize("closure", ["gaps", "runs"])
 def test_conservation_through_switches_and_length_changes(closure):
     """Sites = 1 and strain mass = attached fraction (from the lattice) to round-off (gaps
-    longer than max_gap would lose their count: none get there in this run)."""
+    longer than max_gap would lose their count: none get there in this run). Classical RK4:
+    the Lawson step projects onto these invariants, so only the right-hand side itself can
+    show that it keeps them."""
     p = small(closure, max_gap=1500)
     lat = Lattice(p, anchor_grid(p, -1.0, 1.0))
     x = bernoulli_state(lat, 0.2)
     omega = 2 * math.pi / 4.0
     stim = PulseTrain(HIGH, LOW, math.radians(45), math.pi, omega)
     plan = make_plan(stim, 0.0, 6.0, 0.01)
-    out = integrate(lat, x, [plan], [SineLength(1.0, omega)], engine="numpy")
+    out = integrate(lat, x, [plan], [SineLength(1.0, omega)], engine="numpy", method="rk4")
     sites, mass = lat.invariants(out.X)
     assert abs(sites[0]) < 1e-12 and abs(mass[0]) < 1e-12
     assert lat.strain_mass(out.X)[0] == pytest.approx(out.attached[0][-1], abs=1e-12)
@@ -181,8 +183,33 @@ def test_unusable_step_is_a_scenario_error(integrator, dt, stimulus, key):
                 "run": {"dt": dt}}
     with pytest.raises(ScenarioError, match=key.replace(".", r"\.")):
         check(model, scenario)
-    check({**model, "integrator": "rk4"} if integrator == "lawson" else model,
-          {**scenario, "run": {"dt": 0.01}, "stimulus": {"type": "pulse-train", "high": 0.15}})
+    legal = {"lawson": 0.1, "rk4": 0.01}[integrator]  # the same model at its default step
+    check(model, {**scenario, "run": {"dt": legal},
+                  "stimulus": {"type": "pulse-train", "high": 0.15, "low": LOW}})
+
+
+@pytest.mark.parametrize("integrator, dt", [("lawson", 0.1), ("rk4", 0.01)])
+def test_the_default_step_follows_the_integrator(tmp_path, integrator, dt):
+    """``run.dt`` left out: the chosen integrator's step (RK4 at 0.1 would be refused)."""
+    from hybridloop.scenario.load import load_scenario
+
+    path = tmp_path / "mf.toml"
+    path.write_text(f"""
+name = "mf"
+description = "test"
+[model]
+type = "crossbridge-meanfield"
+integrator = "{integrator}"
+[length]
+type = "sine"
+[stimulus]
+type = "pulse-train"
+high = 0.15
+low = {LOW}
+on = 45.0
+off = 180.0
+""")
+    assert load_scenario(path)["run"]["dt"] == dt
 
 
 def _richardson(a, b):

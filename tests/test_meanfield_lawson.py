@@ -59,7 +59,7 @@ def test_lawson_converges_at_fourth_order(reference):
 
 
 def test_lawson_is_stable_where_rk4_is_not(reference):
-    """dt = 0.1 is twenty times RK4's stability limit for this lattice
+    """dt = 0.1 is 8.5 times RK4's stability limit for this lattice
     (dt·(ε·max_gap + 3) < 2.7 → dt < 0.0118): RK4 blows up (an error, not a wrong
     answer), Lawson keeps the work within 1e-3 of the reference (measured 5.2e-4)."""
     lat, x, ref = reference

@@ -156,9 +156,11 @@ def default_of(data: dict, dotted: str):
     if section == "run":
         model = data.get("model")
         if model is not None:
-            extra = sections()["model"].variants[model["type"]].run_defaults
-            if name in extra:
-                return extra[name]
+            from .schema import run_default
+
+            variant = sections()["model"].variants[model["type"]]
+            if name in variant.run_defaults:
+                return run_default(variant, name, model)
         spec = RUN_FIELDS.get(name)
     else:
         variant = sections()[section].variants[data[section]["type"]]

@@ -14,7 +14,7 @@ from ..core import argcheck as _argcheck
 from ..core import protocol as proto
 from ..core.errors import ScenarioError
 from .catalog import resolve, sections
-from .schema import RUN_FIELDS, TOP_LEVEL, check_table
+from .schema import RUN_FIELDS, TOP_LEVEL, check_table, run_default
 from .sweep_table import check_sweep
 
 try:
@@ -212,8 +212,8 @@ def _validate_run(raw: Any, model: dict[str, Any] | None) -> dict[str, Any]:
     fields = dict(RUN_FIELDS)
     if model is not None:
         variant = sections()["model"].variants[model["type"]]
-        for key, default in variant.run_defaults.items():
-            fields[key] = _with_default(fields[key], default)
+        for key in variant.run_defaults:
+            fields[key] = _with_default(fields[key], run_default(variant, key, model))
     return check_table(raw, fields, "run")
 
 

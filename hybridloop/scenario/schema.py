@@ -197,7 +197,8 @@ class Variant:
     ``factory`` is an import path ``"module:callable"`` resolved only when a run needs it
     (models: ``callable(scenario) -> Model``; analyses: ``callable(scenario, ctx) -> None``).
     ``needs`` lists the sections an analysis requires; ``run_defaults`` overrides ``[run]``
-    defaults for a model (e.g. its time step).
+    defaults for a model (e.g. its time step): a value, or ``ByModelKey`` when the default
+    follows one of the model's own keys (``run_default`` reads either).
     """
 
     name: str
@@ -207,6 +208,27 @@ class Variant:
     needs: tuple[str, ...] = ()
     run_defaults: Mapping[str, Any] = field(default_factory=dict)
     check: str | None = None  # optional "module:callable(resolved_section, scenario_dict)"
+
+
+@dataclass(frozen=True)
+class ByModelKey:
+    """A model's default ``[run]`` value that follows one of its keys, e.g. the time step of
+    its integrator: ``ByModelKey("integrator", {"lawson": 0.1, "rk4": 0.01})``."""
+
+    key: str
+    values: Mapping[str, Any]
+
+    def __call__(self, model: Mapping[str, Any]) -> Any:
+        return self.values[model[self.key]]
+
+    def __repr__(self) -> str:
+        return " or ".join(f"{v!r} ({self.key} = {k!r})" for k, v in self.values.items())
+
+
+def run_default(variant: Variant, name: str, model: Mapping[str, Any]) -> Any:
+    """The model variant's default of ``run.<name>`` for this validated model section."""
+    default = variant.run_defaults[name]
+    return default(model) if isinstance(default, ByModelKey) else default
 
 
 @dataclass

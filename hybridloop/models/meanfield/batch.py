@@ -21,9 +21,7 @@ from ...core.errors import HybridloopError
 from ...core.phase import steps_for
 from ...core.protocol import IsometricLength, Length, SineLength, Stimulus
 from .lawson import DEFECT_LIMIT, LawsonTables, lawson_step
-from .rhs import Lattice
-
-METHODS = ("lawson", "rk4")
+from .rhs import INTEGRATORS, Lattice
 
 
 @dataclass(frozen=True)
@@ -78,8 +76,8 @@ def integrate(lat: Lattice, X: np.ndarray, plans: list[Plan], lengths: list[Leng
 
     ``keep_states`` also returns column 0's state after every sampled step.
     """
-    if method not in METHODS:
-        raise HybridloopError(f"mean-field integrator: expected one of {METHODS}, got "
+    if method not in INTEGRATORS:
+        raise HybridloopError(f"mean-field integrator: expected one of {INTEGRATORS}, got "
                               f"{method!r}")
     X = np.array(X, dtype=float).reshape(lat.dim, -1)
     if engine == "numpy" or not all(isinstance(L, SineLength | IsometricLength)

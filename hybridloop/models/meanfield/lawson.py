@@ -28,7 +28,7 @@ a step more than the others.) Its three blocks:
   (h'/2 < 1/(2 max rate)) take none. These choices depend on the plan, never on
   the state.
 - clusters: ḡ D_c, applied as V exp(τΛ) V⁻¹ with the eigen-decomposition of the triangular
-  D_c (distinct eigenvalues −m; cond(V) ≈ 3e3 at the defaults, checked when the tables are
+  D_c (distinct eigenvalues −m; cond(V) ≈ 5.4e3 at the defaults, checked when the tables are
   built), so τ = ḡh/2 may take any value and the step is smooth in the state (the monodromy
   by finite differences needs that).
 - strains: the diagonal −g(a + L(t + h/2)).
@@ -93,19 +93,26 @@ class LawsonTables:
         fastest = max(1.0, float(np.max(-np.diagonal(self.F, axis1=1, axis2=2))))
         self.tau_min = 0.5 / fastest  # below: RK4 on F is stable, no exponential needed
         self._entries: dict[tuple[int, float], int] = {}
-        self.choices = [self._choose(plan) for plan in plans]
+        self.choices = self._choose(plans)
         self.V, self.Vinv, self.lam_c = cluster_basis(lat)
 
     def _entry(self, level: int, tau: float) -> int:
         return self._entries.setdefault((level, tau), len(self._entries))
 
-    def _choose(self, plan) -> StepChoice:
-        """Vectorised over the plan's steps: a work map has ~10⁵ of them per cycle."""
+    def _choose(self, plans) -> list[StepChoice]:
+        """One vectorised pass over every step of every plan (a work map has ~10⁵ steps per
+        cycle; a pass per plan cost 0.64 s per call for 1024 plans, mostly ``np.unique``)."""
+        sizes = np.array([p.steps for p in plans], dtype=int)
+        if not sizes.sum():
+            return [StepChoice(*(np.zeros(0, dtype=d) for d in (np.int32, np.int32, float)))
+                    for _ in plans]
+        eps = np.concatenate([np.asarray(p.eps, dtype=float) for p in plans])
+        half = 0.5 * np.concatenate([np.asarray(p.h, dtype=float) for p in plans])
+        top = np.repeat([0.5 * float(np.max(p.h)) if p.steps else 0.0 for p in plans],
+                        sizes)  # each plan's full half step
         order = np.argsort(self.levels)  # level of each step: its ε's index in self.levels
-        level = order[np.searchsorted(np.asarray(self.levels), plan.eps, sorter=order)]
+        level = order[np.searchsorted(np.asarray(self.levels), eps, sorter=order)]
         level = level.astype(np.int32)
-        half = 0.5 * np.asarray(plan.h, dtype=float)
-        top = float(half.max()) if half.size else 0.0
         stiff = half >= self.tau_min
         full = half >= top * (1.0 - 1e-12)
         with np.errstate(divide="ignore", invalid="ignore"):
@@ -113,11 +120,17 @@ class LawsonTables:
         tau = np.where(full, top, top * 2.0 ** (-k / PER_OCTAVE))
         lam = np.where(stiff, np.where(full, 1.0, tau / np.where(stiff, half, 1.0)), 0.0)
         entry = np.full(half.size, -1, dtype=np.int32)
-        pairs, where = np.unique(np.stack([level[stiff], tau[stiff]], axis=1), axis=0,
-                                 return_inverse=True)
-        rows = np.array([self._entry(int(e), float(t)) for e, t in pairs], dtype=np.int32)
-        entry[stiff] = rows[np.ravel(where)] if rows.size else entry[stiff]
-        return StepChoice(level, entry, lam)
+        taus, tau_index = np.unique(tau[stiff], return_inverse=True)
+        keys, where = np.unique(level[stiff].astype(np.int64) * taus.size + tau_index.ravel(),
+                                return_inverse=True)
+        rows = np.array([self._entry(int(key // taus.size), float(taus[key % taus.size]))
+                         for key in keys], dtype=np.int32)
+        if rows.size:
+            entry[stiff] = rows[np.ravel(where)]
+        cuts = np.cumsum(sizes)[:-1]
+        return [StepChoice(a, b, c) for a, b, c in zip(np.split(level, cuts),
+                                                       np.split(entry, cuts),
+                                                       np.split(lam, cuts), strict=True)]
 
     def gap_exps(self) -> np.ndarray:
         """exp(τ F(ε)) of every entry in use, (entries, ng, ng); cached on the lattice."""

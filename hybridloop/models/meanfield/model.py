@@ -25,7 +25,7 @@ from ...switched.modes import Mode
 from ...switched.system import SwitchedSystem, system_for_stimulus
 from ..base import SwitchedModel
 from .batch import BatchOut, Plan, integrate, make_plan
-from .rhs import Lattice, MeanfieldParams, anchor_grid, bernoulli_state
+from .rhs import RK4_STABLE, Lattice, MeanfieldParams, anchor_grid, bernoulli_state
 
 
 def length_range(length: Length, t_stop: float = 0.0) -> tuple[float, float]:
@@ -42,7 +42,6 @@ def length_range(length: Length, t_stop: float = 0.0) -> tuple[float, float]:
 # the step of each integrator (docs/meanfield.md §4): Lawson's is set by accuracy (force
 # within ~1e-4 of dt → 0), RK4's by the stability of the fastest split of long gaps
 DT_DEFAULTS = {"lawson": 0.1, "rk4": 0.01}
-DT_DEFAULT = DT_DEFAULTS["lawson"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -111,7 +110,7 @@ class MeanfieldModel(SwitchedModel):
         """Isometric relaxation towards the steady state (RK4: at a stable step)."""
         dt = self.dt_default
         if self.params.integrator == "rk4":
-            dt = min(dt, 2.5 / (eps * self.params.max_gap + 3.0))
+            dt = min(dt, (RK4_STABLE - 0.2) / (eps * self.params.max_gap + 3.0))  # a margin
         plan = make_plan(ConstantStimulus(eps), 0.0, duration, dt)
         return self.integrate(lat, X, [plan], [IsometricLength(L)]).X[:, 0]
 

@@ -32,6 +32,7 @@ from .ops import Pivots, attach_tables, detach_tables, merge_table, pivots, shif
 
 CLOSURES = ("gaps", "runs")
 INTEGRATORS = ("lawson", "rk4")  # models.meanfield.lawson; classical RK4 (Lattice.step)
+RK4_STABLE = 2.7  # RK4 is stable for dt·(ε·max_gap + 3) below this (the fastest gap split)
 
 
 @dataclass(frozen=True)

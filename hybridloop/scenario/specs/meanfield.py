@@ -8,9 +8,10 @@ attached motors live on an anchor grid (``docs/meanfield.md``). Only schema live
 from __future__ import annotations
 
 from ...core.errors import ScenarioError
-from ...models.meanfield.model import DT_DEFAULT, DT_DEFAULTS
+from ...models.meanfield.model import DT_DEFAULTS
+from ...models.meanfield.rhs import INTEGRATORS, RK4_STABLE
 from ..schema import POSITIVE as _POS
-from ..schema import Field, Variant
+from ..schema import ByModelKey, Field, Variant
 from .crossbridge import FIELDS as _MC
 
 FIELDS = {
@@ -21,7 +22,7 @@ FIELDS = {
     "integrator": Field("str", "lawson", "time stepping: \"lawson\" = integrating-factor RK4 "
                         "(stiff parts exact, invariants projected; dt set by accuracy) or "
                         "\"rk4\" = classical RK4 (needs dt·(high·max_gap + 3) < 2.7, e.g. "
-                        "run.dt = 0.01)", choices=("lawson", "rk4")),
+                        "run.dt = 0.01)", choices=INTEGRATORS),
     "exact": Field("int", 22, "run lengths held exactly up to here (geometric pivots beyond)",
                    "sites", lo=2, hi=200),
     "ratio": Field("float", 1.2, "growth of the run-length pivots beyond `exact`", "",
@@ -46,7 +47,7 @@ FIELDS = {
 # dt = 0.1 for the Lawson integrator (accuracy: force within ~1e-4 of dt → 0, docs/meanfield.md
 # §4). RK4 on the fastest split of long gaps (rate ≈ ε·max_gap) needs
 # dt·(ε_high·max_gap + 3) < 2.7, e.g. dt = 0.01: 0.15 · 1500 · 0.01 + 0.03 = 2.28.
-RUN_DEFAULTS = {"dt": DT_DEFAULT}
+RUN_DEFAULTS = {"dt": ByModelKey("integrator", DT_DEFAULTS)}
 LAWSON_DT_MAX = 0.5  # beyond, one step spans a large part of the fastest loop (T = 10)
 
 
@@ -71,7 +72,7 @@ def check(model: dict, scenario: dict) -> None:
 
 
 def _check_step(model: dict, scenario: dict, top: float) -> None:
-    dt = (scenario.get("run") or {}).get("dt", RUN_DEFAULTS["dt"])
+    dt = scenario["run"]["dt"]  # validated: the integrator's default if not given
     if model["integrator"] == "lawson":
         if dt > LAWSON_DT_MAX:
             raise ScenarioError(f"run.dt = {dt:g} is too long for the Lawson integrator: "
@@ -81,10 +82,11 @@ def _check_step(model: dict, scenario: dict, top: float) -> None:
             raise ScenarioError("a sampled ε needs model.integrator = \"rk4\" (the Lawson "
                                 "step tabulates one exponential per stimulus level)",
                                 key="model.integrator")
-    elif dt * (top * model["max_gap"] + 3.0) >= 2.7:
+    elif dt * (top * model["max_gap"] + 3.0) >= RK4_STABLE:
         raise ScenarioError(f"run.dt = {dt:g} is unstable for RK4 with ε up to {top:g} and "
-                            f"max_gap = {model['max_gap']}: need dt·(ε·max_gap + 3) < 2.7 "
-                            f"(e.g. run.dt = {DT_DEFAULTS['rk4']:g})", key="run.dt")
+                            f"max_gap = {model['max_gap']}: need dt·(ε·max_gap + 3) < "
+                            f"{RK4_STABLE:g} (e.g. run.dt = {DT_DEFAULTS['rk4']:g})",
+                            key="run.dt")
 
 
 MODEL = Variant(
