@@ -45,3 +45,12 @@ class OneLineParser(argparse.ArgumentParser):
 
     def error(self, message: str):  # type: ignore[override]
         self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
+def check_cluster_options(args: argparse.Namespace, tasks: str) -> None:
+    """``--workers`` and ``--scheduler`` exclude each other (``run`` and ``sweep``)."""
+    if args.workers and args.scheduler:
+        from ..core.errors import HybridloopError
+
+        raise HybridloopError(f"--workers sizes a local cluster; with --scheduler the "
+                              f"cluster's own workers run the {tasks}")

@@ -151,10 +151,10 @@ def _executor(args: argparse.Namespace, scenario):
 
     if not (args.scheduler or args.workers):
         return contextlib.nullcontext(SERIAL)
+    from .args import check_cluster_options
+
+    check_cluster_options(args, "tasks")
     option = "--scheduler" if args.scheduler else "--workers"
-    if args.scheduler and args.workers:
-        raise HybridloopError("--workers sizes a local cluster; with --scheduler the "
-                              "cluster's own workers run the tasks")
     kind = scenario["analysis"]["type"]
     if kind != "flowchart":
         raise HybridloopError(f"{option}: only analysis.type = 'flowchart' runs as tasks, "

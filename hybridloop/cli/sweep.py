@@ -12,7 +12,7 @@ import signal
 import sys
 from pathlib import Path
 
-from .args import positive_int
+from .args import check_cluster_options, positive_int
 
 HELP = "run a scenario's [sweep] points on Dask (local cluster or --scheduler)"
 
@@ -40,7 +40,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def main(args: argparse.Namespace) -> int:
-    from ..core.errors import HybridloopError
     from ..scenario.load import load_scenario
     from ..scenario.shipped import find_scenario
     from ..sweep.engine import SweepInterrupted, run_sweep
@@ -49,9 +48,7 @@ def main(args: argparse.Namespace) -> int:
     from ..system import signals as _signals
     from ..system.outdir import reserve_unique
 
-    if args.workers and args.scheduler:
-        raise HybridloopError("--workers sizes the local cluster; with --scheduler the "
-                              "cluster's own workers run the points")
+    check_cluster_options(args, "points")
     plan = plan_sweep(load_scenario(find_scenario(args.file), args.overrides), args.over)
     if args.dry_run:
         for point in plan.points:

@@ -25,12 +25,15 @@ LOCAL_WORKER_CONFIG = {"distributed.worker.profile.enabled": False,
 @contextlib.contextmanager
 def open_cluster(workers: int | None, scheduler: str | None,
                  threads: int | None) -> Iterator[tuple[Any, dict[str, Any], dict]]:
-    """(client, description, Dask threads per host) of the cluster the points run on."""
+    """(client, description, placement) of the cluster the points run on. The placement
+    says how many Taichi threads a task takes (``sweep.task._threads``): ``threads`` (the
+    client's ``--threads``; local default: cores / workers), else, on a running cluster,
+    the host's cores over the Dask threads the scheduler knows there (``slots``)."""
     from distributed import Client
 
     if scheduler:
-        with _external(Client, scheduler) as found:
-            yield found
+        with _external(Client, scheduler) as (client, info, slots):
+            yield client, info, {"threads": threads, "slots": slots}
         return
     import dask
     from distributed import LocalCluster
@@ -49,7 +52,8 @@ def open_cluster(workers: int | None, scheduler: str | None,
 
             client.register_plugin(QuickExit())  # its close: 0.47 s -> 0.08-0.10 s (measured)
             yield client, {"kind": "local", "workers": n, "dask_threads_per_worker": 1,
-                           "taichi_threads": taichi, "cores": cores}, {"threads": taichi}
+                           "taichi_threads": taichi, "cores": cores}, {"threads": taichi,
+                                                                       "slots": None}
         finally:
             with _signals.deferred():  # a second signal does not leave workers behind
                 client.close()
@@ -59,7 +63,8 @@ def open_cluster(workers: int | None, scheduler: str | None,
 
 
 @contextlib.contextmanager
-def _external(client_type, scheduler: str) -> Iterator[tuple[Any, dict[str, Any], dict]]:
+def _external(client_type, scheduler: str) -> Iterator[tuple[Any, dict[str, Any],
+                                                          dict[str, int]]]:
     try:
         if Path(scheduler).is_file():
             client = client_type(scheduler_file=scheduler, timeout="30s")
@@ -81,7 +86,7 @@ def _external(client_type, scheduler: str) -> Iterator[tuple[Any, dict[str, Any]
         yield client, {"kind": "external", "address": client.scheduler.address,
                        "workers": len(workers),
                        "dask_threads": sum(int(w.get("nthreads", 1))
-                                           for w in workers.values())}, {"slots": slots}
+                                           for w in workers.values())}, slots
     finally:
         client.close()
 
@@ -121,5 +126,4 @@ def open_executor(workers: int | None, scheduler: str | None,
     """A ``DaskExecutor`` on a local cluster of ``workers`` or on ``scheduler``; a cluster
     that cannot be reached is a ``HybridloopError`` before anything runs."""
     with open_cluster(workers, scheduler, threads) as (client, info, placement):
-        yield DaskExecutor(client, info, {"threads": placement.get("threads") or threads,
-                                          "slots": placement.get("slots")})
+        yield DaskExecutor(client, info, placement)

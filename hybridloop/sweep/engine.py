@@ -79,8 +79,8 @@ def run_sweep(plan: SweepPlan, out: str | Path, *, workers: int | None = None,
     except KeyboardInterrupt as exc:  # SIGINT, and SIGTERM/SIGHUP as signals.Terminated
         interrupted = _signals.signum(exc)
     finally:
-        progress.finish()
         with _signals.deferred():  # a second signal does not cut the outputs short
+            progress.finish()
             _finish(plan, out, manifest, bool(interrupted), started, figures)
     if interrupted:
         raise SweepInterrupted(interrupted)
@@ -142,8 +142,8 @@ def _run_points(plan, out, todo, manifest: ManifestWriter, progress, cluster_arg
             timing["cluster_start_s"] = round(time.perf_counter() - opening, 3)
             manifest.extra["cluster"] = info
             manifest.write()  # once: the cluster used, before the first point is in
-            futures = {client.submit(run_point, {**plan.task(p, placement.get("threads")),
-                                                 "slots": placement.get("slots")},
+            futures = {client.submit(run_point, {**plan.task(p, placement["threads"]),
+                                                 "slots": placement["slots"]},
                                      pure=False): p for p in todo}
             for future in as_completed(futures):
                 point = futures[future]

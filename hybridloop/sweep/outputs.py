@@ -26,6 +26,9 @@ JOURNAL = "journal.jsonl"
 MANIFEST_INTERVAL_S = 30.0  # while running, sweep.json is rewritten at most this often
 
 
+RECORD_KEYS = ("status", "error", "seconds", "host", "pid")  # of a point, in both files
+
+
 def manifest(plan: SweepPlan, records: dict[int, dict[str, Any]], extra: dict[str, Any]) -> dict:
     """The sweep's manifest: axes, points with status and seed, versions, cluster, timing."""
     import distributed
@@ -35,8 +38,7 @@ def manifest(plan: SweepPlan, records: dict[int, dict[str, Any]], extra: dict[st
         rec = records.get(p.index, {"status": "missing"})
         points.append({"index": p.index, "folder": f"points/{plan.folder(p)}",
                        "values": p.values, "overrides": p.overrides, "seed": p.seed,
-                       **{k: rec[k] for k in ("status", "error", "seconds", "host", "pid")
-                          if k in rec}})
+                       **{k: rec[k] for k in RECORD_KEYS if k in rec}})
     counts = {s: sum(q["status"] == s for q in points) for s in ("done", "failed", "missing")}
     return {"manifest_version": MANIFEST_VERSION, "scenario": plan.name,
             "source": str(plan.source) if plan.source else None, "mode": plan.mode,
@@ -58,8 +60,7 @@ def write_manifest(out: Path, plan: SweepPlan, records: dict, extra: dict) -> No
 def append_journal(out: Path, index: int, record: dict[str, Any]) -> None:
     """One line per finished point (status, error, seconds, host, pid, time), appended and
     flushed; a resumed sweep appends to it, and the last line of an index is its latest."""
-    line = {"index": index, **{k: record[k] for k in ("status", "error", "seconds", "host",
-                                                       "pid") if k in record},
+    line = {"index": index, **{k: record[k] for k in RECORD_KEYS if k in record},
             "time": time.strftime("%Y-%m-%dT%H:%M:%S%z")}
     with open(out / JOURNAL, "a") as handle:
         handle.write(json.dumps(line, allow_nan=False, default=_plain) + "\n")

@@ -15,14 +15,13 @@ import numpy as np
 
 from ..core.errors import ScenarioError
 from ..scenario.load import Scenario, dump_toml, set_dotted, validate
-from ..scenario.sweep_table import check_sweep, sweep_parts
+from ..scenario.sweep_table import check_sweep, flatten, sweep_parts
 from .spec import (
     Axis,
     base_dir_of,
     combinations,
     evaluate,
     expression_names,
-    flat_values,
     parse_over,
     without_sweep,
 )
@@ -105,7 +104,7 @@ def plan_sweep(scenario: Scenario, over: list[str] | None = None) -> SweepPlan:
                      base_dir_of(scenario.source), mode, seeds,
                      [Axis(k, v) for k, v in axes.items()], dict(derived))
     _check_axes(plan, where)
-    scalars = flat_values(base)
+    scalars = flatten(base, "")  # every scalar of the resolved scenario by dotted key
     for index, combo in enumerate(combinations(plan.axes, plan.mode)):
         point = _point(plan, index, combo, scalars, where)
         try:

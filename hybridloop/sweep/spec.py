@@ -110,18 +110,6 @@ def _is_function(node: ast.AST, tree: ast.AST) -> bool:
     return any(isinstance(p, ast.Call) and p.func is node for p in ast.walk(tree))
 
 
-def flat_values(data: dict[str, Any], prefix: str = "") -> dict[str, Any]:
-    """Every scalar of a resolved scenario by its dotted key."""
-    out: dict[str, Any] = {}
-    for key, value in data.items():
-        name = f"{prefix}.{key}" if prefix else key
-        if isinstance(value, dict):
-            out.update(flat_values(value, name))
-        else:
-            out[name] = value
-    return out
-
-
 def without_sweep(data: dict[str, Any]) -> dict[str, Any]:
     return {k: copy.deepcopy(v) for k, v in data.items() if k != "sweep"}
 

@@ -23,14 +23,9 @@ from typing import Any
 
 def run_point(task: dict[str, Any]) -> dict[str, Any]:
     """Run one point (``SweepPlan.task``) and return its status, summary and folder."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    from ..core.runtime import quiet_banner
+    _as_worker()
     from ..workflows.runner import run_scenario
     from .plan import scenario_from_text
-
-    quiet_banner()  # a worker's Taichi banner is noise on the sweep's terminal
 
     started = time.perf_counter()
     where = {"host": socket.gethostname(), "pid": os.getpid()}
@@ -96,11 +91,18 @@ def unpack(archive: bytes, folder: Path) -> None:
 def run_task(fn: Callable[..., Any], placement: dict[str, Any], *args: Any) -> Any:
     """A run's task on a worker (``cluster.DaskExecutor``): Taichi threads set as for sweep
     points (``placement``: the client's threads or the Dask threads per host), no banner."""
-    import matplotlib
+    from ..core.runtime import prefer
 
-    matplotlib.use("Agg")
-    from ..core.runtime import prefer, quiet_banner
-
-    quiet_banner()
+    _as_worker()
     prefer(threads=_threads(placement))
     return fn(*args)
+
+
+def _as_worker() -> None:
+    """Headless figures, and no Taichi banner (noise on the client's terminal)."""
+    import matplotlib
+
+    from ..core.runtime import quiet_banner
+
+    matplotlib.use("Agg")
+    quiet_banner()

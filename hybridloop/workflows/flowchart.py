@@ -34,17 +34,26 @@ from ..loops.basis import HarmonicBasis, SampledBasis
 from ..loops.fourier import fourier_moduli
 from ..loops.splice import interpolated_splice, splice
 from ..scenario.load import Scenario
-from .flowchart_tasks import Measured, Setup, equilibrate_task, measure_task, protocols
+from .flowchart_tasks import (
+    Measured,
+    Setup,
+    equilibrate_task,
+    force_levels,
+    measure_task,
+    protocols,
+    scenario_model,
+)
 from .runner import RunContext
 
 
 def flowchart(scenario: Scenario, ctx: RunContext) -> None:
     """Workflow of ``[analysis] type = "flowchart"``."""
     setup, spec = Setup.from_scenario(scenario), scenario["analysis"]
-    model = scenario.model()
+    text, source = scenario.to_toml(), str(scenario.source) if scenario.source else None
+    model = scenario_model(text, source)[1]  # the one the serial tasks use
     started = time.perf_counter()
-    pending = _submit(scenario, ctx, setup, model.params.n)
-    states = dict(zip(pending["keys"], ctx.executor.gather(pending["states"]), strict=True))
+    pending = _submit(scenario, ctx, setup, model.params.n, text, source)
+    levels = dict(zip(pending["keys"], ctx.executor.gather(pending["levels"]), strict=True))
     columns, timing = [], []
     for period, handles in pending["periods"].items():
         done = ctx.executor.gather(handles)
@@ -55,7 +64,7 @@ def flowchart(scenario: Scenario, ctx: RunContext) -> None:
                     ctx.progress.note(note)
         measured = dict(zip(protocols(setup, spec, period), (m for m, _, _ in done),
                             strict=True))
-        columns.append(_frequency(ctx, setup, spec, states, period, measured))
+        columns.append(_frequency(ctx, setup, spec, levels, period, measured))
     ctx.metrics.update({
         "n": model.params.n, "dt": setup.dt, "replicas": len(setup.seeds) * model.params.groups,
         "frequencies": [c["summary"] for c in columns], "seconds_per_period": timing,
@@ -68,12 +77,13 @@ def flowchart(scenario: Scenario, ctx: RunContext) -> None:
                         small_amplitude_figure(setup, spec, columns))
 
 
-def _submit(scenario: Scenario, ctx: RunContext, setup: Setup, n: int) -> dict:
+def _submit(scenario: Scenario, ctx: RunContext, setup: Setup, n: int, text: str,
+            source: str | None) -> dict:
     """Every experiment of the chart as a task (``ctx.executor``): the equilibrated states
     per replica seed and stimulus level, then each period's protocols, which start from
-    them. Serially they run here and now, in this order; on a cluster all at once."""
-    ex, text = ctx.executor, scenario.to_toml()
-    source = str(scenario.source) if scenario.source else None
+    them. Serially they run here and now, in this order; on a cluster all at once. Only
+    the states' force levels come back (a state stays where it was made)."""
+    ex = ctx.executor
     progress = ctx.progress if ex.in_process else None  # a worker has no display
     keys = [(seed, eps) for seed in setup.seeds for eps in (setup.high, setup.low)]
     states = [ex.submit(equilibrate_task, text, source, seed, eps, progress)
@@ -87,16 +97,17 @@ def _submit(scenario: Scenario, ctx: RunContext, setup: Setup, n: int) -> dict:
             start = {seed: by_key[(seed, float(stimulus(0.0)))] for seed in setup.seeds}
             periods[period].append(ex.submit(measure_task, text, source, period, label,
                                              start, progress))
-    return {"keys": keys, "states": states, "periods": periods}
+    levels = [ex.submit(force_levels, state) for state in states]
+    return {"keys": keys, "levels": levels, "periods": periods}
 
 
-def _frequency(ctx: RunContext, setup: Setup, spec: dict, states: dict, period: float,
+def _frequency(ctx: RunContext, setup: Setup, spec: dict, levels: dict, period: float,
                measured: dict[str, Measured]) -> dict:
     omega = 2 * math.pi / period
     for name, m in measured.items():
         ctx.write_trace(f"T{period:g}_{name}", m.trace, net_work=net_work(m.length, m.mean),
                         transient_cycles=m.transient, steady_reached=m.reached)
-    levels = {eps: np.concatenate([states[(seed, eps)][1] for seed in setup.seeds])
+    levels = {eps: np.concatenate([levels[(seed, eps)] for seed in setup.seeds])
               for eps in (setup.high, setup.low)}
     curves = _predictions(setup, spec, measured, levels)
     summary = {"period": period, "omega": omega,

@@ -88,8 +88,8 @@ def protocols(setup: Setup, spec: dict, period: float) -> dict[str, tuple]:
     return runs
 
 
-@functools.lru_cache(maxsize=4)
-def _scenario_model(text: str, source: str | None):
+@functools.lru_cache(maxsize=1)  # one run's tasks share one text; a model holds caches
+def scenario_model(text: str, source: str | None):
     """The scenario and its model, built once per process (a worker runs many tasks)."""
     from ..core.runtime import prefer, scenario_arch
     from ..scenario.load import tomllib, validate
@@ -99,11 +99,17 @@ def _scenario_model(text: str, source: str | None):
     return scenario, scenario.model()
 
 
+def force_levels(equilibrated: tuple[tuple, np.ndarray]) -> np.ndarray:
+    """What the client needs of an ``equilibrate_task`` result: the force level per
+    sub-ensemble (the state itself, N motors, goes only to the protocols' tasks)."""
+    return equilibrated[1]
+
+
 def equilibrate_task(text: str, source: str | None, seed: int, eps: float,
                      progress: Progress | None = None) -> tuple[tuple, np.ndarray]:
     """(state, force level per sub-ensemble) at L = offset after ``model.equilibrate`` at
     stimulus ``eps`` (the level: mean over the pre-run's last third)."""
-    scenario, model = _scenario_model(text, source)
+    scenario, model = scenario_model(text, source)
     setup = Setup.from_scenario(scenario)
     run = model.new_run(seed, setup.dt)
     trace = run.equilibrate(setup.offset, eps, model.params.equilibrate,
@@ -121,7 +127,7 @@ def measure_task(text: str, source: str | None, period: float, label: str,
     the protocol's starting stimulus): every replica until steady, its steady cycles
     phase-averaged. Returns (measured, notes for the display, seconds)."""
     started = time.perf_counter()
-    scenario, model = _scenario_model(text, source)
+    scenario, model = scenario_model(text, source)
     setup, spec = Setup.from_scenario(scenario), scenario["analysis"]
     length, stimulus = protocols(setup, spec, period)[label]
     period = length.period  # as the serial chart always had it (streams, strides)

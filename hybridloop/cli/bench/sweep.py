@@ -163,25 +163,28 @@ print(json.dumps(time.perf_counter() - t0))
 def _serial_loop(path: Path, axis: str, out: Path) -> float:
     """Seconds of the serial loop over ``run_scenario`` in a fresh process, from its first
     point on: it starts as cold as a worker (Taichi, its kernels, matplotlib)."""
-    done = subprocess.run([sys.executable, "-c", SERIAL_LOOP, str(path), axis, str(out)],
-                          capture_output=True, text=True)
-    if done.returncode:
-        from ...core.errors import HybridloopError
-
-        last = (done.stderr.strip().splitlines() or ["no message"])[-1]
-        raise HybridloopError(f"bench sweep: the serial loop failed ({last})")
-    return round(float(done.stdout.strip().splitlines()[-1]), 3)
+    stdout = _python(["-c", SERIAL_LOOP, str(path), axis, str(out)], "the serial loop")
+    return round(float(stdout.strip().splitlines()[-1]), 3)
 
 
 def _cli_loop(path: Path, onsets: list[str], out: Path) -> float:
     """Wall time of the shell loop: one ``hybridloop run`` process per point."""
     t0 = time.perf_counter()
     for k, onset in enumerate(onsets):
-        subprocess.run([sys.executable, "-m", "hybridloop", "run", str(path), "--set",
-                        f"stimulus.on={onset}", "--out", str(out / str(k)), "--threads", "1",
-                        "--quiet"], check=True, stdout=subprocess.DEVNULL,
-                       stderr=subprocess.DEVNULL)
+        _python(["-m", "hybridloop", "run", str(path), "--set", f"stimulus.on={onset}",
+                 "--out", str(out / str(k)), "--threads", "1", "--quiet"], "hybridloop run")
     return time.perf_counter() - t0
+
+
+def _python(args: list[str], what: str) -> str:
+    """The standard output of ``python ARGS``; a failure is one line with its last error."""
+    done = subprocess.run([sys.executable, *args], capture_output=True, text=True)
+    if done.returncode:
+        from ...core.errors import HybridloopError
+
+        last = (done.stderr.strip().splitlines() or ["no message"])[-1]
+        raise HybridloopError(f"bench sweep: {what} failed ({last})")
+    return done.stdout
 
 
 def _work(folder: Path) -> float:

@@ -70,7 +70,13 @@ def check(analysis: dict, scenario: dict) -> None:
         raise ScenarioError("the flow chart starts every protocol from an equilibrated "
                             "isometric state: set model.equilibrate > 0",
                             key="model.equilibrate")
-    shortest = min(analysis["periods"])
+    periods = analysis["periods"]
+    repeated = sorted({p for p in periods if periods.count(p) > 1})
+    if repeated:
+        raise ScenarioError(f"expected distinct periods, got {periods} ({repeated[0]:g} "
+                            "twice: each period is one column of the chart)",
+                            key="analysis.periods")
+    shortest = min(periods)
     if shortest < 16 * dt:
         raise ScenarioError(f"period {shortest:g} is shorter than 16 time steps (dt = {dt:g}): "
                             "a cycle must be resolved", key="analysis.periods")
