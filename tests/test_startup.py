@@ -8,21 +8,15 @@ import subprocess
 import sys
 from pathlib import Path
 
+from test_run_tasks import PROTOCOL  # the work-loop protocol of the run-task tests
+
 TINY = """
 name = "tiny"
 description = "test: a small crossbridge work loop"
 [model]
 type = "crossbridge"
 n = 200
-[length]
-type = "sine"
-amplitude = 1.0
-[stimulus]
-type = "pulse-train"
-high = 0.15
-low = 0.006737946999085467
-on = 45.0
-off = 180.0
+""" + PROTOCOL + """
 [run]
 cycles = 1
 """
