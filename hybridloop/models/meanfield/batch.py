@@ -86,7 +86,8 @@ def integrate(lat: Lattice, X: np.ndarray, plans: list[Plan], lengths: list[Leng
     else:
         from .kernel_io import integrate_taichi
 
-        out = integrate_taichi(lat, X, plans, lengths, method, arch, threads, keep_states)
+        out = BatchOut(*integrate_taichi(lat, X, plans, lengths, method, arch, threads,
+                                         keep_states))
     if out.defect > DEFECT_LIMIT or not np.isfinite(out.defect):
         step = max(float(np.max(p.h)) for p in plans if p.steps)
         raise HybridloopError(f"mean-field Lawson step: the invariants moved by "

@@ -122,9 +122,8 @@ def _round(k: int, step: int) -> int:
 
 
 def integrate_taichi(lat, X, plans, lengths, method, arch, threads, keep_states):
-    """``batch.integrate`` on the Taichi kernels (see the module docstring)."""
-    from .batch import BatchOut  # batch imports this module only when a run needs it
-
+    """``batch.integrate`` on the Taichi kernels (see the module docstring): the fields of
+    ``batch.BatchOut``, in order."""
     nb = X.shape[1]
     tab = LawsonTables(lat, plans) if method == "lawson" else None
     kern = _kernel(lat, nb, arch, threads, tab)
@@ -156,10 +155,9 @@ def integrate_taichi(lat, X, plans, lengths, method, arch, threads, keep_states)
             if keep_states and b == 0:
                 states.append(kern.rec_x.to_numpy()[:sl.stop - sl.start][keep, :lat.dim])
     defect = float(kern.defect.to_numpy()[:nb].max()) if tab is not None else 0.0
-    return BatchOut(kern.x.to_numpy()[:nb, :lat.dim].T.copy(),
-                    kern.work.to_numpy()[:nb].copy(), [np.concatenate(f) for f in forces],
-                    [np.concatenate(a) for a in atts],
-                    np.concatenate(states) if keep_states else None, defect)
+    return (kern.x.to_numpy()[:nb, :lat.dim].T.copy(), kern.work.to_numpy()[:nb].copy(),
+            [np.concatenate(f) for f in forces], [np.concatenate(a) for a in atts],
+            np.concatenate(states) if keep_states else None, defect)
 
 
 def _load_block(kern, plans, tab: LawsonTables | None, start: int, cap: int) -> None:
