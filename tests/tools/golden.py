@@ -1,6 +1,6 @@
 """Record or compare the outputs of every shipped scenario (refactoring guard).
 
-    python tests/tools/golden.py record DIR    # run every shipped scenario small, keep outputs
+    python tests/tools/golden.py record DIR [NAME ...]   # run shipped scenarios small, keep outputs
     python tests/tools/golden.py compare A B   # byte-compare two recordings
 
 A recording holds, per scenario, ``summary.json`` without its ``timing`` block and every
@@ -48,9 +48,10 @@ def _without_timing(value):
     return value
 
 
-def record(dest: Path) -> None:
+def record(dest: Path, names: list[str] | None = None) -> None:
+    """Run the shipped scenarios (or only ``names``) and keep their comparable outputs."""
     dest.mkdir(parents=True, exist_ok=True)
-    for name in shipped():
+    for name in names or shipped():
         run_dir = dest / "runs" / name.replace("/", "__")
         sets = [arg for kv in OVERRIDES.get(name, []) for arg in ("--set", kv)]
         cmd = [sys.executable, "-m", "hybridloop", "run", name, "--out", str(run_dir),
@@ -88,7 +89,7 @@ def compare(a: Path, b: Path) -> int:
 
 if __name__ == "__main__":
     if sys.argv[1:2] == ["record"]:
-        record(Path(sys.argv[2]))
+        record(Path(sys.argv[2]), sys.argv[3:])
     elif sys.argv[1:2] == ["compare"]:
         sys.exit(compare(Path(sys.argv[2]), Path(sys.argv[3])))
     else:
