@@ -11,11 +11,12 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
+from helpers.corpus import INVALID as CORPUS
+from helpers.corpus import expected_fragment
 
 from hybridloop.cli.main import cli
 
 ROOT = Path(__file__).resolve().parents[1]
-CORPUS = sorted((ROOT / "tests" / "scenarios" / "invalid").glob("*.toml"))
 BAD = ROOT / "tests" / "scenarios" / "invalid" / "data"
 FAST = "examples/tunable_material_loops"
 HILL = "paper/figS1_hill_orbit"
@@ -85,22 +86,16 @@ def workdir(tmp_path, monkeypatch):
     return tmp_path
 
 
-def _corpus_fragment(path: Path) -> str:
-    from test_scenarios import expected_fragment
-
-    return expected_fragment(path)
-
-
 @pytest.mark.parametrize("path", CORPUS, ids=lambda p: p.name)
 def test_every_corpus_file_is_one_line_from_validate(path, workdir, capsys):
-    check_one_line(["validate", str(path)], _corpus_fragment(path), capsys, workdir)
+    check_one_line(["validate", str(path)], expected_fragment(path), capsys, workdir)
 
 
 @pytest.mark.parametrize("path", [p for p in CORPUS if p.name.startswith(("bytes-", "toml-",
                                                                           "resource-"))],
                          ids=lambda p: p.name)
 def test_bad_files_are_one_line_from_run(path, workdir, capsys):
-    check_one_line(["run", str(path)], _corpus_fragment(path), capsys, workdir)
+    check_one_line(["run", str(path)], expected_fragment(path), capsys, workdir)
 
 
 @pytest.mark.parametrize(("argv", "fragment"), OPTIONS, ids=lambda v: " ".join(v)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from bifurcation_systems import (
+from helpers.bifurcation_systems import (
     ball_family,
     ball_fold,
     ball_period_doubling,

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from figure_checks import assert_nothing_clipped
+from helpers.figure_checks import assert_nothing_clipped
 
 from hybridloop import load_scenario, run_scenario, shape_from_moduli
 from hybridloop.models.materials import ElementState

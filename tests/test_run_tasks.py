@@ -8,21 +8,11 @@ import json
 from pathlib import Path
 
 import pytest
-from dask_cluster import dask_cluster
+from helpers.dask_cluster import dask_cluster
+from helpers.scenario_text import PROTOCOL
 
 from hybridloop.cli.main import cli
 
-PROTOCOL = """
-[length]
-type = "sine"
-amplitude = 1.0
-[stimulus]
-type = "pulse-train"
-high = 0.15
-low = 0.006737946999085467
-on = 45.0
-off = 180.0
-"""
 TINY = """
 name = "tiny_flowchart"
 description = "test: a tiny flow chart, two replicas of two sub-ensembles"

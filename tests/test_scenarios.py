@@ -5,35 +5,14 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
+from helpers.corpus import INVALID, expected_fragment, stage
 
 from hybridloop import ScenarioError, load_scenario
 from hybridloop.scenario.load import parse_override
 from hybridloop.scenario.shipped import scenario_root, shipped_scenarios
 
 ROOT = Path(__file__).resolve().parents[1]
-INVALID = sorted((ROOT / "tests" / "scenarios" / "invalid").glob("*.toml"))
 SHIPPED = sorted((ROOT / "scenarios").rglob("*.toml"))
-
-
-def header_lines(path: Path) -> list[str]:
-    """The corpus file's leading comment lines, whatever its bytes (BOM, UTF-16, binary)."""
-    data = path.read_bytes()
-    text = data.decode("utf-16") if data[:2] in (b"\xff\xfe", b"\xfe\xff") else data.decode(
-        "utf-8", "replace")
-    return text.lstrip("\ufeff").splitlines()[:2]
-
-
-def expected_fragment(path: Path) -> str:
-    first = header_lines(path)[0]
-    assert first.startswith("# expect: "), f"{path.name} lacks its '# expect:' line"
-    return first.removeprefix("# expect: ")
-
-
-def stage(path: Path) -> str:
-    """"load" (load_scenario refuses it) or "validate" (its data files are refused)."""
-    lines = header_lines(path)
-    return lines[1].removeprefix("# stage: ") if lines[1:] and lines[1].startswith(
-        "# stage: ") else "load"
 
 
 def test_corpus_is_large_enough():

@@ -8,7 +8,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-from test_run_tasks import PROTOCOL  # the work-loop protocol of the run-task tests
+from helpers.scenario_text import PROTOCOL
 
 TINY = """
 name = "tiny"

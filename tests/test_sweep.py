@@ -14,7 +14,7 @@ import time
 from pathlib import Path
 
 import pytest
-from dask_cluster import dask_cluster
+from helpers.dask_cluster import dask_cluster
 
 from hybridloop import ScenarioError, load_scenario
 from hybridloop.cli.main import cli
