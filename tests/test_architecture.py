@@ -10,11 +10,19 @@ lower layers, never upwards and never sideways between two packages of one rank:
 (constants travel in the kernels' frozen configs), so any layer may use it. The package's
 ``__init__`` (re-exports), ``__main__`` and ``_version`` stand outside the layers. Every
 import counts, also those inside functions, and the module graph has no cycle.
+
+The tests are specifications that stand alone: no test module imports another (or
+``conftest``); what several share lives in ``tests/helpers/`` or is a fixture.
+
+Sizes are no rule: a module holds one concept and is as long as the concept needs.
+``python tests/tools/architecture.py sizes`` reports the longest modules and functions for
+review.
 """
 
 from __future__ import annotations
 
 import ast
+import re
 from pathlib import Path
 
 import pytest
@@ -23,7 +31,6 @@ ROOT = Path(__file__).resolve().parent.parent
 RANK = {"core": 0, "system": 1, "loops": 1, "switched": 1, "models": 2, "data": 2, "fitting": 3,
         "figures": 4, "scenario": 5, "workflows": 6, "sweep": 7, "cli": 8}
 OUTSIDE = {"hybridloop", "hybridloop.__main__", "hybridloop._version"}
-LIMITS = {"module_lines": 400, "modules_per_folder": 12, "function_lines": 50}
 
 
 def _modules() -> dict[str, Path]:
@@ -134,23 +141,6 @@ def test_the_rule_catches_an_upward_import(tmp_path):
         del MODULES[fake]
 
 
-@pytest.mark.parametrize("name", sorted(m for m in MODULES if _layer(m) != "kernels"))
-def test_sizes(name):
-    """Modules under ~400 lines, functions under ~50 (kernels are exempt)."""
-    text = MODULES[name].read_text()
-    assert text.count("\n") <= LIMITS["module_lines"]
-    long = [f"{node.name} ({node.end_lineno - node.lineno + 1} lines)"
-            for node in ast.walk(ast.parse(text))
-            if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef)
-            and node.end_lineno - node.lineno + 1 > LIMITS["function_lines"]]
-    assert not long
-
-
-def test_folders_stay_small():
-    for folder in {p.parent for p in MODULES.values()}:
-        assert len(list(folder.glob("*.py"))) <= LIMITS["modules_per_folder"], folder
-
-
 def test_every_subpackage_is_installed():
     """pyproject lists packages by hand (kernels/ and scenarios/ are mapped): none forgotten."""
     try:
@@ -189,3 +179,66 @@ def test_imports_by_name_run_one_way_too(name):
     bad = [t for t in _resolved_by_name(name)
            if _layer(t) in RANK and RANK[_layer(t)] > RANK[mine]]
     assert not bad, f"{name} ({mine}) resolves a module above it by name: {bad}"
+
+
+def test_the_layer_table_of_architecture_md_gives_these_ranks():
+    """The page's "| rank | subpackage |" table states the rule this file enforces."""
+    rows = re.findall(r"^\|\s*(\d+)\s*\|\s*`(\w+)/`", (ROOT / "ARCHITECTURE.md").read_text(),
+                      re.M)
+    assert {folder: int(rank) for rank, folder in rows} == RANK
+
+
+TESTS = ROOT / "tests"
+
+
+def _test_tree() -> dict[str, Path]:
+    """Importable names of the tests' own modules: ``test_x``, ``conftest``, ``helpers.y``,
+    ``tools.z`` (pytest puts ``tests/`` on ``sys.path``)."""
+    out = {}
+    for path in TESTS.rglob("*.py"):
+        parts = path.relative_to(TESTS).with_suffix("").parts
+        if parts[0] in ("data", "scenarios"):  # fixtures and their generating scripts
+            continue
+        out[".".join(parts[:-1] if parts[-1] == "__init__" else parts)] = path
+    return out
+
+
+def _shared_test_code(source: str, package: str, local: set[str]) -> list[str]:
+    """Test modules and conftests that ``source`` (a module of ``package``, "" for the top of
+    ``tests/``) imports; ``local`` is every importable name of the tests' own modules."""
+    found = set()
+    for node in ast.walk(ast.parse(source)):
+        if isinstance(node, ast.Import):
+            found |= {a.name for a in node.names}
+        elif isinstance(node, ast.ImportFrom):
+            base = package.split(".")[: len(package.split(".")) - node.level + 1] \
+                if node.level else []
+            target = ".".join([*filter(None, base), *([node.module] if node.module else [])])
+            found.add(target)
+            found |= {".".join(filter(None, [target, a.name])) for a in node.names} & local
+    return sorted(n for n in found if n.split(".")[0] in local and any(
+        part.startswith("test_") or part == "conftest" for part in n.split(".")))
+
+
+@pytest.mark.parametrize("name", sorted(_test_tree()))
+def test_no_test_module_imports_another(name):
+    tree = _test_tree()
+    path = tree[name]
+    package = ".".join(path.relative_to(TESTS).parts[:-1])
+    bad = _shared_test_code(path.read_text(), package, set(tree))
+    assert not bad, f"tests/{path.relative_to(TESTS)} imports {bad}: move what they share " \
+                    "into tests/helpers/ (or a conftest fixture)"
+
+
+def test_the_rule_catches_a_test_importing_another():
+    """The checker itself, on plain, ``from``, function-level and relative imports."""
+    local = {"test_a", "test_a.sub", "conftest", "helpers", "helpers.corpus"}
+    cases = {"from test_a import X\n": ("", ["test_a"]),
+             "import conftest\n": ("", ["conftest"]),
+             "def f():\n    import test_a.sub\n": ("", ["test_a.sub"]),
+             "from .. import test_a\n": ("helpers", ["test_a"]),
+             "from helpers import corpus\n": ("", []),
+             "from . import corpus\n": ("helpers", []),
+             "import numpy\nfrom hybridloop import cli\n": ("", [])}
+    for source, (package, expected) in cases.items():
+        assert _shared_test_code(source, package, local) == expected, source

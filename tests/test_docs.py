@@ -1,5 +1,6 @@
 """The documentation stands on its own: links resolve, figures are small committed PNGs,
-ARCHITECTURE.md lists every module of the tree, and no page cites files outside the project."""
+ARCHITECTURE.md's module tables are the module docstrings (``tests/tools/architecture.py``),
+and no page cites files outside the project."""
 
 from __future__ import annotations
 
@@ -9,6 +10,7 @@ from pathlib import Path
 from urllib.parse import unquote
 
 import pytest
+from tools.architecture import END, START, current_tables, module_tables, updated
 
 ROOT = Path(__file__).resolve().parents[1]
 PAGES = [ROOT / "README.md", ROOT / "ARCHITECTURE.md", *sorted((ROOT / "docs").glob("*.md"))]
@@ -94,38 +96,50 @@ def test_no_file_cites_files_outside_the_project():
     assert not bad, f"the project must stand on its own: {bad}"
 
 
-def _listed_modules() -> set[str]:
-    """``layer/relative/path.py`` of every module row of ARCHITECTURE.md's module tables,
-    each under a bold heading such as **`core/`**."""
-    listed, folder = set(), None
-    for line in (ROOT / "ARCHITECTURE.md").read_text().splitlines():
-        head = re.match(r"\*\*`(\w+)/`\*\*", line)
-        if head:
-            folder = head.group(1)
-            continue
-        row = re.match(r"\|\s*`([\w/]+\.py)`\s*\|", line)
-        if row and folder:
-            listed.add(f"{folder}/{row.group(1)}")
-    return listed
+def test_the_module_tables_are_the_module_docstrings():
+    """ARCHITECTURE.md's module tables are generated: one row per module of the tree, its
+    docstring's first paragraph, so the page cannot drift from the code."""
+    assert current_tables((ROOT / "ARCHITECTURE.md").read_text()) == module_tables(), (
+        "run `python tests/tools/architecture.py write`")
 
 
-def _tree_modules() -> set[str]:
-    found = set()
-    for path in (ROOT / "hybridloop").rglob("*.py"):
-        rel = path.relative_to(ROOT / "hybridloop")
-        if len(rel.parts) > 1 and path.name != "__init__.py":
-            found.add(rel.as_posix())
-    for path in (ROOT / "kernels").glob("*.py"):
-        if path.name != "__init__.py":
-            found.add(f"kernels/{path.name}")
-    return found
+def _fake_tree(root: Path) -> None:
+    for rel, text in {
+        "hybridloop/core/__init__.py": "",
+        "hybridloop/core/zeta.py": '"""Zeta ``z`` | pipes.\n\nLonger description."""\n',
+        "hybridloop/core/alpha.py": '"""Alpha, on two\n    lines."""\nx = 1\n',
+        "hybridloop/core/sub/beta.py": '"""Beta."""\n',
+        "kernels/__init__.py": '"""Kernels."""\n',
+        "kernels/k.py": '"""A kernel."""\n',
+    }.items():
+        (root / rel).parent.mkdir(parents=True, exist_ok=True)
+        (root / rel).write_text(text)
+    (root / "ARCHITECTURE.md").write_text(
+        "| rank | subpackage | why |\n|---|---|---|\n| – | `kernels/` (k) | k |\n"
+        f"| 0 | `core/` | c |\n\nbefore\n{START}\nstale\n{END}\nafter\n")
 
 
-def test_architecture_lists_every_module_of_the_tree():
-    listed, tree = _listed_modules(), _tree_modules()
-    assert not tree - listed, f"add to ARCHITECTURE.md's module tables: {sorted(tree - listed)}"
-    assert not listed - tree, f"ARCHITECTURE.md lists modules that are gone: " \
-                              f"{sorted(listed - tree)}"
+def test_the_generator_orders_folders_by_the_layer_table_and_refuses_gaps(tmp_path):
+    _fake_tree(tmp_path)
+    tables = module_tables(tmp_path)
+    assert tables == "\n".join([
+        "**`kernels/`** (`hybridloop.kernels`)", "", "| module | |", "|---|---|",
+        "| `k.py` | A kernel. |", "",
+        "**`core/`**", "", "| module | |", "|---|---|",
+        "| `alpha.py` | Alpha, on two lines. |",
+        r"| `zeta.py` | Zeta `z` \| pipes. |",
+        "| `sub/beta.py` | Beta. |"])
+    page = (tmp_path / "ARCHITECTURE.md").read_text()
+    assert current_tables(page) == "stale"
+    assert updated(page, tables).endswith(f"before\n{START}\n{tables}\n{END}\nafter\n")
+    (tmp_path / "hybridloop" / "core" / "bare.py").write_text("x = 1\n")
+    with pytest.raises(ValueError, match=r"without a docstring: \['hybridloop/core/bare.py'\]"):
+        module_tables(tmp_path)
+    (tmp_path / "hybridloop" / "core" / "bare.py").unlink()
+    (tmp_path / "hybridloop" / "extra").mkdir()
+    (tmp_path / "hybridloop" / "extra" / "c.py").write_text('"""C."""\n')
+    with pytest.raises(ValueError, match=r"layer table lacks \['extra'\]"):
+        module_tables(tmp_path)
 
 
 def test_every_module_path_named_in_the_docs_exists():

@@ -1,5 +1,5 @@
-"""Command line: ``hybridloop run|validate|list|schema|bench|poincare|analyze|isometric|
-continue``.
+"""The command line: ``hybridloop run``, ``validate``, ``list``, ``schema``, ``bench`` and the
+plug-in commands (``PLUGIN_COMMANDS``).
 
 A thin ``cli(argv=None)``: parse, call the library, turn the project's errors into one
 line on stderr and exit status 2 (no traceback).

@@ -1,4 +1,5 @@
-"""The one place that calls ``ti.init``: lazily, once, with arch, threads and precision."""
+"""The one place that calls ``ti.init`` (lazily, once, with arch, threads and precision),
+and ``KernelCache``, the one cache of compiled Taichi objects."""
 
 from __future__ import annotations
 

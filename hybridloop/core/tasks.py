@@ -1,6 +1,7 @@
 """Where the independent pieces of one run are computed: here, one after the other
-(``SERIAL``, the default), or as tasks on a cluster (``hybridloop.sweep.cluster``, chosen by
-``hybridloop run --scheduler/--workers``).
+(``SERIAL``, the default), or as tasks on a cluster (``hybridloop.sweep.cluster``).
+
+``hybridloop run --scheduler/--workers`` chooses the cluster.
 
 A workflow submits a module-level function with plain, picklable arguments (numbers,
 strings, arrays) and gathers the results in the order it submitted them; a handle may be

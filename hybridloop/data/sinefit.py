@@ -1,7 +1,8 @@
-"""Least-squares fit of ``y ≈ c + s·sin(ωt) + k·cos(ωt)`` at a known ω, by the 3×3 normal
-equations of a (3 × n) design ``D``: ``(D Dᵀ) coef = D y``, a handful of NumPy calls
-whatever n, so fitting each of thousands of cycles, or a long recording at trial
-frequencies, costs little more than its samples. ``y`` is centred first to keep the
+"""Least-squares fit of ``y ≈ c + s·sin(ωt) + k·cos(ωt)`` at a known ω.
+
+By the 3×3 normal equations of a (3 × n) design ``D``: ``(D Dᵀ) coef = D y``, a handful
+of NumPy calls whatever n, so fitting each of thousands of cycles, or a long recording at
+trial frequencies, costs little more than its samples. ``y`` is centred first to keep the
 normal equations well scaled.
 """
 

@@ -1,6 +1,8 @@
 """Shipped scenarios whose data files live in a source checkout (``tests/data``), not in
-the installed package: find them wherever a checkout can be seen from the working
-directory, and tell ``list`` which names need one."""
+the installed package.
+
+They are found wherever a checkout can be seen from the working directory, and ``list``
+is told which names need one."""
 
 from __future__ import annotations
 

@@ -1,5 +1,7 @@
 """The ``[sweep]`` table's shape: modes, seeds, axes (lists or ranges), ``[sweep.set]``
-expressions. Pure checks of the scenario file, so ``validate`` runs them with the rest of the
+expressions.
+
+Pure checks of the scenario file, so ``validate`` runs them with the rest of the
 schema; expanding the axes into points and running them is ``hybridloop.sweep``'s work.
 
 ::

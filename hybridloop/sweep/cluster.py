@@ -1,7 +1,9 @@
-"""The Dask cluster that sweep points and a run's tasks go to: an embedded ``LocalCluster``
-(worker processes on 127.0.0.1, started here and closed when the block ends, however it
-ends) or a running one (``--scheduler tcp://host:8786`` or a scheduler file); and
-``DaskExecutor``, the ``core.tasks`` executor of ``hybridloop run --scheduler/--workers``.
+"""The Dask cluster that sweep points and a run's tasks go to, and ``DaskExecutor``, the
+``core.tasks`` executor of ``hybridloop run --scheduler/--workers``.
+
+The cluster is an embedded ``LocalCluster`` (worker processes on 127.0.0.1, started here
+and closed when the block ends, however it ends) or a running one (``--scheduler
+tcp://host:8786`` or a scheduler file).
 """
 
 from __future__ import annotations

@@ -1,6 +1,8 @@
 """The pieces of a continuation branch: settings, branch points, special points, the
-pseudo-arclength corrector and the test functions (``continuation`` drives them, and
-``continuation_events`` watches and locates sign changes between points)."""
+pseudo-arclength corrector and the test functions.
+
+``continuation`` drives them, and ``continuation_events`` watches and locates sign changes
+between points."""
 
 from __future__ import annotations
 

@@ -1,4 +1,5 @@
-"""Poincaré-section analysis of periodically driven switched systems.
+"""Poincaré-section analysis of periodically driven switched systems: return maps, fixed
+points, monodromy and Floquet multipliers.
 
 The section is a phase plane ``ωt ≡ φ_s (mod 2π)`` (a switching plane or any phase). The
 return map ``P`` takes the state on the section to the state one length cycle later; a

@@ -1,6 +1,7 @@
-"""Figures written outside a run folder (``poincare --png``, ``analyze --out``): checked
-place, written to a temporary file and renamed, so an error or a signal leaves no
-half-written PNG, and an unwritable place is one line naming the option."""
+"""Figures written outside a run folder (``poincare --png``, ``analyze --out``), atomically.
+
+The place is checked, the figure written to a temporary file and renamed, so an error or a
+signal leaves no half-written PNG, and an unwritable place is one line naming the option."""
 
 from __future__ import annotations
 

@@ -1,4 +1,5 @@
-"""A process that is about to end skips the interpreter's last garbage collection.
+"""A process that is about to end releases Taichi (so its offline kernel cache is written)
+and skips the interpreter's last garbage collection.
 
 When Python exits it collects the cyclic garbage of the whole heap once more. After a run
 that heap holds Taichi's, matplotlib's and SciPy's objects, and the collection frees only

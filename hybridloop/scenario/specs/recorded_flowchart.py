@@ -1,8 +1,8 @@
 """Schema of ``[analysis] type = "recorded-flowchart"``: the paper's Fig 6 flow chart on
-recordings (basis loops A and B, the isometric response, work loops); the workflow is
-``hybridloop.workflows.recorded_flowchart``. Paths are relative to the scenario file and are
-read
-in the units given here (``data.units``)."""
+recordings (basis loops A and B, the isometric response, work loops).
+
+The workflow is ``hybridloop.workflows.recorded_flowchart``. Paths are relative to the
+scenario file and are read in the units given here (``data.units``)."""
 
 from __future__ import annotations
 
