@@ -1,5 +1,6 @@
-"""The command line: ``hybridloop run``, ``validate``, ``list``, ``schema``, ``bench`` and the
-plug-in commands (``PLUGIN_COMMANDS``).
+"""The hybridloop command: run, validate, list, schema, bench and the plug-in commands.
+
+Its first line is the ``--help`` description. The plug-in commands are ``PLUGIN_COMMANDS``.
 
 A thin ``cli(argv=None)``: parse, call the library, turn the project's errors into one
 line on stderr and exit status 2 (no traceback).
