@@ -1,1 +1,2 @@
-"""Development commands of the source tree, run as scripts (`python tests/tools/NAME.py`); tests import their functions."""
+"""Commands of the source tree, run as scripts (`python tests/tools/NAME.py`); tests
+import their functions."""
