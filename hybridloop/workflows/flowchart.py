@@ -28,11 +28,9 @@ import numpy as np
 
 from ..core.phase import phase_grid
 from ..core.trace import Trace
-from ..core.work import net_work, pearson_r, relative_rms_error
+from ..core.work import net_work
 from ..figures.flowchart import flowchart_figure, small_amplitude_figure
-from ..loops.basis import HarmonicBasis, SampledBasis
-from ..loops.fourier import fourier_moduli
-from ..loops.splice import interpolated_splice, splice
+from ..loops.prediction import SmallAmplitude, compare, predict
 from ..scenario.load import Scenario
 from .flowchart_tasks import (
     Measured,
@@ -109,7 +107,7 @@ def _frequency(ctx: RunContext, setup: Setup, spec: dict, levels: dict, period: 
                         transient_cycles=m.transient, steady_reached=m.reached)
     levels = {eps: np.concatenate([levels[(seed, eps)] for seed in setup.seeds])
               for eps in (setup.high, setup.low)}
-    curves = _predictions(setup, spec, measured, levels)
+    curves = _predictions(setup, spec, period, measured, levels)
     summary = {"period": period, "omega": omega,
                "transient_cycles": {k: m.transient for k, m in measured.items()},
                "steady_reached": {k: m.reached for k, m in measured.items()}}
@@ -121,90 +119,42 @@ def _frequency(ctx: RunContext, setup: Setup, spec: dict, levels: dict, period: 
     return {"period": period, "measured": measured, "curves": curves, "summary": summary}
 
 
-def _activation(isometric: np.ndarray) -> np.ndarray:
-    """a(φ): the phase-averaged isometric force normalised to 0..1 (per replica row)."""
-    lo = isometric.min(axis=-1, keepdims=True)
-    hi = isometric.max(axis=-1, keepdims=True)
-    return (isometric - lo) / (hi - lo)
-
-
-def _predictions(setup: Setup, spec: dict, m: dict[str, Measured],
+def _predictions(setup: Setup, spec: dict, period: float, m: dict[str, Measured],
                  levels: dict[float, np.ndarray]) -> dict[str, np.ndarray]:
-    """Per-replica curves (replicas × phases): a, spliced, predicted, and the small-amplitude
-    versions; each replica uses only its own measurements.
-
-    ``predicted`` normalises the isometric response by its own range (the paper's "between
-    zero and one"); ``predicted_levels`` by the isometric force levels at constant high
-    and low stimulus instead, a = (F_iso − F_B,iso) / (F_A,iso − F_B,iso), which also an
-    experiment can measure and which does not force a full swing when the state cannot
-    follow the pulses.
-    """
-    phase = phase_grid(setup.n_phase)
-    a = _activation(m["isometric"].force)
-    f_b, f_a = levels[setup.low][:, None], levels[setup.high][:, None]
-    a_levels = (m["isometric"].force - f_b) / (f_a - f_b)
-    out = {"activation": a, "activation_levels": a_levels, "spliced": [], "predicted": [],
-           "predicted_levels": [], "basis_A_alone": []}
-    small = spec["small_amplitude"] > 0
-    if small:
-        out.update({"spliced_small": [], "predicted_small": []})
-    for r in range(a.shape[0]):
-        ba = SampledBasis(tuple(phase), tuple(m["basis_A"].force[r]), setup.amplitude)
-        bb = SampledBasis(tuple(phase), tuple(m["basis_B"].force[r]), setup.amplitude)
-        out["spliced"].append(splice(ba, bb, setup.phi_a, setup.phi_b, setup.n_phase).force)
-        out["predicted"].append(interpolated_splice(ba, bb, a[r]).force)
-        out["predicted_levels"].append(interpolated_splice(ba, bb, a_levels[r]).force)
-        out["basis_A_alone"].append(ba.force(phase))
-        if small:
-            sa, sb = (HarmonicBasis.from_moduli(
-                fourier_moduli(phase, m[k].force[r], spec["small_amplitude"],
-                               spec["harmonics"]).scaled(setup.amplitude))
-                for k in ("small_A", "small_B"))
-            out["spliced_small"].append(
-                splice(sa, sb, setup.phi_a, setup.phi_b, setup.n_phase).force)
-            out["predicted_small"].append(interpolated_splice(sa, sb, a[r]).force)
-    return {k: np.asarray(v) for k, v in out.items()}
-
-
-def _stats(values: list[float]) -> tuple[float, float | None]:
-    v = np.asarray(values, dtype=float)
-    return float(v.mean()), (float(v.std(ddof=1) / math.sqrt(v.size)) if v.size > 1 else None)
+    """Per-replica curves (replicas × phases) of ``loops.prediction``: each replica uses
+    only its own measurements, and the level-normalised a(φ) its own force levels."""
+    small = None
+    if spec["small_amplitude"] > 0:
+        small = SmallAmplitude(m["small_A"].force, m["small_B"].force,
+                               spec["small_amplitude"], spec["harmonics"])
+    return predict(m["basis_A"].force, m["basis_B"].force, m["isometric"].force,
+                   setup.amplitude, (setup.phi_a, setup.phi_b),
+                   where=f"T = {period:g}: the isometric protocol",
+                   levels=(levels[setup.high], levels[setup.low]), small=small)
 
 
 def _compare(ctx: RunContext, period: float, work: Measured, curves: dict) -> dict:
     """Each candidate against the work loop: on the replica-mean loops, with standard errors
     from the replica-by-replica values."""
-    L = work.length
     out = {}
-    for kind in ("predicted", "predicted_levels", "spliced", "basis_A_alone",
-                 "predicted_small", "spliced_small"):
-        if kind not in curves:
-            continue
-        cand = curves[kind]
-        r_each = [pearson_r(work.force[i], cand[i]) for i in range(cand.shape[0])]
-        w_ref = [net_work(L, f) for f in work.force]
-        w_pred = [net_work(L, f) for f in cand]
-        rms_each = [relative_rms_error(work.force[i], cand[i]) for i in range(cand.shape[0])]
-        mean_cand = cand.mean(axis=0)
-        r, r_se = _stats(r_each)
-        w0, w0_se = _stats(w_ref)
-        w1, w1_se = _stats(w_pred)
-        ratio = _stats([p / q for p, q in zip(w_pred, w_ref, strict=True)])
+    for kind, c in compare(work.length, work.force, curves).items():
         row = {"period": period, "candidate": kind,
-               "pearson_r_of_means": pearson_r(work.mean, mean_cand),
-               "pearson_r_replicas": r, "pearson_r_sem": r_se,
-               "net_work_reference_sem": w0_se, "net_work_predicted_sem": w1_se,
-               "work_ratio": net_work(L, mean_cand) / net_work(L, work.mean),
-               "work_ratio_replicas": ratio[0], "work_ratio_sem": ratio[1],
-               "rms_relative": relative_rms_error(work.mean, mean_cand),
-               "rms_relative_replicas": _stats(rms_each)[0]}
-        ctx.compare(f"T{period:g} {kind} vs work loop", row["pearson_r_of_means"],
-                    net_work(L, work.mean), net_work(L, mean_cand),
+               "pearson_r_of_means": c.r,
+               "pearson_r_replicas": c.r_replicas, "pearson_r_sem": c.r_sem,
+               "net_work_reference_sem": c.work_reference_sem,
+               "net_work_predicted_sem": c.work_sem,
+               "work_ratio": c.work_ratio,
+               "work_ratio_replicas": c.work_ratio_replicas, "work_ratio_sem": c.work_ratio_sem,
+               "rms_relative": c.rms_relative,
+               "rms_relative_replicas": c.rms_relative_replicas}
+        ctx.compare(f"T{period:g} {kind} vs work loop", c.r, c.work_reference, c.work,
                     **{k: v for k, v in row.items() if k != "pearson_r_of_means"})
-        out[kind] = {"r": row["pearson_r_of_means"], "r_sem": r_se,
-                     "work_ratio": row["work_ratio"], "work_ratio_sem": ratio[1],
-                     "rms_relative": row["rms_relative"], "net_work": w1, "net_work_sem": w1_se}
-        out["work_loop_net_work"], out["work_loop_net_work_sem"] = w0, w0_se
+        out[kind] = {"r": c.r, "r_sem": c.r_sem,
+                     "work_ratio": c.work_ratio, "work_ratio_sem": c.work_ratio_sem,
+                     "rms_relative": c.rms_relative, "net_work": c.work_replicas,
+                     "net_work_sem": c.work_sem}
+        out["work_loop_net_work"] = c.work_reference_replicas
+        out["work_loop_net_work_sem"] = c.work_reference_sem
     return out
 
 

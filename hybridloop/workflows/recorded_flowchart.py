@@ -8,48 +8,70 @@ cycles on the grid φ_k = 2πk/n, phase from the least-squares sine fit of its l
 * its stimulus phase φ_s is that of the first train driving its kept cycles, and its
   window [φ_on, φ_off) runs from half a sample before the train's first rising edge to
   half a sample before the end of its last pulse (the samples under the stimulus);
-* a(φ): the isometric record (its own, or the one record for all) is aligned so that its
-  first train falls at φ_s, phase-averaged over its whole cycles and normalised by its
-  own range to 0..1 (the flow chart's "between zero and one"); with isometric_A and
-  isometric_B, also by the isometric levels, a = (F − F_B,iso)/(F_A,iso − F_B,iso);
-* candidates, as in the flow chart: ``spliced`` (F_A inside the window, F_B outside),
-  ``predicted`` = a·F_A + (1 − a)·F_B, ``predicted_levels`` and ``basis_A_alone``; each is
-  compared with the work loop by Pearson r, net work (J and recording units), the work
-  ratio and the RMS error relative to the work loop's force range.
+* the isometric record (its own, or the one record for all) is aligned so that its
+  first train falls at φ_s and phase-averaged over its whole cycles;
+* from these, ``loops.prediction`` (the same code as the flow chart on a model) gives a(φ)
+  normalised by the response's own range (the flow chart's "between zero and one") and,
+  with isometric_A and isometric_B, by the isometric levels, a = (F − F_B,iso)/(F_A,iso −
+  F_B,iso); and the candidates ``predicted``, ``predicted_levels``, ``spliced`` (F_A inside
+  the window, F_B outside) and ``basis_A_alone``; each is compared with the work loop by
+  Pearson r, net work (J and recording units), the work ratio and the RMS error relative
+  to the work loop's force range.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 
 from ..core.errors import DataFileError
 from ..core.phase import TWO_PI, phase_grid
-from ..core.trace import Trace
-from ..core.work import net_work, pearson_r, relative_rms_error
+from ..core.trace import Loop, Trace
+from ..core.work import net_work
 from ..data.cycles_sine import phase_average, trains_in
+from ..data.recording import Recording
 from ..data.units import energy_unit
 from ..figures.recorded_flowchart import recorded_flowchart_figure
 from ..fitting.activation_sources import isometric_response, kept_cycles
-from ..loops.splice import interpolated_splice, splice
+from ..loops.prediction import compare, predict
 from ..scenario.load import Scenario
 from .runner import RunContext
 
-CANDIDATES = ("predicted", "predicted_levels", "spliced", "basis_A_alone")
 
+@dataclass(frozen=True)
+class AveragedRecord:
+    """A sinusoidal record reduced to the mean of its kept cycles on the phase grid
+    (``loop``: one cycle, ``core.trace.Loop``), with the length amplitude and the phase
+    offset ψ (φ = ωt + ψ) of the sine fit over those cycles."""
 
-@dataclass
-class Cycle:
-    """A record phase-averaged on the grid: length, force, amplitude, phase offset ψ."""
-
-    name: str
-    length: np.ndarray
-    force: np.ndarray
+    rec: Recording
+    loop: Loop
     amplitude: float
     psi: float
-    rec: object
+
+    @property
+    def name(self) -> str:
+        return self.rec.name
+
+    @property
+    def length(self) -> np.ndarray:
+        return self.loop.length
+
+    @property
+    def force(self) -> np.ndarray:
+        return self.loop.force
+
+
+class StimulusWindow(NamedTuple):
+    """Phases (radians) of a work loop's stimulus: the train's first rising edge
+    (``phase``), and the splice's window from ``on`` to ``off``."""
+
+    phase: float
+    on: float
+    off: float
 
 
 def recorded_flowchart(scenario: Scenario, ctx: RunContext) -> None:
@@ -62,22 +84,19 @@ def recorded_flowchart(scenario: Scenario, ctx: RunContext) -> None:
     def read(name: str):
         return _read(scenario.base_dir / name, spec)
 
-    basis_a = _cycle(read(spec["basis_A"]), spec["cycles"], keep, n)
+    basis_a = _averaged(read(spec["basis_A"]), spec["cycles"], keep, n)
     omega = TWO_PI * basis_a.rec.frequency()
-    basis_b = _cycle(read(spec["basis_B"]), spec["cycles"], keep, n, omega)
-    works = [_cycle(read(f), spec["cycles"], keep, n, omega) for f in spec["work_loops"]]
+    basis_b = _averaged(read(spec["basis_B"]), spec["cycles"], keep, n, omega)
+    works = [_averaged(read(f), spec["cycles"], keep, n, omega) for f in spec["work_loops"]]
     _same_amplitude([basis_a, basis_b, *works])
     iso = [read(f) for f in spec["isometric"]]
-    levels = None
-    if spec["isometric_A"]:
-        levels = (float(np.mean(read(spec["isometric_A"]).force)),
-                  float(np.mean(read(spec["isometric_B"]).force)))
+    levels = _levels(read, spec)
     mx, nf = basis_a.rec.si_factors()
     unit, joule = energy_unit(basis_a.rec.units["length"], basis_a.rec.units["force"])
     results, rows, every = {}, [], []
     for i, work in enumerate(works):
         curves = _curves(work, basis_a, basis_b, iso[i if len(iso) > 1 else 0], omega, n,
-                         levels)
+                         levels, spec)
         every.append(curves)
         results[work.name] = _compare(ctx, work, curves, mx * nf, joule, rows)
         _write_trace(ctx, work, curves, omega, mx * nf)
@@ -104,7 +123,8 @@ def _read(path: Path, spec: dict):
     return rec.with_gear_ratio(spec["gear_ratio"])
 
 
-def _cycle(rec, definition: str, keep, n: int, omega: float | None = None) -> Cycle:
+def _averaged(rec, definition: str, keep, n: int, omega: float | None = None
+              ) -> AveragedRecord:
     if omega is not None:
         f = rec.frequency()
         if abs(TWO_PI * f - omega) > 0.01 * omega:
@@ -114,21 +134,31 @@ def _cycle(rec, definition: str, keep, n: int, omega: float | None = None) -> Cy
     bounds, psi = kept_cycles(rec, definition, keep)
     _, amplitude, _ = rec.sine_fit(bounds[0][0], bounds[-1][1])
     w = TWO_PI * rec.frequency()
-    return Cycle(rec.name, phase_average(rec, bounds, w, psi, rec.length, n),
-                 phase_average(rec, bounds, w, psi, rec.force, n), amplitude, psi, rec)
+    loop = Loop(phase_grid(n), phase_average(rec, bounds, w, psi, rec.length, n),
+                phase_average(rec, bounds, w, psi, rec.force, n))
+    return AveragedRecord(rec, loop, amplitude, psi)
 
 
-def _same_amplitude(cycles: list[Cycle]) -> None:
-    ref = cycles[0].amplitude
-    for c in cycles[1:]:
+def _same_amplitude(records: list[AveragedRecord]) -> None:
+    ref = records[0].amplitude
+    for c in records[1:]:
         if abs(c.amplitude - ref) > 0.02 * ref:
             raise DataFileError(f"length amplitude {c.amplitude:g} differs from basis A's "
                                 f"{ref:g} by more than 2 %: basis and work loops need one "
                                 "sinusoid", file=c.rec.file)
 
 
-def stimulus_window(work: Cycle, omega: float) -> tuple[float, float, float]:
-    """(φ_s, φ_on, φ_off) of the first train driving the work loop's kept cycles."""
+def _levels(read, spec: dict) -> tuple[float, float] | None:
+    """The isometric force levels (F_A,iso, F_B,iso): the means of isometric_A and _B."""
+    if not spec["isometric_A"]:
+        return None
+    return (float(np.mean(read(spec["isometric_A"]).force)),
+            float(np.mean(read(spec["isometric_B"]).force)))
+
+
+def stimulus_window(work: AveragedRecord, omega: float) -> StimulusWindow:
+    """The first train driving the work loop's kept cycles: its rising edge, and the window
+    from half a sample before that edge to half a sample before its last pulse ends."""
     from ..data.cycles_sine import trains
 
     rec = work.rec
@@ -137,51 +167,40 @@ def stimulus_window(work: Cycle, omega: float) -> tuple[float, float, float]:
         raise DataFileError("the work loop has no stimulus", file=rec.file)
     rise, end = next((r, e) for r, e in trains(rec) if r == starts[0])
     half = 0.5 / rec.sample_rate
-    phase = [float(np.mod(omega * t + work.psi, TWO_PI)) for t in (rise, rise - half,
-                                                                  end - half)]
-    return phase[0], phase[1], phase[2]
+    return StimulusWindow(*(float(np.mod(omega * t + work.psi, TWO_PI))
+                            for t in (rise, rise - half, end - half)))
 
 
-def _curves(work: Cycle, a_loop: Cycle, b_loop: Cycle, iso, omega: float, n: int,
-            levels) -> dict[str, np.ndarray]:
-    from ..loops.basis import SampledBasis
-
-    grid = phase_grid(n)
-    phi_s, phi_on, phi_off = stimulus_window(work, omega)
-    f_iso = isometric_response(iso, phi_s, omega, n)
-    span = float(np.ptp(f_iso))
-    if not span > 0:
-        raise DataFileError("the isometric force does not change: no activation",
-                            file=iso.file)
-    a = (f_iso - f_iso.min()) / span
-    ba = SampledBasis(tuple(grid), tuple(a_loop.force), work.amplitude)
-    bb = SampledBasis(tuple(grid), tuple(b_loop.force), work.amplitude)
-    out = {"activation": a, "isometric_force": f_iso,
-           "spliced": splice(ba, bb, phi_on, phi_off, n).force,
-           "predicted": interpolated_splice(ba, bb, a).force,
-           "basis_A_alone": a_loop.force.copy(), "basis_A": a_loop.force,
-           "basis_B": b_loop.force, "window": np.array([phi_s, phi_on, phi_off])}
+def _curves(work: AveragedRecord, a_loop: AveragedRecord, b_loop: AveragedRecord, iso,
+            omega: float, n: int, levels: tuple[float, float] | None, spec: dict
+            ) -> dict[str, np.ndarray]:
+    """The candidates of ``loops.prediction`` for one work loop (one row each), with the
+    isometric force, the basis loops and the stimulus window beside them."""
+    window = stimulus_window(work, omega)
+    f_iso = isometric_response(iso, window.phase, omega, n)
+    p = predict(a_loop.force, b_loop.force, f_iso, work.amplitude, (window.on, window.off),
+                where=iso.file, levels=levels,
+                levels_from=f"{spec['isometric_A']} and {spec['isometric_B']}")
+    out = {"activation": p["activation"][0], "isometric_force": f_iso,
+           "spliced": p["spliced"][0], "predicted": p["predicted"][0],
+           "basis_A_alone": p["basis_A_alone"][0], "basis_A": a_loop.force,
+           "basis_B": b_loop.force, "window": np.array(window)}
     if levels is not None:
-        a_levels = (f_iso - levels[1]) / (levels[0] - levels[1])
-        out["activation_levels"] = a_levels
-        out["predicted_levels"] = interpolated_splice(ba, bb, a_levels).force
+        out["activation_levels"] = p["activation_levels"][0]
+        out["predicted_levels"] = p["predicted_levels"][0]
     return out
 
 
-def _compare(ctx: RunContext, work: Cycle, curves: dict, si: float, joule: float,
+def _compare(ctx: RunContext, work: AveragedRecord, curves: dict, si: float, joule: float,
              rows: list) -> dict:
-    w_ref = si * net_work(work.length, work.force)
+    compared = compare(work.length, work.force, curves, scale=si)
+    w_ref = next(iter(compared.values())).work_reference
     out = {"work_loop_net_work": w_ref, "work_loop_net_work_recording_units": w_ref / joule,
            "stimulus_phase_deg": float(np.degrees(curves["window"][0]))}
-    for kind in CANDIDATES:
-        if kind not in curves:
-            continue
-        cand = curves[kind]
-        w = si * net_work(work.length, cand)
-        row = {"r": pearson_r(work.force, cand), "work_ratio": w / w_ref,
-               "rms_relative": relative_rms_error(work.force, cand), "net_work": w,
-               "net_work_recording_units": w / joule}
-        ctx.compare(f"{work.name} {kind} vs work loop", row["r"], w_ref, w,
+    for kind, c in compared.items():
+        row = {"r": c.r, "work_ratio": c.work_ratio, "rms_relative": c.rms_relative,
+               "net_work": c.work, "net_work_recording_units": c.work / joule}
+        ctx.compare(f"{work.name} {kind} vs work loop", row["r"], w_ref, c.work,
                     candidate=kind, work_ratio=row["work_ratio"],
                     rms_relative=row["rms_relative"])
         out[kind] = row
@@ -189,7 +208,8 @@ def _compare(ctx: RunContext, work: Cycle, curves: dict, si: float, joule: float
     return out
 
 
-def _write_trace(ctx: RunContext, work: Cycle, curves: dict, omega: float, si: float) -> None:
+def _write_trace(ctx: RunContext, work: AveragedRecord, curves: dict, omega: float,
+                 si: float) -> None:
     n = work.force.size
     extra = {k: v for k, v in curves.items() if k != "window" and v.size == n}
     trace = Trace(phase_grid(n) / omega, work.length, curves["activation"],
