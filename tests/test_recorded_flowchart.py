@@ -105,3 +105,46 @@ def test_shipped_example_runs_on_its_files(tmp_path):
     loop = summary["metrics"]["loops"]["work_loop.csv"]
     assert set(loop) >= {"predicted", "spliced", "predicted_levels", "basis_A_alone"}
     assert loop["predicted"]["r"] > loop["basis_A_alone"]["r"]
+
+
+def _copy_with(files: Path, dest: Path, name: str, force) -> Path:
+    """The exported recordings in ``dest``, with file ``name``'s force column replaced by
+    ``force(rows)`` (the rows as read)."""
+    import shutil
+
+    shutil.copytree(files, dest)
+    with open(files / name, newline="") as fh:
+        rows = list(csv.reader(fh))
+    for row, value in zip(rows[1:], force(rows[1:]), strict=True):
+        row[2] = f"{value:.12g}"
+    with open(dest / name, "w", newline="") as fh:
+        csv.writer(fh).writerows(rows)
+    return dest / "recorded_flowchart.toml"
+
+
+def test_a_flat_isometric_recording_is_one_error_naming_it(runs, tmp_path):
+    """The check of ``loops.prediction`` (shared with the Monte Carlo flow chart): no run
+    folder, one message naming the isometric file."""
+    from hybridloop.core.errors import HybridloopError
+
+    toml = _copy_with(runs["files"], tmp_path / "flat", "isometric.csv",
+                      lambda rows: [0.25] * len(rows))
+    with pytest.raises(HybridloopError) as err:
+        run_scenario(load_scenario(toml), tmp_path / "out")
+    assert str(err.value).startswith(f"{tmp_path / 'flat' / 'isometric.csv'}: the isometric "
+                                     "force does not change (from 0.25 to 0.25)")
+    assert not (tmp_path / "out").exists()
+
+
+def test_equal_isometric_levels_are_one_error_naming_both_files(runs, tmp_path):
+    from hybridloop.core.errors import HybridloopError
+
+    with open(runs["files"] / "isometric_A.csv", newline="") as fh:
+        level_a = float(list(csv.reader(fh))[1][2])
+    toml = _copy_with(runs["files"], tmp_path / "levels", "isometric_B.csv",
+                      lambda rows: [level_a] * len(rows))
+    with pytest.raises(HybridloopError) as err:
+        run_scenario(load_scenario(toml), tmp_path / "out")
+    assert str(err.value).startswith("isometric_A.csv and isometric_B.csv: the isometric "
+                                     "force levels at high and low stimulus are equal")
+    assert not (tmp_path / "out").exists()

@@ -55,12 +55,12 @@ def flowchart(scenario: Scenario, ctx: RunContext) -> None:
     columns, timing = [], []
     for period, handles in pending["periods"].items():
         done = ctx.executor.gather(handles)
-        timing.append(round(sum(seconds for _, _, seconds in done), 1))
+        timing.append(round(sum(d.seconds for d in done), 1))
         if not ctx.executor.in_process:  # a worker's notes, shown once its results are in
-            for _, notes, _ in done:
-                for note in notes:
+            for d in done:
+                for note in d.notes:
                     ctx.progress.note(note)
-        measured = dict(zip(protocols(setup, spec, period), (m for m, _, _ in done),
+        measured = dict(zip(protocols(setup, spec, period), (d.measured for d in done),
                             strict=True))
         columns.append(_frequency(ctx, setup, spec, levels, period, measured))
     ctx.metrics.update({

@@ -17,6 +17,7 @@ import time
 import zlib
 from dataclasses import dataclass
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 
@@ -99,16 +100,33 @@ def scenario_model(text: str, source: str | None):
     return scenario, scenario.model()
 
 
-def force_levels(equilibrated: tuple[tuple, np.ndarray]) -> np.ndarray:
+class Equilibrated(NamedTuple):
+    """An ``equilibrate_task`` result: the run's state (``EnsembleRun.state``, to ``load``)
+    and the force level per sub-ensemble."""
+
+    state: tuple
+    levels: np.ndarray
+
+
+class MeasureResult(NamedTuple):
+    """A ``measure_task`` result: the protocol's measurement, the lines for the display
+    (a worker has none of its own) and the compute seconds."""
+
+    measured: Measured
+    notes: list[str]
+    seconds: float
+
+
+def force_levels(equilibrated: Equilibrated) -> np.ndarray:
     """What the client needs of an ``equilibrate_task`` result: the force level per
     sub-ensemble (the state itself, N motors, goes only to the protocols' tasks)."""
-    return equilibrated[1]
+    return equilibrated.levels
 
 
 def equilibrate_task(text: str, source: str | None, seed: int, eps: float,
-                     progress: Progress | None = None) -> tuple[tuple, np.ndarray]:
-    """(state, force level per sub-ensemble) at L = offset after ``model.equilibrate`` at
-    stimulus ``eps`` (the level: mean over the pre-run's last third)."""
+                     progress: Progress | None = None) -> Equilibrated:
+    """The state at L = offset after ``model.equilibrate`` at stimulus ``eps``, and its
+    force level per sub-ensemble (the mean over the pre-run's last third)."""
     scenario, model = scenario_model(text, source)
     setup = Setup.from_scenario(scenario)
     run = model.new_run(seed, setup.dt)
@@ -117,25 +135,27 @@ def equilibrate_task(text: str, source: str | None, seed: int, eps: float,
     late = trace.t >= trace.t[-1] * 2 / 3
     names = sorted(k for k in trace.extra if k.startswith("force_g")) or [None]
     level = np.array([(trace.extra[g] if g else trace.force)[late].mean() for g in names])
-    return run.state(), level
+    return Equilibrated(run.state(), level)
 
 
 def measure_task(text: str, source: str | None, period: float, label: str,
-                 equilibrated: dict, progress: Progress | None = None
-                 ) -> tuple[Measured, list[str], float]:
-    """Protocol ``label`` at ``period`` from ``equilibrated`` ({seed: (state, level)} at
-    the protocol's starting stimulus): every replica until steady, its steady cycles
-    phase-averaged. Returns (measured, notes for the display, seconds)."""
+                 equilibrated: dict[int, Equilibrated], progress: Progress | None = None
+                 ) -> MeasureResult:
+    """Protocol ``label`` at ``period`` from ``equilibrated`` (per seed, the state at the
+    protocol's starting stimulus): every replica until steady, its steady cycles
+    phase-averaged."""
     started = time.perf_counter()
     scenario, model = scenario_model(text, source)
     setup, spec = Setup.from_scenario(scenario), scenario["analysis"]
     length, stimulus = protocols(setup, spec, period)[label]
-    period = length.period  # as the serial chart always had it (streams, strides)
+    # the period each cycle advances by, 2π/ω of the protocol (it may differ from the
+    # scenario's value in the last bit): the stream's purpose and the stride are keyed on it
+    period = length.period
     progress = progress or QUIET
     rows, attached, lengths, transients, reached, notes, first = [], [], [], [], [], [], None
     for seed in setup.seeds:
         run = model.new_run(seed, setup.dt)
-        run.load(*equilibrated[seed][0])
+        run.load(*equilibrated[seed].state)
         # each protocol is a separate experiment: its own random stream, not a shared one
         run.use_stream(purpose=2 + zlib.crc32(f"{period:.12g}:{label}".encode()))
         trace, steady, cycle = _until_steady(run, length, stimulus, spec, progress,
@@ -159,7 +179,7 @@ def measure_task(text: str, source: str | None, period: float, label: str,
     stride = max(1, round(period / setup.dt / spec["trace_samples"]))
     measured = Measured(np.array(rows), np.mean(lengths, axis=0), np.mean(attached, axis=0),
                         max(transients), all(reached), _decimated(first, stride))
-    return measured, notes, time.perf_counter() - started
+    return MeasureResult(measured, notes, time.perf_counter() - started)
 
 
 def _until_steady(run, length, stimulus, spec: dict, progress: Progress, label: str):
