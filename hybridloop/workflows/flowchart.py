@@ -10,6 +10,8 @@ Per period T (ω = 2π/T), each replica runs, from equilibrated isometric states
    F = a·F_A + (1 − a)·F_B (eq. 10);
 5. with ``small_amplitude`` > 0, basis loops at that amplitude reduced to moduli and scaled
    to the large amplitude, used for the same predictions (Fig 6 supplement).
+Steps 2 (the normalisation), 4 and 5 and the comparisons are ``loops.prediction``, which the
+flow chart on recordings (``workflows.recorded_flowchart``) shares.
 Every run stops once the periodic steady state is detected at the Poincaré section φ = 0
 (``loops.steady``) and ``steady_cycles`` stationary cycles are in. Replicas are the model's
 independent sub-ensembles (``model.groups``) times the scenario's ``run.replicas`` seeds;
