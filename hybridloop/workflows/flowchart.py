@@ -132,7 +132,9 @@ def _predictions(setup: Setup, spec: dict, period: float, m: dict[str, Measured]
     return predict(m["basis_A"].force, m["basis_B"].force, m["isometric"].force,
                    setup.amplitude, (setup.phi_a, setup.phi_b),
                    where=f"T = {period:g}: the isometric protocol",
-                   levels=(levels[setup.high], levels[setup.low]), small=small)
+                   levels=(levels[setup.high], levels[setup.low]),
+                   levels_from="the states equilibrated at stimulus.high and .low",
+                   small=small)
 
 
 def _compare(ctx: RunContext, period: float, work: Measured, curves: dict) -> dict:
