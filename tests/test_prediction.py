@@ -62,6 +62,8 @@ def test_level_activation_and_equal_levels():
     with pytest.raises(DegenerateProtocolError, match=r"^T = 10, replica 2 of 2: the "
                                                       r"isometric force levels .* equal"):
         level_activation(iso, [0.4, 0.1], [0.1, 0.1], "T = 10")
+    with pytest.raises(DegenerateProtocolError, match=r"replica 2 of 2: .* equal \(0\.1\)"):
+        level_activation(iso, [0.4, 0.1], 0.1, "T = 10")  # one level B for all
 
 
 def test_predict_gives_eq_10_the_splice_and_basis_a_per_row():

@@ -24,6 +24,7 @@ where it came from (a period and replica, or a file), for both flow charts.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -44,8 +45,14 @@ def _rows(values: ArrayLike) -> np.ndarray:
     return np.atleast_2d(np.asarray(values, dtype=float))
 
 
-def _replica(i: int, rows: int) -> str:
-    return f", replica {i + 1} of {rows}" if rows > 1 else ""
+def _require(ok: np.ndarray, where: str, why: Callable[[int], str]) -> None:
+    """Raise for the first row (of the column ``ok``) that is not ok: ``where``, the row
+    when there are several, and ``why(row)``."""
+    bad = np.flatnonzero(~ok[:, 0])
+    if bad.size:
+        i = int(bad[0])
+        row = f", replica {i + 1} of {ok.shape[0]}" if ok.shape[0] > 1 else ""
+        raise DegenerateProtocolError(f"{where}{row}: {why(i)}")
 
 
 def range_activation(isometric: ArrayLike, where: str) -> np.ndarray:
@@ -56,12 +63,8 @@ def range_activation(isometric: ArrayLike, where: str) -> np.ndarray:
     f = _rows(isometric)
     lo = f.min(axis=-1, keepdims=True)
     hi = f.max(axis=-1, keepdims=True)
-    flat = np.flatnonzero(~(hi > lo)[:, 0])
-    if flat.size:
-        i = int(flat[0])
-        raise DegenerateProtocolError(
-            f"{where}{_replica(i, f.shape[0])}: the isometric force does not change (from "
-            f"{lo[i, 0]:g} to {hi[i, 0]:g}): no activation a(φ) to normalise to 0..1")
+    _require(hi > lo, where, lambda i: f"the isometric force does not change (from "
+             f"{lo[i, 0]:g} to {hi[i, 0]:g}): no activation a(φ) to normalise to 0..1")
     return (f - lo) / (hi - lo)
 
 
@@ -70,14 +73,10 @@ def level_activation(isometric: ArrayLike, level_a: ArrayLike, level_b: ArrayLik
     """a(φ) = (F − F_B,iso)/(F_A,iso − F_B,iso) per row, the levels one per row or one for
     all; ``where`` names the response in the error raised when the two levels are equal."""
     f = _rows(isometric)
-    f_a = np.asarray(level_a, dtype=float).reshape(-1, 1)
-    f_b = np.asarray(level_b, dtype=float).reshape(-1, 1)
-    equal = np.flatnonzero(~(f_a != f_b)[:, 0])
-    if equal.size:
-        i = int(equal[0])
-        raise DegenerateProtocolError(
-            f"{where}{_replica(i, f_a.shape[0])}: the isometric force levels at high and low "
-            f"stimulus are equal ({f_a[i, 0]:g}): no level-normalised activation")
+    f_a, f_b = np.broadcast_arrays(np.asarray(level_a, dtype=float).reshape(-1, 1),
+                                   np.asarray(level_b, dtype=float).reshape(-1, 1))
+    _require(f_a != f_b, where, lambda i: "the isometric force levels at high and low "
+             f"stimulus are equal ({f_a[i, 0]:g}): no level-normalised activation")
     return (f - f_b) / (f_a - f_b)
 
 
