@@ -1,6 +1,7 @@
-"""The flow chart's predictions (Fig 6, eq. 10): the candidate loops built from basis loops
-A and B and the isometric response to the pulse train, and their comparison with the work
-loop. One implementation for the flow chart on a model (``workflows.flowchart``: one row per
+"""The flow chart's predictions (Fig 6, eq. 10): candidate loops from basis loops A, B and
+the isometric response, compared with the work loop.
+
+One implementation for the flow chart on a model (``workflows.flowchart``: one row per
 replica) and on recordings (``workflows.recorded_flowchart``: one row).
 
 Candidates, in the order they are reported (``CANDIDATES``):
