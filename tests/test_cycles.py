@@ -14,9 +14,9 @@ import numpy as np
 import pytest
 
 from hybridloop import DataFileError
-from hybridloop.core.errors import HybridloopError
+from hybridloop.core.errors import HybridloopError, ScenarioError
 from hybridloop.core.work import net_work
-from hybridloop.data.cycles import analyze_cycles, parse_cycles
+from hybridloop.data.cycles import analyze_cycles, parse_keep
 from hybridloop.data.ddf import read_ddf
 from hybridloop.data.recording import Recording, find_peaks_runs, read_csv
 from hybridloop.data.workloopr import workloopr_peaks
@@ -91,16 +91,21 @@ def test_workloop_ddf_default_mean_leaves_out_the_return_to_rest(workloop):
 
 
 def test_non_contiguous_keep_and_its_parser(workloop):
-    assert parse_cycles("2:4") == (2, 3, 4) and parse_cycles("2,4") == (2, 4)
-    assert parse_cycles(" 1, 3:5 ") == (1, 3, 4, 5) and parse_cycles("") is None
+    assert parse_keep("2:4") == (2, 3, 4) and parse_keep("2,4") == (2, 4)
+    assert parse_keep(" 1, 3:5 ") == (1, 3, 4, 5) and parse_keep("") is None
     for bad in ("4-6", "0", "3:2", "a", "2,"):
-        with pytest.raises(HybridloopError, match="--keep"):
-            parse_cycles(bad)
+        with pytest.raises(HybridloopError, match=f"^--keep: .*{bad!r}") as cli_error:
+            parse_keep(bad, "--keep")
+        assert not isinstance(cli_error.value, ScenarioError)
+        with pytest.raises(ScenarioError, match=f"^key 'data.keep': .*{bad!r}"):
+            parse_keep(bad, "data.keep")
+    assert workloop.analyze("lo", "1,3:5").cycles == analyze_cycles(workloop, "lo",
+                                                                     (1, 3, 4, 5)).cycles
     picked = analyze_cycles(workloop, "lo", (2, 4))
     run = analyze_cycles(workloop, "lo", (2, 3, 4))
     assert [c.work for c in picked.cycles] == [run.cycles[0].work, run.cycles[2].work]
     with pytest.raises(DataFileError, match="cycle\\(s\\) 9 requested but the recording "
-                       "has 6 lo cycles"):
+                       "has 6 complete lo cycles"):
         analyze_cycles(workloop, "lo", (2, 9))
 
 
@@ -145,7 +150,8 @@ def test_analyze_folder_pattern_sort_and_tables(tmp_path, capsys):
     entries = json.loads(capsys.readouterr().out)
     assert code == 0 and [Path(e["file"]).name for e in entries] == ["03_6pulse.ddf",
                                                                       "04_4pulse.ddf"]
-    assert entries[0]["time"] < entries[1]["time"]
+    assert entries[0]["derived"]["seconds_from_first_trial"] == 0.0
+    assert entries[1]["derived"]["seconds_from_first_trial"] > 0.0
     table = np.genfromtxt(entries[1]["table"], delimiter=",", names=True)
     cycle2 = table[table["cycle"] == 2]
     assert np.nanmean(cycle2["inst_power"]) == pytest.approx(

@@ -41,7 +41,7 @@ def workloop() -> Recording:
 
 
 def test_work_lo_cycles_2_to_4(workloop):
-    cycles = workloop.analyze("lo", (2, 4))
+    cycles = workloop.analyze("lo", "2:4")
     assert [c.index for c in cycles] == [2, 3, 4]
     for c, ref in zip(cycles, ("0.002263076", "0.002708145", "0.003007098"), strict=True):
         _printed(c.work, ref)
@@ -49,7 +49,7 @@ def test_work_lo_cycles_2_to_4(workloop):
 
 def test_work_p2p_cycles_3_to_5_gear_ratio_2(workloop):
     geared = workloop.with_gear_ratio(2.0)
-    cycles = geared.analyze("p2p", (3, 5))
+    cycles = geared.analyze("p2p", "3:5")
     for c, ref in zip(cycles, ("0.002785397", "0.003147250", "0.003305744"), strict=True):
         _printed(c.work, ref)
     # the lever divides length and multiplies force: work is unchanged, the loop is not
@@ -62,7 +62,7 @@ def test_work_p2p_cycles_3_to_5_gear_ratio_2(workloop):
     ("01_4pulse.ddf", "0.0028362363"), ("02_2pulse.ddf", "0.0009686570"),
     ("03_6pulse.ddf", "-0.0001310863"), ("04_4pulse.ddf", "0.0024082708")])
 def test_duration_trials_mean_work_p2p_2_to_4(name, ref):
-    cycles = read_ddf(TRIALS / name).analyze("p2p", (2, 4))
+    cycles = read_ddf(TRIALS / name).analyze("p2p", "2:4")
     _printed(float(np.mean([c.work for c in cycles])), ref)
 
 
@@ -82,8 +82,8 @@ def test_twitch_and_tetanus_timing():
 
 
 def test_net_power_is_work_over_cycle_duration(workloop):
-    for c in workloop.analyze("p2p", (2, 5)):  # the last "cycle" stops where the sine stops
-        assert c.net_power == pytest.approx(c.work * 1e4 / (c.stop - c.start))
+    for c in workloop.analyze("p2p", "2:5"):  # the last "cycle" stops where the sine stops
+        assert c.net_power() == pytest.approx(c.work * 1e4 / (c.stop - c.start))
         assert (c.stop - c.start) / 1e4 == pytest.approx(1 / 28, abs=2e-4)  # one period
 
 
@@ -126,12 +126,12 @@ def test_work_of_a_synthetic_ellipse_closed_form():
     # F = F0 + ΔL E″ cos φ with L = ΔL sin φ: W = −∮F dL = −π E″ ΔL² per cycle (mm·mN = µJ)
     rec = _sine_recording(90.0)
     exact = -np.pi * 20.0 * 0.25 * 1e-6
-    for c in rec.analyze("lo", (2, 8), contiguous=True):
+    for c in rec.analyze("lo", "2:8", contiguous=True):
         assert c.work == pytest.approx(exact, rel=1e-4)
-    for c in rec.analyze("p2p", (2, 8)):  # the step left out is at a peak: dL ≈ 0
+    for c in rec.analyze("p2p", "2:8"):  # the step left out is at a peak: dL ≈ 0
         assert c.work == pytest.approx(exact, rel=5e-4)
     # workloopR's lo cycles leave out the step at L0: F(0)·ΔL·2π/500 = 110·0.5·2π/500 µJ
-    for c in rec.analyze("lo", (2, 8)):
+    for c in rec.analyze("lo", "2:8"):
         assert c.work - exact == pytest.approx(110 * 0.5 * 2 * np.pi / 500 * 1e-6, rel=0.01)
 
 
@@ -142,8 +142,9 @@ def test_find_peaks_runs_small_example():
 
 
 def test_too_few_cycles_or_bad_keep_is_a_data_error(workloop):
-    with pytest.raises(DataFileError, match="has 6 complete lo cycles"):
-        workloop.analyze("lo", (5, 9))
+    with pytest.raises(DataFileError, match=r"cycle\(s\) 7, 8, 9 requested but the "
+                       "recording has 6 complete lo cycles"):
+        workloop.analyze("lo", "5:9")
     flat = Recording(np.arange(100) / 1e3, np.zeros(100), np.ones(100), np.zeros(100), 1e3)
     with pytest.raises(DataFileError, match="does not oscillate"):
         flat.analyze("lo")
@@ -159,7 +160,7 @@ def test_run_order_and_fatigue_drift_of_the_duration_trials():
         recs.append(rec)
     ordered = run_order(recs)
     assert [r.name for r in ordered] == sorted(times)
-    works = [float(np.mean([c.work for c in r.analyze("p2p", (2, 4))])) for r in ordered]
+    works = [float(np.mean([c.work for c in r.analyze("p2p", "2:4")])) for r in ordered]
     drift = fatigue_drift(works, [r.mtime for r in ordered])
     # trial 4 repeats trial 1: 0.0024082708 / 0.0028362363 - 1 = -15.09 %
     assert drift["relative_change"] == pytest.approx(0.0024082708 / 0.0028362363 - 1, rel=1e-6)
@@ -230,8 +231,8 @@ def test_cli_analyze_table_run_order_and_errors(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "invalid_exp.ddf:17: unknown stimulus action" in err and "Traceback" not in err
     assert cli(["analyze", str(DATA / "workloop.ddf"), "--keep", "4-6"]) == 2
-    assert "--keep: expected cycle numbers and ranges such as 2:4 or 2,4, got '4-6'" in (
-        capsys.readouterr().err)
+    assert ("--keep: expected cycle numbers and ranges such as 2:4, 2,4 or 1,3:5 (1-based, "
+            "inclusive), got '4-6'") in capsys.readouterr().err
 
 
 def test_csv_recording_without_protocol_finds_its_frequency(tmp_path):
@@ -244,7 +245,7 @@ def test_csv_recording_without_protocol_finds_its_frequency(tmp_path):
     table = read_recording(path)
     assert table.cycle_frequency is None
     assert table.frequency() == pytest.approx(10.0, rel=1e-6)
-    for c in table.analyze("p2p", (2, 8)):
+    for c in table.analyze("p2p", "2:8"):
         assert c.stimulus_phase_deg == pytest.approx(120.0, abs=1.5)
     bad = tmp_path / "bad.csv"
     bad.write_text("time,length,force\n0,1,2\n1,1,3\n1,1,3\n")

@@ -4,7 +4,9 @@ isometric twitches and tetani (workloopR's ``isometric_timing``; definitions in
 
 Prints a table, or with ``--json`` one object per file (a list for several files) with
 ``stimulus_time``, ``stimulus_force``, ``peak_time``, ``peak_force`` and ``rise`` and
-``relaxation`` as lists of ``{percent, time, force}``.
+``relaxation`` as lists of ``{percent, time, force}``. Every option is checked before any
+file is read; a recording whose length moves (a work loop) is refused
+(``data.isometric.check_isometric``). Writes no file.
 """
 
 from __future__ import annotations
@@ -39,11 +41,16 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def main(args: argparse.Namespace) -> int:
     from dataclasses import replace
 
+    from ..core.errors import HybridloopError
     from ..data.isometric import isometric_timing, parse_percentages
     from ..data.read import read_recording
+    from ..data.units import choices
 
     rise = parse_percentages(args.rise, "--rise")
     relax = None if args.relax is None else parse_percentages(args.relax, "--relax")
+    if args.force_unit not in choices("force"):
+        raise HybridloopError(f"--force-unit: expected one of {', '.join(choices('force'))}, "
+                              f"got {args.force_unit!r}")
     results = []
     for name in args.files:
         options = {} if name.lower().endswith(".ddf") else {

@@ -11,6 +11,14 @@ Definitions (workloopR, ``isometric_timing``; facts, not code, taken from it):
   found before the stimulus, as workloopR does);
 * defaults: rising 10 and 90 %, relaxing 90 and 50 %; a tetanus gets no relaxation set
   points unless they are asked for (workloopR gives none).
+
+Checks on the recording first (``check_isometric``): the stimulus must come on, and the
+length must stay put. A .ddf whose protocol is a work loop is refused, and so is any
+recording whose length moves by more than ``MOVING_LENGTH`` (0.1 mm between its 0.5th and
+99.5th percentiles: the isometric fixtures move by 0.01-0.08 mm, the work loops by 6 mm;
+the percentiles ignore a stray sample such as a trailing 0). The functions take any
+object with the ``Recording`` attributes they read, so this module does not import
+``recording`` (which uses it).
 """
 
 from __future__ import annotations
@@ -19,11 +27,11 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from ..core.errors import HybridloopError
-from .recording import Recording
+from ..core.errors import DataFileError, HybridloopError
 
 RISE_DEFAULT = (10.0, 90.0)
 RELAX_DEFAULT = (90.0, 50.0)
+MOVING_LENGTH = 1e-4  # m: a robust length range above this is not isometric
 
 
 def parse_percentages(text: str, option: str) -> tuple[float, ...]:
@@ -46,7 +54,23 @@ def check_percentages(values: Sequence[float], option: str) -> None:
                               f"got {', '.join(f'{v:g}' for v in bad)}")
 
 
-def isometric_timing(rec: Recording, rise: Sequence[float] = RISE_DEFAULT,
+def check_isometric(rec) -> None:
+    """Refuse a recording that is not isometric: no stimulus, a work-loop protocol, or a
+    length that moves (``DataFileError`` naming the file and what was found)."""
+    if not np.any(rec.stimulus > 0):
+        raise DataFileError("the stimulus channel is never on: no stimulus time for the "
+                            "isometric timing", file=rec.file)
+    unit = rec.units["length"]
+    lo, hi = np.percentile(rec.length, [0.5, 99.5])
+    moved = (hi - lo) * rec.si_factors()[0]
+    if rec.kind == "workloop" or moved > MOVING_LENGTH:
+        what = "a work-loop protocol, " if rec.kind == "workloop" else ""
+        raise DataFileError(f"the length moves (range {hi - lo:.4g} {unit}, "
+                            f"{what}more than {MOVING_LENGTH * 1e3:g} mm): not an isometric "
+                            "twitch or tetanus", file=rec.file)
+
+
+def isometric_timing(rec, rise: Sequence[float] = RISE_DEFAULT,
                      relax: Sequence[float] | None = None) -> dict:
     """Stimulus and peak time (s) and force, and the time and force at the set points.
 
@@ -59,9 +83,7 @@ def isometric_timing(rec: Recording, rise: Sequence[float] = RISE_DEFAULT,
         relax = () if rec.kind == "tetanus" else RELAX_DEFAULT
     check_percentages(list(rise), "rise")
     check_percentages(list(relax), "relax")
-    if not np.any(rec.stimulus > 0):
-        raise HybridloopError(f"{rec.name}: the stimulus channel is never on: no stimulus "
-                              "time for the isometric timing")
+    check_isometric(rec)
     stim, peak = int(np.argmax(rec.stimulus)), int(np.argmax(rec.force))
     f_stim, f_peak = float(rec.force[stim]), float(rec.force[peak])
     return {"file": rec.file, "kind": rec.kind,
@@ -72,7 +94,7 @@ def isometric_timing(rec: Recording, rise: Sequence[float] = RISE_DEFAULT,
             "units": {"time": "s", "force": rec.units["force"]}}
 
 
-def _set_point(rec: Recording, percent: float, f_stim: float, f_peak: float,
+def _set_point(rec, percent: float, f_stim: float, f_peak: float,
                first: bool) -> dict:
     level = f_stim + percent / 100.0 * (f_peak - f_stim)
     above = np.flatnonzero(rec.force > level)

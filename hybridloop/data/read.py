@@ -1,15 +1,15 @@
-"""Reading recordings: the format dispatch and the selection of cycles to keep."""
+"""Reading recordings: the format dispatch (``.ddf`` or CSV)."""
 
 from __future__ import annotations
 
-import re
 from pathlib import Path
 
-from ..core.errors import DataFileError, ScenarioError
+from ..core.errors import DataFileError
+from .cycles import parse_keep
 from .ddf import read_ddf
 from .recording import Recording, read_csv
 
-_KEEP = re.compile(r"^\s*(\d+)\s*:\s*(\d+)\s*$")
+__all__ = ["parse_keep", "read_recording"]  # parse_keep: the kept cycles' grammar (cycles)
 
 
 def read_recording(path: str | Path, fmt: str = "auto", **csv_options) -> Recording:
@@ -22,17 +22,3 @@ def read_recording(path: str | Path, fmt: str = "auto", **csv_options) -> Record
     if fmt == "csv":
         return read_csv(path, **csv_options)
     raise DataFileError(f"unknown format {fmt!r} (expected ddf, csv or auto)", file=str(path))
-
-
-def parse_keep(text: str, key: str = "data.keep") -> tuple[int, int] | None:
-    """``"2:4"`` → (2, 4); ``""`` → None (all cycles)."""
-    if not text.strip():
-        return None
-    match = _KEEP.match(text)
-    if not match:
-        raise ScenarioError(f"expected \"first:last\" cycle numbers such as \"2:4\", got "
-                            f"{text!r}", key=key)
-    lo, hi = int(match.group(1)), int(match.group(2))
-    if lo < 1 or hi < lo:
-        raise ScenarioError(f"expected 1 <= first <= last, got {text!r}", key=key)
-    return lo, hi

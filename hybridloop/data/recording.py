@@ -1,43 +1,50 @@
-"""Lab recordings of work-loop and isometric experiments: cycles, work, power, stimulus phase.
+"""Lab recordings of work-loop and isometric experiments: the ``Recording`` and its CSV reader.
 
 A ``Recording`` holds time (s), length, force and a 0/1 stimulus channel as recorded, with
-the units and the instrument's protocol. Cycle splitting, work and power follow the
-definitions of the R package workloopR (so its published reference numbers are
-reproduced to the printed digits):
+the units and the instrument's protocol. Its cycles, their work and power follow the
+definitions of the R package workloopR (``data.cycles``; workloopR's own definitions in
+``data.workloopr``); its stimulus pulses and trains are in ``data.stimulus``. What a
+recording computes from its samples (its estimated frequency, its cycle bounds, its pulses
+and trains) is computed once and kept on it (``memo``).
 
-* cycles are found on the length smoothed by a 2nd-order Butterworth low pass (critical
-  frequency 0.05 of Nyquist, forward-backward); a peak is a run of at least
-  ``floor(fs/(4 f)) − 1`` rising samples followed by as many falling ones;
-* ``"p2p"`` cycles run from one length peak to the next, ``"lo"`` cycles from rest length
-  L0 on the rising edge (the index midway between a trough and the following peak) to the
-  next; the first and last partial pieces belong to no cycle; cycles are numbered from 1;
-  ``"t2t"`` cycles run from trough to trough (the start of each peak's rise, then the end
-  of the last peak's fall); which cycles are whole: ``hybridloop.data.cycles``;
-* the work of a cycle is ``W = −Σ ½(F_i + F_{i+1})(x_{i+1} − x_i)`` over its samples
-  (open path, trapezoid; x in m and F in N, so W in J; positive when the muscle does work);
-* the net power of a cycle is its work divided by its duration ``n_samples / fs`` (W): the
-  mean power delivered over the samples assigned to that cycle, ``W·f`` for whole cycles;
-* the gear ratio G of a lever arm divides length and multiplies force (work is unchanged).
-
+The gear ratio G of a lever arm divides length and multiplies force (work is unchanged).
 Time follows workloopR: sample k (0-based) is at ``(k + 1)/fs``.
 """
 
 from __future__ import annotations
 
-import re
 import warnings
+from collections.abc import Callable, Hashable, Sequence
 from dataclasses import dataclass, field, replace
-from functools import partial
+from functools import cached_property, partial
 from pathlib import Path
+from typing import NamedTuple, TypeVar
 
 import numpy as np
 
 from ..core.errors import DataFileError
+from .cycles import PEAK_DEFINITIONS, WHOLE_TOLERANCE, Cycle, CycleAnalysis
 from .units import FORCE_UNITS, LENGTH_UNITS, TIME_UNITS
+from .workloopr import Peak, find_peaks_runs
+
+__all__ = ["CYCLE_DEFINITIONS", "Cycle", "CycleResult", "InstrumentStep", "Peak",
+           "Recording", "SineFit", "fatigue_drift", "find_peaks_runs", "read_csv",
+           "run_order", "warn_units"]
 
 # Factors to SI (s, m, N) of the units a file may name: ``units`` (TIME_UNITS, ...); a
-# .ddf naming another unit warns and is taken as mm / mN. "sine" cycles: ``cycles_sine``.
-CYCLE_DEFINITIONS = ("lo", "p2p", "t2t")
+# .ddf naming another unit warns and is taken as mm / mN. The peak-based definitions (the
+# "sine" cycles need no peaks): ``data.cycles``.
+CYCLE_DEFINITIONS = PEAK_DEFINITIONS
+CycleResult = Cycle  # the one analysed cycle; this name is kept for code that imports it
+_T = TypeVar("_T")
+
+
+class SineFit(NamedTuple):
+    """``L ≈ offset + amplitude·sin(2πf t + psi)``: the length phase at t is ``2πf t + psi``."""
+
+    offset: float
+    amplitude: float
+    psi: float
 
 
 @dataclass(frozen=True)
@@ -49,23 +56,6 @@ class InstrumentStep:
     port: str
     params: tuple[float, ...]
     line: int = 0
-
-
-@dataclass(frozen=True)
-class CycleResult:
-    """One cycle: 1-based ``index``, samples ``start:stop``, work (J), net power (W), and the
-    phase (degrees, 0° = rest length while lengthening) of its first stimulus, or None."""
-
-    index: int
-    start: int
-    stop: int
-    work: float
-    net_power: float
-    stimulus_phase_deg: float | None
-
-    def to_dict(self) -> dict:
-        return {"index": self.index, "work": self.work, "net_power": self.net_power,
-                "stimulus_phase_deg": self.stimulus_phase_deg}
 
 
 @dataclass
@@ -101,6 +91,8 @@ class Recording:
             if arr.shape != (n,):
                 raise ValueError(f"{name} has shape {arr.shape}, expected ({n},)")
             setattr(self, name, arr)
+        for name in ("length", "force"):
+            _check_magnitude(name, getattr(self, name), self.file)
 
     def __len__(self) -> int:
         return self.time.size
@@ -122,15 +114,24 @@ class Recording:
         return replace(self, length=self.length / ratio, force=self.force * ratio,
                        amplitude=amp, gear_ratio=self.gear_ratio * ratio)
 
+    @cached_property
+    def _memo(self) -> dict:
+        return {}
+
+    def memo(self, key: Hashable, compute: Callable[[], _T]) -> _T:
+        """``compute()`` once per ``key`` for this recording (results derived from its
+        samples: the estimated frequency, cycle bounds, pulses, trains)."""
+        if key not in self._memo:
+            self._memo[key] = compute()
+        return self._memo[key]
+
     # -- cycles -------------------------------------------------------------------------
     def frequency(self) -> float:
         """Cycle frequency (Hz): from the protocol, else the strongest length harmonic."""
         if self.cycle_frequency:
             return float(self.cycle_frequency)
-        cached = self.__dict__.get("_estimated_frequency")
-        if cached is None:  # the estimate costs an FFT and a 1-D minimisation: do it once
-            cached = self.__dict__["_estimated_frequency"] = self._estimate_frequency()
-        return cached
+        # the estimate costs an FFT and a 1-D minimisation: once per recording
+        return self.memo(("frequency",), self._estimate_frequency)
 
     def _estimate_frequency(self) -> float:
         x = self.length - self.length.mean()
@@ -160,78 +161,38 @@ class Recording:
         return float(best.x)
 
     def cycle_bounds(self, definition: str = "lo") -> list[tuple[int, int]]:
-        """Sample ranges ``(start, stop)`` (stop exclusive) of complete cycles 1, 2, ..."""
-        if definition == "sine":  # phase 0 of the fitted sine, whole cycles (_cycles_sine)
-            from .cycles_sine import sine_cycle_bounds
+        """Sample ranges ``(start, stop)`` (stop exclusive) of cycles 1, 2, ...
+        (``data.cycles``), computed once per definition and cycle frequency."""
+        from .cycles import cycle_bounds
 
-            return sine_cycle_bounds(self)
-        if definition not in CYCLE_DEFINITIONS:
-            raise ValueError(f"cycle definition must be 'lo', 'p2p' or 't2t', got "
-                             f"{definition!r}")
-        from scipy import signal
+        bounds = self.memo(("bounds", definition, self.frequency()),
+                           lambda: cycle_bounds(self, definition))
+        return list(bounds)
 
-        if self.time.size < 16:
-            raise DataFileError(f"{self.time.size} samples are too few to split into cycles",
-                                file=self.file)
-        b, a = signal.butter(2, 0.05)
-        smooth = signal.filtfilt(b, a, self.length)
-        runs = int(np.floor(0.25 * self.sample_rate / self.frequency())) - 1
-        peaks = find_peaks_runs(smooth, max(runs, 1))
-        if len(peaks) < 2:
-            raise DataFileError(f"fewer than two length peaks: no complete {definition} cycle",
-                                file=self.file)
-        if definition == "p2p":
-            splits = [p for p, _, _ in peaks]
-        elif definition == "t2t":  # troughs: each rise's start, then the last fall's end
-            splits = [s for _, s, _ in peaks] + [peaks[-1][2]]
-        else:  # rest length on the rising edge, midway trough → peak; the rounding (half to
-            # even) is done on 1-based indices, as workloopR does, so ties fall the same way
-            splits = [int(round((s + p + 2) / 2)) - 1 for p, s, _ in peaks]
-            splits[0], splits[-1] = peaks[0][1], peaks[-1][0]
-        # A cycle holds the samples after one split up to and including the next.
-        return [(lo + 1, hi + 1) for lo, hi in zip(splits[:-1], splits[1:], strict=False)]
+    def analyze(self, definition: str = "lo", keep: str | Sequence[int] | None = None,
+                contiguous: bool = False, *, power: str = "work",
+                tolerance: float = WHOLE_TOLERANCE) -> CycleAnalysis:
+        """Work, net powers and stimulus phase of the kept cycles: ``keep`` as text
+        (``"2:4"``, ``"1,3:5"``) or cycle numbers, None for every whole cycle
+        (``data.cycles.analyze_cycles``, which this is)."""
+        from .cycles import analyze_cycles
 
-    def analyze(self, definition: str = "lo", keep: tuple[int, int] | None = None,
-                contiguous: bool = False) -> list[CycleResult]:
-        """Work, net power and stimulus phase of cycles ``keep = (first, last)`` (1-based,
-        inclusive; all cycles if None).
-
-        By default a cycle's path starts one sample after the split (workloopR), so the step
-        across the split is in no cycle: for "lo" cycles it lies where the length changes
-        fastest and biases the work by about −F·ΔL·2π/(samples per cycle).
-        ``contiguous=True`` includes that step, so consecutive cycles tile the trace.
-        """
-        bounds = self.cycle_bounds(definition)
-        lo, hi = keep if keep else (1, len(bounds))
-        if lo < 1 or hi > len(bounds) or lo > hi:
-            raise DataFileError(f"cycles {lo}:{hi} requested but the recording has "
-                                f"{len(bounds)} complete {definition} cycles", file=self.file)
-        mx, nf = self.si_factors()
-        out = []
-        for index in range(lo, hi + 1):
-            start, stop = bounds[index - 1]
-            first = start - 1 if contiguous else start
-            x, F = self.length[first:stop] * mx, self.force[first:stop] * nf
-            work = float(-0.5 * np.sum(np.diff(x) * (F[1:] + F[:-1])))
-            out.append(CycleResult(index, start, stop, work,
-                                   work * self.sample_rate / (stop - start),
-                                   self.stimulus_phase(start, stop)))
-        return out
+        return analyze_cycles(self, definition, keep, power=power, tolerance=tolerance,
+                              contiguous=contiguous)
 
     # -- phase and stimulus -------------------------------------------------------------
-    def sine_fit(self, start: int, stop: int) -> tuple[float, float, float]:
-        """``(offset, amplitude, psi)`` of ``L ≈ offset + amplitude·sin(2πf t + psi)`` on the
-        samples ``start:stop``, so the length phase at time t is ``2πf t + psi``."""
+    def sine_fit(self, start: int, stop: int) -> SineFit:
+        """The least-squares sine at the cycle frequency on the samples ``start:stop``."""
         from .sinefit import sine_coefficients
 
         c, s, co, _ = sine_coefficients(self.time[start:stop], self.length[start:stop],
                                         2 * np.pi * self.frequency())
-        return c, float(np.hypot(s, co)), float(np.arctan2(co, s))
+        return SineFit(c, float(np.hypot(s, co)), float(np.arctan2(co, s)))
 
     def stimulus_phase(self, start: int, stop: int) -> float | None:
         """Length phase (degrees in [0, 360)) of the first train that drives the cycle
-        (``cycles_sine.trains_in``: a train just before the boundary drives the next one)."""
-        from .cycles_sine import trains_in
+        (``stimulus.trains_in``: a train just before the boundary drives the next one)."""
+        from .stimulus import trains_in
 
         inside = trains_in(self, start, stop)
         if inside.size == 0:
@@ -241,28 +202,31 @@ class Recording:
         return float(np.degrees(np.mod(phase, 2 * np.pi)))
 
     def isometric_timing(self) -> dict[str, float]:
-        """Time (s) and force at the first stimulus sample and at the first force maximum."""
-        stim, peak = int(np.argmax(self.stimulus)), int(np.argmax(self.force))
-        return {"time_stim": float(self.time[stim]), "force_stim": float(self.force[stim]),
-                "time_peak": float(self.time[peak]), "force_peak": float(self.force[peak])}
+        """Time (s) and force at the first stimulus sample and at the first force maximum:
+        the short form of ``data.isometric.isometric_timing``, with its checks (a stimulus,
+        a fixed length)."""
+        from .isometric import isometric_timing
+
+        t = isometric_timing(self, rise=(), relax=())
+        return {"time_stim": t["stimulus_time"], "force_stim": t["stimulus_force"],
+                "time_peak": t["peak_time"], "force_peak": t["peak_force"]}
 
     def column_sums(self) -> dict[str, float]:
         return {"time": float(self.time.sum()), "length": float(self.length.sum()),
                 "force": float(self.force.sum()), "stimulus": float(self.stimulus.sum())}
 
 
-def find_peaks_runs(x: np.ndarray, runs: int) -> list[tuple[int, int, int]]:
-    """Peaks as (peak, start, end) indices: at least ``runs`` rising steps then at least
-    ``runs`` falling steps (greedy, left to right, non-overlapping); a flat step breaks a
-    run; the peak is the first maximum on ``x[start:end + 1]``."""
-    steps = np.diff(x)
-    steps = np.sign(steps, out=steps).astype(np.int8) + 1  # one byte per step: fast, lean
-    text = np.frombuffer(b"-0+", dtype=np.uint8)[steps].tobytes().decode("ascii")
-    found = []
-    for m in re.finditer(rf"\+{{{runs},}}-{{{runs},}}", text):
-        start, end = m.start(), m.end()
-        found.append((start + int(np.argmax(x[start:end + 1])), start, end))
-    return found
+MAX_SAMPLE = 1e100  # |length|, |force| in the recording's units: beyond, work overflows
+
+
+def _check_magnitude(name: str, values: np.ndarray, file: str | None) -> None:
+    """Refuse samples so large that work and power (sums of products) would overflow."""
+    big = np.flatnonzero(~(np.abs(values) <= MAX_SAMPLE))
+    if big.size:
+        k = int(big[0])
+        raise DataFileError(f"{name} sample {k + 1} is {values[k]:.6g}: beyond ±{MAX_SAMPLE:g} "
+                            "the work and power of a cycle overflow (is the unit right?)",
+                            file=file)
 
 
 def fatigue_drift(mean_work: list[float], times: list[float]) -> dict:
@@ -357,7 +321,7 @@ def warn_units(file: str, line: int | None, length_unit: str, force_unit: str) -
         odd.append(f"force in {force_unit!r}")
     unknown = [u for u, table in ((length_unit, LENGTH_UNITS), (force_unit, FORCE_UNITS))
                if u not in table]
-    if unknown:  # a unit of the table (_units) is converted exactly and says nothing
+    if unknown:  # a unit of the table (data.units) is converted exactly and says nothing
         how = (f"unknown unit(s) {', '.join(map(repr, unknown))} are taken as mm and mN for "
                "work and power")
         where = f"{file}:{line}" if line else file

@@ -17,20 +17,51 @@ Facts taken from the R package workloopR (ropensci/workloopR, GPL-3; its
   cycle unless measured from the peak (``phase_from_peak``), wrapped to [−50, 50) percent
   of the cycle; it uses the first stimulus sample and the first maximum of the raw length
   in the whole recording, not a per-cycle fit (hybridloop's sine-fit phase, in degrees).
-* **Work** is ``−trapezoidal_integration(x, F)`` over a cycle's samples, x in m, F in N.
+* **Work** is ``−trapezoidal_integration(x, F)`` over a cycle's samples, x in m, F in N:
+  the one open-path work of a cycle (``data.cycles``).
+* **Peaks.** A length peak is a run of at least ``floor(fs/(4 f)) − 1`` rising samples
+  followed by as many falling ones (``find_peaks_runs``), on the length smoothed by a
+  2nd-order Butterworth low pass (``data.cycles`` uses SciPy's ``filtfilt``,
+  ``workloopr_peaks`` R's).
+
+The functions take any object with the ``Recording`` attributes they read (length, force,
+stimulus, sample_rate, si_factors, frequency), so this module does not import
+``recording``, which builds on it.
 """
 
 from __future__ import annotations
 
 import functools
+import re
+from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike
 
-from .recording import Recording, find_peaks_runs
-
 VELOCITY_FILTER = 0.05  # workloopR's vel_bf: critical frequency, fraction of Nyquist
 POWER_DEFINITIONS = ("work", "workloopR")
+
+
+class Peak(NamedTuple):
+    """A length peak: the index of its maximum and the start and end of its run."""
+
+    peak: int
+    start: int
+    end: int
+
+
+def find_peaks_runs(x: np.ndarray, runs: int) -> list[Peak]:
+    """Peaks as (peak, start, end) indices: at least ``runs`` rising steps then at least
+    ``runs`` falling steps (greedy, left to right, non-overlapping); a flat step breaks a
+    run; the peak is the first maximum on ``x[start:end + 1]``."""
+    steps = np.diff(x)
+    steps = np.sign(steps, out=steps).astype(np.int8) + 1  # one byte per step: fast, lean
+    text = np.frombuffer(b"-0+", dtype=np.uint8)[steps].tobytes().decode("ascii")
+    found = []
+    for m in re.finditer(rf"\+{{{runs},}}-{{{runs},}}", text):
+        start, end = m.start(), m.end()
+        found.append(Peak(start + int(np.argmax(x[start:end + 1])), start, end))
+    return found
 
 
 def trapezoidal_integration(x: ArrayLike, f: ArrayLike) -> float:
@@ -67,7 +98,7 @@ def _butter(critical: float) -> tuple[np.ndarray, np.ndarray]:
     return signal.butter(2, critical)
 
 
-def cycle_samples(rec: Recording, start: int, stop: int, *, multiplier: float = -1.0,
+def cycle_samples(rec, start: int, stop: int, *, multiplier: float = -1.0,
                   vel_bf: float = VELOCITY_FILTER) -> dict[str, np.ndarray]:
     """workloopR's per-sample outputs of the cycle ``start:stop``: ``inst_velocity`` and
     ``filt_velocity`` (m/s), ``inst_power`` (W), ``percent_of_cycle`` (0…100); the first
@@ -85,13 +116,13 @@ def cycle_samples(rec: Recording, start: int, stop: int, *, multiplier: float = 
             "percent_of_cycle": np.linspace(0.0, 100.0, x.size)}
 
 
-def net_power_workloopr(rec: Recording, start: int, stop: int, **options) -> float:
+def net_power_workloopr(rec, start: int, stop: int, **options) -> float:
     """workloopR's ``Net_Power`` of the cycle ``start:stop`` (W): the mean instantaneous
     power ``F · v̂`` with the velocity filtered within the cycle (see the module notes)."""
     return float(np.nanmean(cycle_samples(rec, start, stop, **options)["inst_power"]))
 
 
-def net_powers_workloopr(rec: Recording, bounds: list[tuple[int, int]], *,
+def net_powers_workloopr(rec, bounds: list[tuple[int, int]], *,
                          multiplier: float = -1.0, vel_bf: float = VELOCITY_FILTER
                          ) -> np.ndarray:
     """``net_power_workloopr`` of every cycle ``(start, stop)`` of ``bounds``: the cycles of
@@ -119,7 +150,7 @@ def net_powers_workloopr(rec: Recording, bounds: list[tuple[int, int]], *,
     return out
 
 
-def phase_percent(rec: Recording, from_peak: bool = False) -> float | None:
+def phase_percent(rec, from_peak: bool = False) -> float | None:
     """workloopR's stimulus phase (percent of the cycle in [−50, 50)): from the first
     length maximum (``from_peak``) or from L0 a quarter cycle before it (default); None
     without a stimulus."""
@@ -133,7 +164,7 @@ def phase_percent(rec: Recording, from_peak: bool = False) -> float | None:
     return float(((phase + 0.5) % 1.0 - 0.5) * 100.0)
 
 
-def invert_position(rec: Recording) -> Recording:
+def invert_position(rec):
     """The recording with its length negated (workloopR's ``invert_position``), for rigs
     whose length transducer counts shortening as positive."""
     from dataclasses import replace
@@ -141,9 +172,10 @@ def invert_position(rec: Recording) -> Recording:
     return replace(rec, length=-rec.length)
 
 
-def workloopr_peaks(rec: Recording) -> list[tuple[int, int, int]]:
-    """Length peaks ``(peak, start, end)`` found as workloopR finds them: the same run rule
-    as ``Recording.cycle_bounds`` on the length smoothed by R's zero-padded ``filtfilt``.
+def workloopr_peaks(rec) -> list[Peak]:
+    """Length peaks ``(peak, start, end)`` found as workloopR finds them: the run rule of
+    ``Recording.cycle_bounds`` (``find_peaks_runs``) on the length smoothed by R's
+    zero-padded ``filtfilt``.
     Near the ends of a recording this smoothing pulls the length toward zero (docs)."""
     smooth = filtfilt_zero_padded(*_butter(0.05), rec.length)
     runs = int(np.floor(0.25 * rec.sample_rate / rec.frequency())) - 1

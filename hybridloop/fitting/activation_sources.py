@@ -81,7 +81,7 @@ def spectral(a: np.ndarray, omega: float, lag: float = 0.0, delay: float = 0.0
 def column_activations(recs, bounds, omega: float, psis, column: str, n_phase: int
                        ) -> tuple[np.ndarray, ...]:
     """Phase-averaged ``column`` of each recording, divided by the set's common maximum."""
-    from ..data.cycles_sine import phase_average
+    from ..data.cycles import phase_average
 
     curves = []
     for rec, b, psi in zip(recs, bounds, psis, strict=True):
@@ -101,13 +101,14 @@ def isometric_response(rec, stimulus_phase: float, omega: float, n_phase: int
                        ) -> np.ndarray:
     """Phase-averaged force of an isometric recording whose first train is placed at
     ``stimulus_phase`` (rad), over its whole cycles."""
-    from ..data.cycles_sine import phase_average, phase_zero_bounds, trains
+    from ..data.cycles import phase_average, phase_zero_bounds
+    from ..data.stimulus import trains
 
     found = trains(rec)
     if not found:
         raise DataFileError("the isometric recording has no stimulus (a column stimulus "
                             "with pulses > 0.5 is needed to align it)", file=rec.file)
-    psi = stimulus_phase - omega * found[0][0]
+    psi = stimulus_phase - omega * found[0].start
     return phase_average(rec, phase_zero_bounds(rec, omega, psi), omega, psi, rec.force,
                          n_phase)
 
@@ -137,7 +138,7 @@ def warn_long_pulses(recs, act: dict) -> None:
     """A pulse longer than any electrical stimulus counted as one spike says so."""
     import warnings
 
-    from ..data.cycles_sine import longest_pulse
+    from ..data.stimulus import longest_pulse
 
     if act["spike_interval"] > 0:
         return
@@ -151,15 +152,13 @@ def warn_long_pulses(recs, act: dict) -> None:
 
 
 def kept_cycles(rec, definition: str, keep) -> tuple[list[tuple[int, int]], float]:
-    """The kept cycles' sample ranges and the phase offset ψ of their sine fit (the phase
-    reference of ``loop_from_recording``)."""
-    from ..data.cycles import whole_range
+    """The kept cycles' sample ranges (``keep``: text or cycle numbers, None for every
+    whole cycle) and the phase offset ψ of the sine fitted over them (the phase reference
+    of ``loop_from_recording``)."""
+    from ..data.cycles import select_cycles
 
-    bounds = rec.cycle_bounds(definition)
-    lo, hi = keep or whole_range(rec, bounds, definition)
-    kept = bounds[lo - 1:hi]
-    _, _, psi = rec.sine_fit(kept[0][0], kept[-1][1])
-    return kept, psi
+    sel = select_cycles(rec, definition, keep)
+    return sel.kept_bounds, rec.sine_fit(*sel.span).psi
 
 
 def measured_activations(act: dict, recs, loops, section: dict, keep, base_dir: Path,

@@ -16,7 +16,6 @@ import numpy as np
 
 from ..core.errors import DataFileError
 from ..core.phase import TWO_PI, phase_grid
-from ..data.cycles import whole_range
 from . import loo
 from .twitch import Twitch, TwitchFit, activations, fit_recording
 
@@ -40,43 +39,42 @@ def twitch_from_config(act: dict, base_dir: Path, csv_options: dict | None = Non
 
 def loop_from_recording(rec, definition: str, keep, n_phase: int,
                         spike_interval: float = 0.0) -> loo.LoopData:
-    """The mean of the kept cycles on the phase grid, with its spikes (``spike_interval``
-    s > 0: pulses are trains, ``data.cycles_sine.train_spikes``) and amplitude."""
-    from ..data.cycles_sine import train_spikes, trains_in
+    """The mean of the kept cycles (``keep``: text or cycle numbers, None for every whole
+    cycle) on the phase grid, with its spikes (``spike_interval`` s > 0: pulses are
+    trains, ``data.stimulus.train_spikes``) and amplitude."""
+    from ..data.cycles import phase_average, select_cycles
+    from ..data.stimulus import train_spikes, trains_in_cycles
 
-    bounds = rec.cycle_bounds(definition)
-    lo, hi = keep or whole_range(rec, bounds, definition)
-    if hi > len(bounds):
-        raise DataFileError(f"cycles {lo}:{hi} requested but the recording has "
-                            f"{len(bounds)} complete {definition} cycles", file=rec.file)
-    start, stop = bounds[lo - 1][0], bounds[hi - 1][1]
-    _, amplitude, psi = rec.sine_fit(start, stop)
+    sel = select_cycles(rec, definition, keep, key="data.keep")
+    kept = sel.kept_bounds
+    fit = rec.sine_fit(*sel.span)
     omega = TWO_PI * rec.frequency()
-    grid = phase_grid(n_phase)
-    forces, lengths = [], []
-    for s, e in bounds[lo - 1:hi]:
-        ph = np.mod(omega * rec.time[s:e] + psi, TWO_PI)
-        order = np.argsort(ph)
-        forces.append(np.interp(grid, ph[order], rec.force[s:e][order], period=TWO_PI))
-        lengths.append(np.interp(grid, ph[order], rec.length[s:e][order], period=TWO_PI))
-    starts = trains_in(rec, start, stop)  # the trains that drive the kept cycles
+    length = phase_average(rec, kept, omega, fit.psi, rec.length, n_phase)
+    force = phase_average(rec, kept, omega, fit.psi, rec.force, n_phase)
+    starts = trains_in_cycles(rec, kept)  # the trains that drive the kept cycles
     if starts.size == 0:
-        raise DataFileError(f"no stimulus in cycles {lo}:{hi}", file=rec.file)
+        raise DataFileError(f"no stimulus in the kept cycles {_numbers(sel.kept)}",
+                            file=rec.file)
     period = TWO_PI / omega
     end = starts[1] if starts.size > 1 else starts[0] + period
     pulses = train_spikes(rec, starts[0], min(end, starts[0] + period),
                           spike_interval) - starts[0]
-    phase0 = float(np.angle(np.mean(np.exp(1j * (omega * starts + psi)))) % TWO_PI)
-    return loo.LoopData(rec.name, grid, np.mean(lengths, axis=0), np.mean(forces, axis=0),
-                        amplitude, phase0 / omega + pulses, phase0)
+    phase0 = float(np.angle(np.mean(np.exp(1j * (omega * starts + fit.psi)))) % TWO_PI)
+    return loo.LoopData(rec.name, phase_grid(n_phase), length, force, fit.amplitude,
+                        phase0 / omega + pulses, phase0)
+
+
+def _numbers(kept: tuple[int, ...]) -> str:
+    return ",".join(map(str, kept))
 
 
 def loopset_from_files(section: dict, base_dir: Path, n_phase: int
                        ) -> tuple[loo.LoopSet, dict]:
-    from ..data.read import parse_keep, read_recording
+    from ..data.cycles import parse_keep
+    from ..data.read import read_recording
     from . import activation_sources as sources
 
-    keep = parse_keep(section["keep"])
+    keep = parse_keep(section["keep"], "data.keep")
     act = sources.effective(section["activation"])
     units = {"time_unit": section["time_unit"], "length_unit": section["length_unit"],
              "force_unit": section["force_unit"]}
@@ -112,9 +110,16 @@ def loopset_from_files(section: dict, base_dir: Path, n_phase: int
                        act["periodic"] if twitch else act["source"],
                        work_factor=mx * nf, force_unit=recs[0].units["force"],
                        length_unit=recs[0].units["length"], measured=measured)
-    cycles = {rec.name: [c.to_dict() for c in rec.analyze(section["cycles"], keep)]
+    cycles = {rec.name: [_cycle_entry(c) for c in rec.analyze(section["cycles"], keep)]
               for rec in recs}
     return data, {"twitch_fit": twitch_fit, "cycles": cycles}
+
+
+def _cycle_entry(c) -> dict:
+    """A kept cycle as the run's summary lists it: work (J), net power (work ÷ duration, W)
+    and stimulus phase (degrees)."""
+    return {"index": c.index, "work": c.work, "net_power": c.net_power_work,
+            "stimulus_phase_deg": c.stimulus_phase_deg}
 
 
 def synthetic_sculpin(section: dict, seed: int, n_phase: int) -> tuple[loo.LoopSet, dict]:

@@ -115,9 +115,13 @@ def fit_twitch(time: ArrayLike, force: ArrayLike, t_stim: float, *, latency: boo
 
 
 def fit_recording(recording, *, latency: bool = False) -> TwitchFit:
-    """Fit the twitch of an isometric ``Recording`` (stimulus at its first Stim sample)."""
-    timing = recording.isometric_timing()
-    return fit_twitch(recording.time, recording.force, timing["time_stim"], latency=latency)
+    """Fit the twitch of an isometric ``Recording`` (stimulus at its first Stim sample;
+    the checks of ``data.isometric.isometric_timing``: a stimulus, a fixed length)."""
+    from ..data.isometric import isometric_timing
+
+    timing = isometric_timing(recording, rise=(), relax=())
+    return fit_twitch(recording.time, recording.force, timing["stimulus_time"],
+                      latency=latency)
 
 
 def superpose(twitch: Twitch, spikes: ArrayLike, t: ArrayLike) -> np.ndarray:

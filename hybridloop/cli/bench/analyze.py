@@ -61,12 +61,11 @@ def synthetic_csv(path: Path, samples: int, seed: int = 0) -> None:
 
 def analyze_file(path: Path) -> int:
     """Read and analyse as ``hybridloop analyze`` does; the number of cycles."""
-    from ...data.cycles import analyze_cycles
     from ...data.read import read_recording
     from ...data.workloopr import phase_percent
 
     rec = read_recording(path)
-    analysis = analyze_cycles(rec, "lo")
+    analysis = rec.analyze("lo")
     phase_percent(rec)
     return len(analysis.cycles) + len(analysis.excluded)
 

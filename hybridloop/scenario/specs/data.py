@@ -8,7 +8,7 @@ them, so a shipped scenario whose fixtures are absent still validates.
 from __future__ import annotations
 
 from ...core.errors import ScenarioError
-from ...data.read import parse_keep
+from ...data.cycles import KEEP_GRAMMAR, parse_keep
 from ...data.units import choices as _unit_choices
 from ..schema import POSITIVE as _POS
 from ..schema import Field, Variant
@@ -66,8 +66,8 @@ FILES = Variant("files", {
                     "peak to peak (\"p2p\"), trough to trough (\"t2t\") or phase 0 of the "
                     "least-squares sine fit of the length, whole cycles only (\"sine\")",
                     choices=("lo", "p2p", "t2t", "sine")),
-    "keep": Field("str", "", "cycles kept, \"first:last\" (1-based, inclusive); \"\" keeps "
-                  "every complete cycle"),
+    "keep": Field("str", "", f"cycles kept: {KEEP_GRAMMAR}, as `hybridloop analyze "
+                  "--keep` reads them; \"\" keeps every whole cycle"),
     "gear_ratio": Field("float", 1.0, "lever gear ratio: length / G, force × G", "", **_POS),
     "time_unit": Field("str", "s", "time unit of every CSV the scenario reads (recordings, "
                        "twitch, isometric)", choices=_unit_choices("time")),
@@ -121,7 +121,7 @@ LEAVE_ONE_OUT = Variant("leave-one-out", {
 def check_files(section: dict, scenario: dict) -> None:
     from ...fitting.activation_sources import check
 
-    parse_keep(section["keep"])
+    parse_keep(section["keep"], "data.keep")
     check(section["activation"])
 
 
