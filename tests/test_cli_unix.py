@@ -1,5 +1,5 @@
 """The command line as a Unix tool: progress without a terminal, arch precedence, shipped
-names whose data need a source checkout, analyze's figure names."""
+names found from any folder with their data, analyze's figure names."""
 
 from __future__ import annotations
 
@@ -39,35 +39,24 @@ def test_environment_arch_wins_over_the_file(monkeypatch):
 
 @pytest.fixture
 def installed_copy(tmp_path, monkeypatch):
-    """The shipped scenarios as a wheel installs them: without tests/data beside them."""
+    """The shipped scenarios as a wheel installs them (their data folders included)."""
     root = tmp_path / "site-packages" / "hybridloop" / "scenarios"
     shutil.copytree(ROOT / "scenarios", root, ignore=shutil.ignore_patterns("*.py*"))
     monkeypatch.setattr("hybridloop.scenario.shipped.scenario_root", lambda: root)
     return root
 
 
-def test_shipped_name_finds_its_data_in_a_checkout(installed_copy, monkeypatch, capsys):
+def test_an_installed_copy_finds_its_data_from_any_folder(installed_copy, tmp_path,
+                                                          monkeypatch, capsys):
     from hybridloop.scenario.shipped import find_scenario
 
-    monkeypatch.chdir(ROOT / "tests")  # inside the checkout
+    monkeypatch.chdir(tmp_path)  # outside the checkout: the package data serve
     assert find_scenario("examples/workloopR_duration") == (
-        ROOT / "scenarios" / "examples" / "workloopR_duration.toml")
-    assert find_scenario("paper/fig3c_maxwell").parent.parent == installed_copy
+        installed_copy / "examples" / "workloopR_duration.toml")
     assert cli(["list"]) == 0
     assert "needs a source checkout" not in capsys.readouterr().out
-
-
-def test_outside_a_checkout_list_marks_it_and_validate_says_why(installed_copy, tmp_path,
-                                                                monkeypatch, capsys):
-    monkeypatch.chdir(tmp_path)
-    assert cli(["list"]) == 0
-    marked = [line for line in capsys.readouterr().out.splitlines()
-              if "needs a source checkout" in line]
-    assert [line.split()[0] for line in marked] == ["examples/workloopR_duration"]
-    assert cli(["validate", "examples/workloopR_duration"]) == 2
-    err = capsys.readouterr().err
-    assert "no such file (this shipped scenario reads fixtures of a source checkout" in err
-    assert len(err.strip().splitlines()) == 1
+    assert cli(["validate", "examples/workloopR_duration"]) == 0
+    assert "examples/workloopR_duration: ok (5 data files read)" in capsys.readouterr().out
 
 
 def test_analyze_names_figures_by_stem(tmp_path, capsys):

@@ -89,7 +89,8 @@ def parse_keep(text: str, key: str = "data.keep") -> tuple[int, ...] | None:
         lo = int(match.group(1))
         hi = int(match.group(2)) if match.group(2) else lo
         if lo < 1 or hi < lo:
-            _refuse(key, f"expected 1 <= first <= last in {item.strip()!r} of {text!r}")
+            whole = "" if item.strip() == text.strip() else f" of {text!r}"
+            _refuse(key, f"expected 1 <= first <= last, got {item.strip()!r}{whole}")
         out.extend(k for k in range(lo, hi + 1) if k not in out)
     return tuple(out)
 

@@ -11,7 +11,7 @@ import warnings
 from pathlib import Path
 
 from ..core.errors import DataFileError, ScenarioError
-from .shipped_data import data_files
+from .datafiles import data_files
 
 
 def check_data_files(scenario) -> int:
@@ -26,8 +26,8 @@ def check_data_files(scenario) -> int:
     for key, name in files:
         path = scenario.base_dir / name
         if not path.exists():
-            raise ScenarioError(f"{path}: no such file{_checkout_hint(scenario)}", key=key,
-                                file=where)
+            raise ScenarioError(f"{path}: no such file (paths are relative to the scenario "
+                                "file)", key=key, file=where)
         if key == "length.file":
             try:
                 read_samples(path, key)
@@ -49,12 +49,3 @@ def _csv_options(section: dict, path: Path, fmt: str) -> dict:
     if fmt == "ddf" or (fmt == "auto" and path.suffix.lower() == ".ddf"):
         return {}
     return {k: section[k] for k in ("time_unit", "length_unit", "force_unit") if k in section}
-
-
-def _checkout_hint(scenario) -> str:
-    from .shipped import is_shipped
-
-    if scenario.source is not None and is_shipped(scenario.source):
-        return (" (this shipped scenario reads fixtures of a source checkout: run it from "
-                "inside one, or copy it and point its paths at your files)")
-    return ""

@@ -1,6 +1,10 @@
-"""Shipped scenarios whose data files live in a source checkout (``tests/data``), not in
-the installed package: find them wherever a checkout can be seen from the working
-directory, and tell ``list`` which names need one."""
+"""The data files a scenario names (``data.files``, ``data.activation.twitch``,
+``length.file``), and whether they exist beside it.
+
+The shipped scenarios' data files are package data (folders under ``scenarios/examples/``
+listed in ``pyproject.toml``), so an installed copy finds them. ``checkout_copy`` finds the
+copy of a shipped scenario in a source checkout seen from the working directory, for a
+scenario whose files exist only there (none of the shipped ones now)."""
 
 from __future__ import annotations
 
