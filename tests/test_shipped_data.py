@@ -9,6 +9,7 @@ folder outside the checkout with the unpacked wheel as the only hybridloop.
 from __future__ import annotations
 
 import os
+import shutil
 import subprocess
 import sys
 import zipfile
@@ -60,9 +61,15 @@ def test_every_named_file_is_package_data(path):
 
 @pytest.mark.slow
 def test_a_wheel_holds_the_data_and_the_scenario_runs_from_another_folder(tmp_path):
-    wheels = tmp_path / "wheels"
-    build = subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "-q", str(ROOT),
-                            "-w", str(wheels)], capture_output=True, text=True, timeout=600)
+    source, wheels = tmp_path / "source", tmp_path / "wheels"
+    skip = shutil.ignore_patterns("__pycache__", "*.pyc")
+    for part in ("hybridloop", "kernels", "scenarios"):  # pip builds in the tree it is given
+        shutil.copytree(ROOT / part, source / part, ignore=skip)
+    for part in ("pyproject.toml", "README.md"):
+        shutil.copy(ROOT / part, source / part)
+    build = subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "-q",
+                            str(source), "-w", str(wheels)], capture_output=True, text=True,
+                           timeout=600)
     if build.returncode and any(n in build.stderr + build.stdout for n in NETWORK):
         pytest.skip("pip could not fetch the build backend (no network)")
     assert build.returncode == 0, build.stderr[-2000:]

@@ -1,5 +1,5 @@
 """The data files a scenario names (``data.files``, ``data.activation.twitch``,
-``length.file``), and whether they exist beside it.
+``length.file``, the recorded flow chart's recordings), and whether they exist beside it.
 
 The shipped scenarios' data files are package data (folders under ``scenarios/examples/``
 listed in ``pyproject.toml``), so an installed copy finds them. ``checkout_copy`` finds the
@@ -10,7 +10,9 @@ from __future__ import annotations
 
 from pathlib import Path
 
-MARKER = ("pyproject.toml", "scenarios")  # a folder holding both is a hybridloop checkout
+MARKER = ("pyproject.toml", "scenarios")
+RECORDED_FLOWCHART_FILES = ("basis_A", "basis_B", "isometric", "work_loops", "isometric_A",
+                            "isometric_B")  # a folder holding both is a hybridloop checkout
 
 
 def missing_files(path: Path) -> list[str]:
@@ -45,6 +47,13 @@ def data_files(data: dict) -> list[tuple[str, str]]:
         act = section.get("activation") or {}
         if act.get("source") == "twitch-file" and act.get("twitch"):
             out.append(("data.activation.twitch", act["twitch"]))
+    analysis = data.get("analysis") or {}
+    if analysis.get("type") == "recorded-flowchart":
+        for key in RECORDED_FLOWCHART_FILES:
+            value = analysis.get(key) or []
+            names = [value] if isinstance(value, str) else list(value)
+            out += [(f"analysis.{key}" + (f"[{i}]" if isinstance(value, list) else ""), n)
+                    for i, n in enumerate(names) if n]
     length = data.get("length") or {}
     if length.get("type") == "sampled" and length.get("file"):
         out.append(("length.file", length["file"]))

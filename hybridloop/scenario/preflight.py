@@ -1,8 +1,8 @@
 """What ``validate`` checks beyond the schema: the files a run will read.
 
-``data.files``, ``data.activation.twitch`` and ``length.file`` are read as the run reads
-them (so a missing, unreadable or malformed recording, or one with NaN samples, is
-reported by ``validate`` and not only by ``run``).
+``data.files``, ``data.activation.twitch``, ``length.file`` and the recorded flow chart's
+recordings are read as the run reads them (so a missing, unreadable or malformed
+recording, or one with NaN samples, is reported by ``validate`` and not only by ``run``).
 """
 
 from __future__ import annotations
@@ -22,8 +22,8 @@ def check_data_files(scenario) -> int:
 
     where = str(scenario.source) if scenario.source else None
     files = data_files(scenario.data)
-    section = scenario.data.get("data") or {}
     for key, name in files:
+        section = scenario.data.get(key.split(".")[0]) or {}  # its units and format
         path = scenario.base_dir / name
         if not path.exists():
             raise ScenarioError(f"{path}: no such file (paths are relative to the scenario "
@@ -34,7 +34,8 @@ def check_data_files(scenario) -> int:
             except ScenarioError as exc:
                 raise exc.in_file(where) if where else exc from None
             continue
-        fmt = section.get("format", "auto") if key.startswith("data.files") else "auto"
+        recordings = key.startswith(("data.files", "analysis."))
+        fmt = section.get("format", "auto") if recordings else "auto"
         try:
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")  # units are the run's business, not errors
