@@ -447,9 +447,10 @@ def print_summary(rows: list[dict]) -> None:
             line += (f" {r['time_corrected_mean_work']:12.9f} "
                      f"{r['time_corrected_mean_net_power']:12.6f}")
         print(line)
-    print("time (s): from the first trial in run order" + (
-        "; * derived, not measured: the means less the first-to-last linear drift "
-        "(--time-correct)" if corrected else ""))
+    if any(r["time"] is not None for r in rows):
+        print("time (s): from the first trial in run order" + (
+            "; * derived, not measured: the means less the first-to-last linear drift "
+            "(--time-correct)" if corrected else ""))
 
 
 def _g(value) -> str:
