@@ -164,3 +164,129 @@ def test_bogus_arch_is_one_line(workdir, capsys, monkeypatch):
     monkeypatch.setenv("HYBRIDLOOP_ARCH", "bogus")
     check_one_line(["run", FAST], "HYBRIDLOOP_ARCH: expected one of cpu, gpu, cuda, vulkan",
                    capsys, workdir)
+
+
+# -- analyze and isometric (issue 21): options checked before anything is written ---------
+TRIALS = ROOT / "tests" / "data" / "wl_duration_trials"
+TWITCH = str(ROOT / "tests" / "data" / "twitch.ddf")
+BAD_DDF = ROOT / "tests" / "data" / "bad"
+
+
+def _recordings(folder: Path) -> dict[str, str]:
+    """Small CSV files for the cases below, written before the snapshot of the folder."""
+    import numpy as np
+
+    t = np.arange(1, 2001) / 1000.0
+    sine = np.sin(2 * np.pi * 5 * t)
+    files = {"huge": (t, 1e300 * sine, 1e300 * (1 + sine), 0 * t),
+             "moving": (t, sine, 1 + sine, (t % 0.2 < 0.01).astype(float)),
+             "unstimulated": (t, 0 * t, 1 + np.exp(-t), 0 * t)}
+    out = {}
+    for name, columns in files.items():
+        path = folder / f"{name}.csv"
+        np.savetxt(path, np.column_stack(columns), delimiter=",", comments="",
+                   header="time,length,force,stimulus")
+        out[name] = str(path)
+    (folder / "times_bad.csv").write_text("name,when\nworkloop.ddf,1\n")
+    (folder / "times_missing.csv").write_text("File_ID,mtime\nother.ddf,1\n")
+    (folder / "times_text.csv").write_text("File_ID,mtime\nworkloop.ddf,abc\n")
+    (folder / "times_nan.csv").write_text("File_ID,mtime\nworkloop.ddf,nan\n")
+    (folder / "times_equal.csv").write_text("File_ID,mtime\n01_4pulse.ddf,5\n02_2pulse.ddf,5\n")
+    (folder / "a_file").write_text("not a folder\n")
+    return out
+
+
+def _analyze_cases(folder: Path) -> list[tuple[list[str], str]]:
+    csv = _recordings(folder)
+    a = "analyze"
+    two = [str(TRIALS / "01_4pulse.ddf"), str(TRIALS / "02_2pulse.ddf")]
+    return [
+        ([a, WORKLOOP, "--run-times", "nosuch.csv"], "--run-times nosuch.csv: cannot read"),
+        ([a, WORKLOOP, "--run-times", "times_bad.csv"],
+         "--run-times times_bad.csv: cannot read run times (expected a CSV with columns"),
+        ([a, WORKLOOP, "--run-times", "times_missing.csv"],
+         "--run-times times_missing.csv: no time for workloop.ddf"),
+        ([a, WORKLOOP, "--run-times", "times_text.csv"], "'abc'"),
+        ([a, WORKLOOP, "--run-times", "times_nan.csv"],
+         "--run-times times_nan.csv: the time of workloop.ddf is not finite"),
+        ([a, *two, "--time-correct"], "--time-correct needs run times: --run-times FILE"),
+        ([a, WORKLOOP, "--run-times", "mtime", "--time-correct"],
+         "--time-correct needs at least two trials, got 1"),
+        ([a, *two, "--run-times", "times_equal.csv", "--time-correct"],
+         "--time-correct: the run times (--run-times times_equal.csv) span no time"),
+        ([a, *two, "--sort-by", "time"], "--sort-by time needs run times"),
+        ([a, WORKLOOP, "--keep", "0"], "--keep: expected 1 <= first <= last, got '0'"),
+        ([a, WORKLOOP, "--keep", "a"], "--keep: expected cycle numbers and ranges such as"),
+        ([a, WORKLOOP, "--keep", "3:2"], "--keep: expected 1 <= first <= last, got '3:2'"),
+        ([a, WORKLOOP, "--keep", "2,5:4"], "got '5:4' of '2,5:4'"),
+        ([a, WORKLOOP, "--keep", "9"], "cycle(s) 9 requested but the recording has 6"),
+        ([a, WORKLOOP, "--whole-tolerance", "-1"], "--whole-tolerance: expected a finite "
+         "number >= 0, got '-1'"),
+        ([a, WORKLOOP, "--whole-tolerance", "nan"], "--whole-tolerance: expected a finite"),
+        ([a, WORKLOOP, "--length-unit", "furlong"], "--length-unit: expected one of"),
+        ([a, WORKLOOP, "--force-unit", "kgf"], "--force-unit: expected one of"),
+        ([a, WORKLOOP, "--time-unit", "h"], "--time-unit: invalid choice: 'h'"),
+        ([a, WORKLOOP, "--cycles", "x"], "--cycles: invalid choice: 'x'"),
+        ([a, WORKLOOP, "--power", "watts"], "--power: invalid choice: 'watts'"),
+        ([a, WORKLOOP, "--format", "xls"], "--format: invalid choice: 'xls'"),
+        ([a, str(TRIALS), "--pattern", " "], "--pattern: expected a shell pattern"),
+        ([a, WORKLOOP, "--out", "a_file"], "--out a_file: a_file is a file, not a folder"),
+        ([a, WORKLOOP, "--tables", "--no-figures", "--out", "a_file/t"],
+         "--out a_file/t: a_file is a file, not a folder"),
+        ([a, csv["huge"]], "huge.csv: length sample 1 is"),
+        ([a, csv["huge"], "--keep", "2"], "the work and power of a cycle overflow"),
+        ([a, "absent.ddf"], "absent.ddf: cannot read file"),
+        ([a, csv["moving"], "--format", "ddf"], "moving.csv"),
+        ([a, str(BAD_DDF / "invalid_exp.ddf")], "invalid_exp.ddf:17: unknown stimulus action"),
+    ]
+
+
+def _isometric_cases(folder: Path) -> list[tuple[list[str], str]]:
+    csv = _recordings(folder)
+    i = "isometric"
+    return [
+        ([i, WORKLOOP], "workloop.ddf: the length moves (range 6.33 mm, a work-loop protocol"),
+        ([i, csv["moving"]], "moving.csv: the length moves (range 1.999 mm, more than 0.1 mm)"),
+        ([i, TWITCH, WORKLOOP], "workloop.ddf: the length moves"),
+        ([i, csv["unstimulated"]], "unstimulated.csv: the stimulus channel is never on"),
+        ([i, csv["huge"]], "huge.csv: length sample 1 is"),
+        ([i, TWITCH, "--rise", "0,90"], "--rise: percentages must lie strictly between 0 "
+         "and 100, got 0"),
+        ([i, TWITCH, "--rise", "10,100"], "--rise: percentages must lie strictly between"),
+        ([i, TWITCH, "--rise", "abc"], "--rise: expected comma-separated percentages such as "
+         "10,90, got 'abc'"),
+        ([i, TWITCH, "--rise", "10,,90"], "got '10,,90'"),
+        ([i, TWITCH, "--rise", "nan"], "--rise: percentages must lie strictly between 0 and "
+         "100, got nan"),
+        ([i, TWITCH, "--relax", "150"], "--relax: percentages must lie strictly between"),
+        ([i, TWITCH, "--relax", "x"], "--relax: expected comma-separated percentages"),
+        ([i, TWITCH, "--relax=-5"], "--relax: percentages must lie strictly between 0 and "
+         "100, got -5"),
+        ([i, TWITCH, "--gear-ratio", "0"], "--gear-ratio: expected a finite number > 0"),
+        ([i, TWITCH, "--gear-ratio", "nan"], "--gear-ratio: expected a finite number"),
+        ([i, TWITCH, "--kind", "workloop"], "--kind: invalid choice: 'workloop'"),
+        ([i, TWITCH, "--time-unit", "h"], "--time-unit: invalid choice: 'h'"),
+        ([i, TWITCH, "--force-unit", "kgf"], "--force-unit: expected one of"),
+        ([i, "absent.csv"], "absent.csv: cannot read CSV recording"),
+        ([i, str(folder)], "is a folder; expected a CSV recording"),
+        ([i, str(BAD / "nan.csv")], "nan.csv:4: column 'length': nan is not a finite sample"),
+        ([i, str(BAD / "bom.csv")], "bom.csv:1: starts with a UTF-8 byte-order mark"),
+        ([i, str(BAD_DDF / "invalid_exp.ddf")], "invalid_exp.ddf:17: unknown stimulus"),
+        ([i, TWITCH, "--rise", "50,-1"], "--rise: percentages must lie strictly between 0 "
+         "and 100, got -1"),
+    ]
+
+
+def test_bad_analyze_invocations_are_one_line_and_write_nothing(workdir, capsys):
+    cases = _analyze_cases(workdir)
+    assert len(cases) >= 20
+    for argv, fragment in cases:
+        check_one_line(argv, fragment, capsys, workdir)
+    assert not (workdir / "runs").exists()
+
+
+def test_bad_isometric_invocations_are_one_line(workdir, capsys):
+    cases = _isometric_cases(workdir)
+    assert len(cases) >= 20
+    for argv, fragment in cases:
+        check_one_line(argv, fragment, capsys, workdir)

@@ -126,6 +126,9 @@ def main(args: argparse.Namespace) -> int:
     run_times = read_run_times(args, paths)
     if args.time_correct and len(paths) < 2:
         raise HybridloopError(f"--time-correct needs at least two trials, got {len(paths)}")
+    if args.time_correct and not max(run_times.times) > min(run_times.times):
+        raise HybridloopError(f"--time-correct: the run times ({_source(run_times)}) span no "
+                              "time: every trial was run at one time")
     entries, summaries = analyze_all(args, paths, keep)
     correction = _derive(args, entries, summaries, run_times)
     shown = _shown_order(args, entries)

@@ -42,8 +42,7 @@ def main(args: argparse.Namespace) -> int:
     from dataclasses import replace
 
     from ..core.errors import HybridloopError
-    from ..data.isometric import isometric_timing, parse_percentages
-    from ..data.read import read_recording
+    from ..data.isometric import check_isometric, isometric_timing, parse_percentages
     from ..data.units import choices
 
     rise = parse_percentages(args.rise, "--rise")
@@ -55,7 +54,8 @@ def main(args: argparse.Namespace) -> int:
     for name in args.files:
         options = {} if name.lower().endswith(".ddf") else {
             "time_unit": args.time_unit, "force_unit": args.force_unit}
-        rec = read_recording(name, **options).with_gear_ratio(args.gear_ratio)
+        rec = _read(name, options).with_gear_ratio(args.gear_ratio)
+        check_isometric(rec)  # before --kind: a .ddf's own protocol may say "workloop"
         if args.kind or rec.kind not in ("twitch", "tetanus"):
             rec = replace(rec, kind=args.kind or "twitch")
         results.append(isometric_timing(rec, rise, relax))
@@ -65,6 +65,22 @@ def main(args: argparse.Namespace) -> int:
         for r in results:
             _print(r)
     return 0
+
+
+def _read(name: str, options: dict):
+    """The recording, its reader's warnings printed as ``hybridloop: warning:`` lines."""
+    import sys
+    import warnings
+
+    from ..data.read import read_recording
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        try:
+            return read_recording(name, **options)
+        finally:  # warnings first: they may explain an error
+            for w in caught:
+                print(f"hybridloop: warning: {w.message}", file=sys.stderr)
 
 
 def _print(r: dict) -> None:
