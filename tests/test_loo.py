@@ -13,7 +13,7 @@ import pytest
 from hybridloop import load_scenario, run_scenario
 from hybridloop.fitting import loo
 from hybridloop.fitting.twitch import Twitch, activations
-from hybridloop.workflows.data import build_loopset, options_from
+from hybridloop.workflows.leave_one_out import build_loopset, options_from
 
 ROOT = Path(__file__).resolve().parents[1]
 SYNTHETIC = ROOT / "scenarios" / "paper" / "fig5_sculpin_synthetic.toml"

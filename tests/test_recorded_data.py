@@ -12,14 +12,14 @@ import pytest
 
 from hybridloop import load_scenario
 from hybridloop.core.errors import ScenarioError
-from hybridloop.data.cycles_sine import train_spikes
 from hybridloop.data.recording import Recording, read_csv
+from hybridloop.data.stimulus import train_spikes
 from hybridloop.data.units import choices, energy_unit, si_factor
 from hybridloop.fitting import loo as loo
 from hybridloop.fitting.activation_sources import fit_report, spectral
 from hybridloop.fitting.loopsets import twitch_from_config
 from hybridloop.scenario.load import validate
-from hybridloop.workflows.data import build_loopset, options_from
+from hybridloop.workflows.leave_one_out import build_loopset, options_from
 from hybridloop.workflows.runner import run_scenario
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -229,7 +229,7 @@ def test_only_explicit_options_that_do_not_apply_are_refused():
 def test_a_loop_from_a_recording_uses_whole_cycles_only():
     """Without data.keep the last lo cycle of a clean 5 Hz sine at 1 kHz (250 samples, not
     200: it runs to the record's end) enters no loop (issue 13: whole cycles only)."""
-    from hybridloop.data.cycles import whole_range
+    from hybridloop.data.cycles import select_cycles
     from hybridloop.data.recording import Recording
 
     fs, f = 1000.0, 5.0
@@ -239,4 +239,56 @@ def test_a_loop_from_a_recording_uses_whole_cycles_only():
                     cycle_frequency=f)
     bounds = rec.cycle_bounds("lo")
     assert [e - s for s, e in bounds] == [200, 200, 250]
-    assert whole_range(rec, bounds, "lo") == (1, 2)
+    assert select_cycles(rec, "lo").kept == (1, 2)
+
+
+def _duration_trials() -> dict:
+    return load_scenario(ROOT / "scenarios" / "examples" / "workloopR_duration.toml")
+
+
+def test_cycle_bounds_are_computed_once_per_recording_of_a_loop_set(monkeypatch):
+    """A loop set cuts each recording once (the loop, its activation, its cycle table)."""
+    import hybridloop.data.cycles as cycles
+
+    calls = []
+    real = cycles.cycle_bounds
+
+    def counted(rec, definition="lo"):
+        calls.append((rec.name, definition))
+        return real(rec, definition)
+
+    monkeypatch.setattr(cycles, "cycle_bounds", counted)
+    data, meta = build_loopset(_duration_trials())
+    names = [lp.name for lp in data.loops]
+    assert sorted(calls) == sorted((n, "p2p") for n in names) and len(names) == 4
+    assert list(meta["cycles"]) == names
+    assert [c["index"] for c in meta["cycles"][names[0]]] == [2, 3, 4]
+
+
+def test_data_keep_lists_and_ranges_are_one_grammar():
+    """data.keep = "2,3,4" is "2:4"; "2,4" keeps two cycles, as analyze --keep does."""
+    scenario = _duration_trials()
+    ranged, _ = build_loopset(scenario)
+    listed, _ = build_loopset(load_scenario(scenario.source, ["data.keep='2,3,4'"]))
+    for a, b in zip(ranged.loops, listed.loops, strict=True):
+        assert np.array_equal(a.force, b.force) and np.array_equal(a.spikes, b.spikes)
+    two, meta = build_loopset(load_scenario(scenario.source, ["data.keep='2,4'"]))
+    assert [c["index"] for c in meta["cycles"]["01_4pulse.ddf"]] == [2, 4]
+    assert not np.array_equal(two.loops[0].force, ranged.loops[0].force)
+    with pytest.raises(ScenarioError, match=r"key 'data.keep': expected 1 <= first <= last, "
+                       r"got '4:2'"):
+        load_scenario(scenario.source, ["data.keep='4:2'"])
+
+
+def test_a_recording_keeps_what_it_derived_on_itself_only():
+    """Frequency, bounds, pulses and trains are kept in the recording's own memo."""
+    rec = read_csv(DATA / "twitch_csv" / "twitch004.ddf.csv")
+    rec.frequency()
+    from hybridloop.data.stimulus import trains
+
+    trains(rec)
+    fields = {"time", "length", "force", "stimulus", "sample_rate", "units", "kind",
+              "cycle_frequency", "amplitude", "protocol", "stimulus_train", "file", "mtime",
+              "gear_ratio", "extra"}
+    assert set(vars(rec)) == fields | {"_memo"}
+    assert {key[0] for key in rec._memo} == {"frequency", "pulses", "trains"}

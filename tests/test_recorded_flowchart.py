@@ -72,7 +72,7 @@ def test_recorded_flowchart_reproduces_the_flowchart_comparisons(runs):
 def test_isometric_file_activation_equals_the_flowchart_a(runs):
     """data.activation.source = "isometric-file" on the written work loop and isometric
     response gives the flow chart's a(φ) (traces/T20_loops.csv, column stimulus)."""
-    from hybridloop.workflows.data import build_loopset
+    from hybridloop.workflows.leave_one_out import build_loopset
 
     files = runs["files"]
     raw = {"name": "iso", "data": {

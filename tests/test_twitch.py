@@ -89,6 +89,13 @@ def test_fit_recovers_a_synthetic_twitch(latency):
     assert fit.rms == pytest.approx(1.0 / fit.amplitude, rel=0.1)  # the noise, nothing more
 
 
+def test_the_twitch_fit_refuses_a_work_loop_as_isometric_timing_does():
+    from hybridloop import DataFileError
+
+    with pytest.raises(DataFileError, match=r"workloop\.ddf: the length moves \(range 6\.33 mm"):
+        fit_recording(read_ddf(DATA / "workloop.ddf"))
+
+
 def test_fit_of_the_workloopR_twitch_is_close_to_its_timing():
     rec = read_ddf(DATA / "twitch.ddf")
     fit = fit_recording(rec)

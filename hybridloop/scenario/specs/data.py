@@ -114,7 +114,7 @@ LEAVE_ONE_OUT = Variant("leave-one-out", {
                          "from the fitted basis loops"),
 }, "fit the stimulated basis loop on all loops but one and predict the excluded loop "
    "(Methods C, Fig 5c and its supplement)",
-    factory="hybridloop.workflows.data:leave_one_out", needs=("data",),
+    factory="hybridloop.workflows.leave_one_out:leave_one_out", needs=("data",),
     check="hybridloop.scenario.specs.data:check_leave_one_out")
 
 
