@@ -251,3 +251,14 @@ def test_csv_recording_without_protocol_finds_its_frequency(tmp_path):
     bad.write_text("time,length,force\n0,1,2\n1,1,3\n1,1,3\n")
     with pytest.raises(DataFileError, match=r"bad\.csv:4: time must increase"):
         read_recording(bad)
+
+
+def test_cli_analyze_prints_every_file_it_writes(tmp_path, capsys):
+    from hybridloop.cli.main import cli
+
+    out = tmp_path / "figs"
+    assert cli(["analyze", str(DATA / "workloop.ddf"), "--tables", "--out", str(out)]) == 0
+    wrote = [line.removeprefix("wrote ") for line in capsys.readouterr().out.splitlines()
+             if line.startswith("wrote ")]
+    assert wrote == [str(out / "workloop.png"), str(out / "workloop.cycles.csv")]
+    assert sorted(p.name for p in out.iterdir()) == ["workloop.cycles.csv", "workloop.png"]

@@ -178,11 +178,9 @@ def check_options(args: argparse.Namespace) -> tuple[int, ...] | None:
 
 def check_folder(folder: Path, option: str) -> None:
     """Refuse a folder that cannot be made (a parent is a file) before anything is written."""
-    for parent in [folder, *folder.parents]:
-        if parent.exists():
-            if not parent.is_dir():
-                raise HybridloopError(f"{option} {folder}: {parent} is a file, not a folder")
-            return
+    existing = next(p for p in [folder, *folder.parents, Path(".")] if p.exists())
+    if not existing.is_dir():
+        raise HybridloopError(f"{option} {folder}: {existing} is a file, not a folder")
 
 
 def read_run_times(args: argparse.Namespace, paths: list[Path]) -> RunTimes | None:
