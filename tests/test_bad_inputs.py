@@ -238,6 +238,12 @@ def _analyze_cases(folder: Path) -> list[tuple[list[str], str]]:
         ([a, "absent.ddf"], "absent.ddf: cannot read file"),
         ([a, csv["moving"], "--format", "ddf"], "moving.csv"),
         ([a, str(BAD_DDF / "invalid_exp.ddf")], "invalid_exp.ddf:17: unknown stimulus action"),
+        (["bench", a, "--repeat", "0"], "--repeat: expected an integer >= 1, got 0"),
+        (["bench", a, "--short", "10"], "--short and --long: expected 1000 <= short < long"),
+        (["bench", a, "--short", "5000", "--long", "4000"], "got 5000 and 4000"),
+        (["bench", a, "--long", "1000000000"], "<= 50,000,000 samples, got 200000 and "
+         "1000000000"),
+        (["bench", a, "--long", "2e6"], "--long: invalid int value: '2e6'"),
     ]
 
 

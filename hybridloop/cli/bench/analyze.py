@@ -24,7 +24,10 @@ from pathlib import Path
 
 import numpy as np
 
+from ..args import positive_int
+
 HELP = "time reading + cycle analysis of generated recordings at two lengths"
+MAX_SAMPLES = 50_000_000  # about 2.5 GB of CSV: beyond, the benchmark measures the disk
 RATE, FREQUENCY, AMPLITUDE = 10_000.0, 28.0, 3.15
 
 
@@ -33,7 +36,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="samples of the short recording (default 200000)")
     parser.add_argument("--long", type=int, default=2_000_000, metavar="N",
                         help="samples of the long recording (default 2000000)")
-    parser.add_argument("--repeat", type=int, default=2, help="best of N runs (default 2)")
+    parser.add_argument("--repeat", type=positive_int, default=2,
+                        help="best of N runs (default 2)")
     parser.add_argument("--cli", action="store_true", help="also time `hybridloop analyze` "
                         "on the long file in a child process, with its peak memory")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
@@ -94,9 +98,9 @@ def _cli_run(path: Path) -> dict:
 def main(args: argparse.Namespace) -> int:
     from ...core.errors import HybridloopError
 
-    if not 1000 <= args.short < args.long:
-        raise HybridloopError(f"--short and --long: expected 1000 <= short < long samples, "
-                              f"got {args.short} and {args.long}")
+    if not 1000 <= args.short < args.long <= MAX_SAMPLES:
+        raise HybridloopError(f"--short and --long: expected 1000 <= short < long <= "
+                              f"{MAX_SAMPLES:,} samples, got {args.short} and {args.long}")
     out: dict = {"sample_rate_hz": RATE, "cycle_frequency_hz": FREQUENCY,
                  "cpu_count": os.cpu_count()}
     with tempfile.TemporaryDirectory(prefix="hybridloop-bench-") as folder:
