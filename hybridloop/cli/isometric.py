@@ -4,7 +4,9 @@ isometric twitches and tetani (workloopR's ``isometric_timing``; definitions in
 
 Prints a table, or with ``--json`` one object per file (a list for several files) with
 ``stimulus_time``, ``stimulus_force``, ``peak_time``, ``peak_force`` and ``rise`` and
-``relaxation`` as lists of ``{percent, time, force}``.
+``relaxation`` as lists of ``{percent, time, force}``. Every option is checked before any
+file is read; a recording whose length moves (a work loop) is refused
+(``data.isometric.check_isometric``). Writes no file.
 """
 
 from __future__ import annotations
@@ -39,16 +41,21 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def main(args: argparse.Namespace) -> int:
     from dataclasses import replace
 
-    from ..data.isometric import isometric_timing, parse_percentages
-    from ..data.read import read_recording
+    from ..core.errors import HybridloopError
+    from ..data.isometric import check_isometric, isometric_timing, parse_percentages
+    from ..data.units import choices
 
     rise = parse_percentages(args.rise, "--rise")
     relax = None if args.relax is None else parse_percentages(args.relax, "--relax")
+    if args.force_unit not in choices("force"):
+        raise HybridloopError(f"--force-unit: expected one of {', '.join(choices('force'))}, "
+                              f"got {args.force_unit!r}")
     results = []
     for name in args.files:
         options = {} if name.lower().endswith(".ddf") else {
             "time_unit": args.time_unit, "force_unit": args.force_unit}
-        rec = read_recording(name, **options).with_gear_ratio(args.gear_ratio)
+        rec = _read(name, options).with_gear_ratio(args.gear_ratio)
+        check_isometric(rec)  # before --kind: a .ddf's own protocol may say "workloop"
         if args.kind or rec.kind not in ("twitch", "tetanus"):
             rec = replace(rec, kind=args.kind or "twitch")
         results.append(isometric_timing(rec, rise, relax))
@@ -58,6 +65,22 @@ def main(args: argparse.Namespace) -> int:
         for r in results:
             _print(r)
     return 0
+
+
+def _read(name: str, options: dict):
+    """The recording, its reader's warnings printed as ``hybridloop: warning:`` lines."""
+    import sys
+    import warnings
+
+    from ..data.read import read_recording
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        try:
+            return read_recording(name, **options)
+        finally:  # warnings first: they may explain an error
+            for w in caught:
+                print(f"hybridloop: warning: {w.message}", file=sys.stderr)
 
 
 def _print(r: dict) -> None:
