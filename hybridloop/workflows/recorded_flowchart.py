@@ -31,8 +31,9 @@ from ..core.errors import DataFileError
 from ..core.phase import TWO_PI, phase_grid
 from ..core.trace import Loop, Trace
 from ..core.work import net_work
-from ..data.cycles_sine import phase_average, trains_in
+from ..data.cycles import phase_average
 from ..data.recording import Recording
+from ..data.stimulus import trains_in
 from ..data.units import energy_unit
 from ..figures.recorded_flowchart import recorded_flowchart_figure
 from ..fitting.activation_sources import isometric_response, kept_cycles
@@ -159,7 +160,7 @@ def _levels(read, spec: dict) -> tuple[float, float] | None:
 def stimulus_window(work: AveragedRecord, omega: float) -> StimulusWindow:
     """The first train driving the work loop's kept cycles: its rising edge, and the window
     from half a sample before that edge to half a sample before its last pulse ends."""
-    from ..data.cycles_sine import trains
+    from ..data.stimulus import trains
 
     rec = work.rec
     starts = trains_in(rec, 1, len(rec))
