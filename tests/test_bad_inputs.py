@@ -41,7 +41,7 @@ OPTIONS = [
     (["bench", "crossbridge", "--dt", "nan"], "--dt: expected a finite number"),
     (["bench", "crossbridge", "--threads", "0"], "--threads: expected an integer >= 1"),
     (["bench", "crossbridge", "--arch", "bogus"], "--arch: invalid choice"),
-    (["bench", "switched", "--grid", "0"], "--grid: expected an integer >= 1"),
+    (["bench", "switched", "--grid", "0"], "--grid: expected an integer >= 2"),
     (["bench", "switched", "--rtol", "nan"], "--rtol: expected a finite number"),
     (["nosuchcommand"], "invalid choice"),
 ]
@@ -164,3 +164,104 @@ def test_bogus_arch_is_one_line(workdir, capsys, monkeypatch):
     monkeypatch.setenv("HYBRIDLOOP_ARCH", "bogus")
     check_one_line(["run", FAST], "HYBRIDLOOP_ARCH: expected one of cpu, gpu, cuda, vulkan",
                    capsys, workdir)
+
+
+# --- sweep and bench: options, --over syntax, cluster options, a file without [sweep] -------
+SWEEP = "examples/crossbridge_phase_duration"
+
+SWEEP_CASES = [
+    (["sweep", SWEEP, "--workers", "0"], "--workers: expected an integer >= 1, got 0"),
+    (["sweep", SWEEP, "--workers", "-2"], "--workers: expected an integer >= 1, got -2"),
+    (["sweep", SWEEP, "--workers", "two"], "--workers: expected an integer >= 1, got 'two'"),
+    (["sweep", SWEEP, "--threads", "0"], "--threads: expected an integer >= 1, got 0"),
+    (["sweep", SWEEP, "--threads", "1.5"], "--threads: expected an integer >= 1, got '1.5'"),
+    (["sweep", SWEEP, "--workers", "2", "--scheduler", "tcp://127.0.0.1:1"],
+     "--workers sizes a local cluster; with --scheduler"),
+    (["sweep", SWEEP, "--scheduler", "no_such_file.json"],
+     "--scheduler no_such_file.json: no such scheduler file"),
+    (["sweep", SWEEP, "--over", "stimulus.on"], "got 'stimulus.on'"),
+    (["sweep", SWEEP, "--over", "=1,2"], "got '=1,2'"),
+    (["sweep", SWEEP, "--over", "stimulus.on="], "got 'stimulus.on='"),
+    (["sweep", SWEEP, "--over", "stimulus.on=0:90"], "--over 'stimulus.on=0:90': expected"),
+    (["sweep", SWEEP, "--over", "stimulus.on=0:90:0"], "--over 'stimulus.on=0:90:0'"),
+    (["sweep", SWEEP, "--over", "stimulus.on=0:90:-3"], "--over 'stimulus.on=0:90:-3'"),
+    (["sweep", SWEEP, "--over", "stimulus.on=0:90:2.5"], "--over 'stimulus.on=0:90:2.5'"),
+    (["sweep", SWEEP, "--over", "stimulus.on=a:b:3"], "--over 'stimulus.on=a:b:3'"),
+    (["sweep", SWEEP, "--over", "stimulus.on=0:nan:3"], "--over 'stimulus.on=0:nan:3'"),
+    (["sweep", SWEEP, "--over", "stimulus.on=0:90:3:4"], "--over 'stimulus.on=0:90:3:4'"),
+    (["sweep", SWEEP, "--over", "stimulus.on=x,y"], "--over 'stimulus.on=x,y': 'x' is not"),
+    (["sweep", SWEEP, "--over", "stimulus.bogus=1,2"], "key 'stimulus.bogus': sweep point 0"),
+    (["sweep", SWEEP, "--over", "nosection.key=1,2"], "key 'nosection'"),
+    (["sweep", SWEEP, "--over", "stimulus.on=-400,10"], "stimulus.on = -400"),
+    (["sweep", SWEEP, "--over", "model.n=0,10"], "model.n = 0"),
+    (["sweep", SWEEP, "--over", "stimulus.on=0:90:100000"], "the grid has 600,000 points"),
+    (["sweep", SWEEP, "--set", "model.n"], "--set expects KEY=VALUE"),
+    (["sweep", SWEEP, "--set", "model.bogus=1"], "key 'model.bogus': unknown key"),
+    (["sweep", SWEEP, "--set", "model.n=-5"], "key 'model.n': expected an integer >= 1"),
+    (["sweep", FAST], "a sweep needs at least one axis"),
+    (["sweep", FAST, "--dry-run"], "a sweep needs at least one axis"),
+    (["sweep", "no/such/scenario"], "no/such/scenario: no such file"),
+    (["sweep", SWEEP, "--resume", "--out", "nothing_here"], "--resume: nothing_here holds no"),
+    (["sweep", SWEEP, "--resume"], "--resume: runs/crossbridge_phase_duration holds no sweep"),
+    (["sweep", SWEEP, "--out", "/proc/x"], "kernel file system"),
+    (["sweep", SWEEP, "--bogus"], "unrecognized arguments: --bogus"),
+    (["sweep"], "the following arguments are required: file"),
+]
+
+BENCH_CASES = [
+    (["bench", "crossbridge", "--n", "10"], "--n: expected an integer >= 24, got 10"),
+    (["bench", "crossbridge", "--n", "1e6"], "--n: expected an integer >= 24, got '1e6'"),
+    (["bench", "crossbridge", "--steps", "0"], "--steps: expected an integer >= 1, got 0"),
+    (["bench", "crossbridge", "--numpy-steps", "-1"], "--numpy-steps: expected an integer"),
+    (["bench", "crossbridge", "--repeat", "0"], "--repeat: expected an integer >= 1, got 0"),
+    (["bench", "crossbridge", "--dt", "0"], "--dt: expected a finite number > 0, got '0'"),
+    (["bench", "crossbridge", "--dt", "inf"], "--dt: expected a finite number, got 'inf'"),
+    (["bench", "switched", "--grid", "1"], "--grid: expected an integer >= 2, got 1"),
+    (["bench", "switched", "--rtol=-1e-8"], "--rtol: expected a finite number > 0"),
+    (["bench", "switched", "--scipy-points", "-3"], "--scipy-points: expected an integer >= 0"),
+    (["bench", "switched", "--threads", "x"], "--threads: expected an integer >= 1, got 'x'"),
+    (["bench", "switched", "--arch", "tpu"], "--arch: invalid choice: 'tpu'"),
+    (["bench", "continuation", "--points", "1"], "--points: expected an integer >= 2, got 1"),
+    (["bench", "continuation", "--brute-points", "-1"], "--brute-points: expected an integer"),
+    (["bench", "continuation", "--tol", "0"], "--tol: expected a finite number > 0, got '0'"),
+    (["bench", "continuation", "--tol", "nan"], "--tol: expected a finite number, got 'nan'"),
+    (["bench", "sweep", "--points", "1"], "--points: expected an integer >= 2, got 1"),
+    (["bench", "sweep", "--n", "23"], "--n: expected an integer >= 24, got 23"),
+    (["bench", "sweep", "--cycles", "0"], "--cycles: expected an integer >= 1, got 0"),
+    (["bench", "sweep", "--repeat", "two"], "--repeat: expected an integer >= 1, got 'two'"),
+    (["bench", "meanfield", "--grid", "1"], "--grid: expected an integer >= 2, got 1"),
+    (["bench", "meanfield", "--period", "-40"], "--period: expected a finite number > 0"),
+    (["bench", "meanfield", "--mc-n", "5"], "--mc-n: expected an integer >= 24, got 5"),
+    (["bench", "meanfield", "--mc-cycles", "0"], "--mc-cycles: expected an integer >= 1"),
+    (["bench", "meanfield", "--repeat", "-1"], "--repeat: expected an integer >= 1, got -1"),
+    (["bench", "analyze", "--short", "10"], "--short and --long: expected 1000 <= short"),
+    (["bench", "analyze", "--short", "5000", "--long", "4000"], "got 5000 and 4000"),
+    (["bench", "nosuch"], "invalid choice: 'nosuch'"),
+    (["bench"], "the following arguments are required: target"),
+]
+
+
+@pytest.mark.parametrize(("argv", "fragment"), SWEEP_CASES + BENCH_CASES,
+                         ids=lambda v: " ".join(v) if isinstance(v, list) else "")
+def test_bad_sweep_and_bench_invocations_are_one_line(argv, fragment, workdir, capsys):
+    check_one_line(argv, fragment, capsys, workdir)
+
+
+def test_sweep_out_that_is_a_file_is_one_line(workdir, capsys):
+    (workdir / "a_file").write_text("not a folder\n")
+    for out, fragment in (("a_file", "a_file: is a file, not a sweep folder"),
+                          ("a_file/deeper", "a_file is a file, not a folder")):
+        check_one_line(["sweep", SWEEP, "--out", out], fragment, capsys, workdir)
+
+
+def test_an_unreachable_cluster_leaves_no_sweep_folder(workdir, capsys, monkeypatch):
+    """The folder is reserved before the cluster starts; a cluster that fails removes it."""
+    from hybridloop.core.errors import HybridloopError
+    from hybridloop.sweep import engine
+
+    def refuse(*args, **kwargs):
+        raise HybridloopError("--scheduler tcp://127.0.0.1:1: cannot connect (refused)")
+
+    monkeypatch.setattr(engine, "_run_points", refuse)
+    check_one_line(["sweep", SWEEP, "--scheduler", "tcp://127.0.0.1:1", "--quiet"],
+                   "cannot connect (refused)", capsys, workdir)

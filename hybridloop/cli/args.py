@@ -20,6 +20,23 @@ def positive_int(text: str) -> int:
     return value
 
 
+def at_least(lo: int):
+    """The type of an integer option >= ``lo`` (``--n`` of a benchmark: at least 24)."""
+
+    def integer(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected an integer >= {lo}, got {text!r}"
+                                             ) from None
+        if value < lo:
+            raise argparse.ArgumentTypeError(f"expected an integer >= {lo}, got {value}")
+        return value
+
+    integer.__name__ = f"integer >= {lo}"
+    return integer
+
+
 def finite_float(text: str) -> float:
     """A finite number (``--section`` in degrees)."""
     try:
@@ -39,7 +56,6 @@ def positive_float(text: str) -> float:
     return value
 
 
-
 class OneLineParser(argparse.ArgumentParser):
     """argparse with its usage errors on one line (the usage itself is in ``--help``)."""
 
@@ -54,3 +70,16 @@ def check_cluster_options(args: argparse.Namespace, tasks: str) -> None:
 
         raise HybridloopError(f"--workers sizes a local cluster; with --scheduler the "
                               f"cluster's own workers run the {tasks}")
+    if args.scheduler and not _scheduler_like(args.scheduler):
+        from ..core.errors import HybridloopError
+
+        raise HybridloopError(f"--scheduler {args.scheduler}: no such scheduler file, nor an "
+                              "address like tcp://host:8786 or host:8786")
+
+
+def _scheduler_like(text: str) -> bool:
+    """A scheduler file that exists, or text shaped like a Dask address."""
+    import re
+    from pathlib import Path
+
+    return Path(text).is_file() or bool(re.fullmatch(r"(\w+://\S+|[^\s/:]+:\d+)", text))

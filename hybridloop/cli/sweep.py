@@ -8,10 +8,13 @@ interrupted by SIGINT or SIGTERM (the finished points are kept: ``--resume`` goe
 from __future__ import annotations
 
 import argparse
+import math
+import shutil
 import signal
 import sys
 from pathlib import Path
 
+from ..core.errors import HybridloopError
 from .args import check_cluster_options, positive_int
 
 HELP = "run a scenario's [sweep] points on Dask (local cluster or --scheduler)"
@@ -46,24 +49,38 @@ def main(args: argparse.Namespace) -> int:
     from ..sweep.plan import plan_sweep
     from ..sweep.progress import SweepProgress
     from ..system import signals as _signals
-    from ..system.outdir import reserve_unique
+    from ..system.outdir import check_out_path, reserve_unique
 
     check_cluster_options(args, "points")
-    plan = plan_sweep(load_scenario(find_scenario(args.file), args.overrides), args.over)
+    scenario = load_scenario(find_scenario(args.file), args.overrides)
+    for item in args.over:
+        _check_over(item, scenario.data)
+    plan = plan_sweep(scenario, args.over)
     if args.dry_run:
         for point in plan.points:
             print(f"{plan.folder(point)}  seed {point.seed}  {point.describe()}")
         return 0
-    if args.out:
-        out = Path(args.out)
-    else:
-        base = Path("runs") / plan.name
-        out = base if args.resume else reserve_unique(base)
+    out = Path(args.out) if args.out else Path("runs") / plan.name
+    check_out_path(out)
+    if out.exists() and not out.is_dir():
+        raise HybridloopError(f"{out}: is a file, not a sweep folder (choose another --out)")
+    if args.resume and not (out / "sweep.json").is_file():
+        raise HybridloopError(f"--resume: {out} holds no sweep (no sweep.json); run without "
+                              "--resume to start one")
+    fresh = not out.exists()
+    made = [p for p in [out.parent, *out.parent.parents] if not p.exists()]
+    if fresh or not args.out and not args.resume:
+        _make_parent(out)
+        out = out if args.out else reserve_unique(out)
     progress = SweepProgress(len(plan.points), quiet=args.quiet)
     try:
         result = run_sweep(plan, out, workers=args.workers, scheduler=args.scheduler,
                            resume=args.resume, threads=args.threads, progress=progress,
                            command=_command(args))
+    except HybridloopError:
+        if fresh or not args.out and not args.resume:
+            _remove_if_no_point(out, made)  # e.g. a cluster that would not start
+        raise
     except (SweepInterrupted, KeyboardInterrupt) as exc:  # a signal during the outputs, too
         signum = exc.signum if isinstance(exc, SweepInterrupted) else _signals.signum(exc)
         print(f"hybridloop: sweep interrupted by {signal.Signals(signum).name}; finished "
@@ -75,6 +92,60 @@ def main(args: argparse.Namespace) -> int:
               file=sys.stderr)
     print(out)  # the last line on stdout, also with --quiet (as `run` does)
     return 1 if counts["failed"] else 0
+
+
+def _check_over(item: str, data: dict) -> None:
+    """Refuse an ``--over`` whose text is neither a range nor values of the key's kind:
+    ``0:90`` or ``a:b:3`` would otherwise become strings, which fail later in a ``[sweep.set]``
+    expression that never names what was typed."""
+    from ..core.errors import ScenarioError
+    from ..sweep.spec import parse_over
+
+    key, _, text = item.partition("=")
+    if ":" in text and "," not in text and not text.strip().startswith(("'", '"')):
+        parts = text.split(":")
+        ok = len(parts) == 3 and all(_is_finite(p) for p in parts[:2]) and parts[2].strip(
+            ).isdigit() and int(parts[2]) >= 1
+        if not ok:
+            raise ScenarioError(f"--over {item!r}: expected KEY=START:STOP:NUM with finite "
+                                "numbers START and STOP and an integer NUM >= 1")
+    key, values = parse_over(item)
+    current: object = data
+    for part in key.split("."):
+        current = current.get(part) if isinstance(current, dict) else None
+    if current is None or isinstance(current, str):
+        return  # a new axis name, an unset key or a string key: the points' checks name it
+    for value in values:
+        if isinstance(value, str):
+            raise ScenarioError(f"--over {item!r}: {value!r} is not a TOML value like the "
+                                f"scenario's {key} = {current!r} (strings need quotes)")
+
+
+def _is_finite(text: str) -> bool:
+    try:
+        return math.isfinite(float(text))
+    except ValueError:
+        return False
+
+
+def _make_parent(out: Path) -> None:
+    try:
+        out.parent.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise HybridloopError(f"{out.parent}: cannot create the folder ({exc.strerror})"
+                              ) from None
+
+
+def _remove_if_no_point(out: Path, parents: list[Path]) -> None:
+    """Remove a sweep folder made by this command, and the ``parents`` it made, when no
+    point of it finished: a failed start writes nothing."""
+    if out.is_dir() and not any(out.glob("points/*/summary.json")):
+        shutil.rmtree(out, ignore_errors=True)
+        for parent in parents:  # innermost first
+            try:
+                parent.rmdir()
+            except OSError:
+                break
 
 
 def _command(args: argparse.Namespace) -> dict:

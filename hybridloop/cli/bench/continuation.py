@@ -24,10 +24,13 @@ HELP = "Hill branch in ω: pseudo-arclength continuation vs brute-force steady s
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--points", type=int, default=200, help="branch points (default 200)")
-    parser.add_argument("--brute-points", type=int, default=50, metavar="N",
+    from .. import args as types
+
+    parser.add_argument("--points", type=types.at_least(2),
+                        default=200, help="branch points (default 200)")
+    parser.add_argument("--brute-points", type=types.at_least(0), default=50, metavar="N",
                         help="parameter values simulated by brute force (0: all; default 50)")
-    parser.add_argument("--tol", type=float, default=1e-10,
+    parser.add_argument("--tol", type=types.positive_float, default=1e-10,
                         help="brute force: relative change per cycle that counts as steady")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
 

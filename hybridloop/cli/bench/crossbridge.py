@@ -22,12 +22,14 @@ HELP = "Taichi crossbridge kernel vs vectorised NumPy (motor-steps per second)"
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     from .. import args as types
 
-    parser.add_argument("--n", type=int, default=500_000, help="motors (default 500000)")
-    parser.add_argument("--steps", type=int, default=200,
+    parser.add_argument("--n", type=types.at_least(24),
+                        default=500_000, help="motors (default 500000)")
+    parser.add_argument("--steps", type=types.positive_int, default=200,
                         help="time steps per timed Taichi batch (default 200)")
-    parser.add_argument("--numpy-steps", type=int, default=20,
+    parser.add_argument("--numpy-steps", type=types.positive_int, default=20,
                         help="time steps timed for NumPy (default 20)")
-    parser.add_argument("--repeat", type=int, default=3, help="timed Taichi batches (best)")
+    parser.add_argument("--repeat", type=types.positive_int,
+                        default=3, help="timed Taichi batches (best)")
     parser.add_argument("--threads", type=types.positive_int, default=None,
                         help="Taichi CPU threads")
     parser.add_argument("--arch", choices=types.ARCHES, default=None,

@@ -20,17 +20,17 @@ import math
 import sys
 import time
 
-from ..args import positive_float, positive_int
+from ..args import at_least, positive_float, positive_int
 
 HELP = "mean-field sarcomere: periodic orbit and work map vs the Monte Carlo's work loop"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--grid", type=positive_int, default=32,
+    parser.add_argument("--grid", type=at_least(2), default=32,
                         help="phases per axis (default 32)")
     parser.add_argument("--period", type=positive_float, default=40.0,
                         help="cycle period (default 40)")
-    parser.add_argument("--mc-n", type=positive_int, default=500_000, help="Monte Carlo motors")
+    parser.add_argument("--mc-n", type=at_least(24), default=500_000, help="Monte Carlo motors")
     parser.add_argument("--mc-cycles", type=positive_int, default=5,
                         help="Monte Carlo cycles timed")
     parser.add_argument("--repeat", type=positive_int, default=1, help="best of this many runs")

@@ -64,11 +64,17 @@ type = "loops"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--points", type=int, default=8, help="sweep points (default 8)")
-    parser.add_argument("--n", type=int, default=60_000, help="motors per point (default "
+    from .. import args as types
+
+    parser.add_argument("--points", type=types.at_least(2),
+                        default=8, help="sweep points (default 8)")
+    parser.add_argument("--n", type=types.at_least(24),
+                        default=60_000, help="motors per point (default "
                         "60000: 5-7 s per point on one thread of the project's 2-core machine)")
-    parser.add_argument("--cycles", type=int, default=6, help="cycles per point (default 6)")
-    parser.add_argument("--repeat", type=int, default=2, help="rounds of serial loop, one "
+    parser.add_argument("--cycles", type=types.positive_int,
+                        default=6, help="cycles per point (default 6)")
+    parser.add_argument("--repeat", type=types.positive_int,
+                        default=2, help="rounds of serial loop, one "
                         "worker and two workers; the fastest of each is kept (default 2)")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
 

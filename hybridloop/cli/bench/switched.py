@@ -30,11 +30,11 @@ HELP = "Maxwell work map: Taichi batch integrator vs a scipy.integrate.solve_ivp
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     from .. import args as types
 
-    parser.add_argument("--grid", type=types.positive_int, default=64,
+    parser.add_argument("--grid", type=types.at_least(2), default=64,
                         help="phases per axis (default 64)")
     parser.add_argument("--rtol", type=types.positive_float, default=1e-8,
                         help="solve_ivp relative tolerance (atol = rtol/100; default 1e-8)")
-    parser.add_argument("--scipy-points", type=int, default=0, metavar="N",
+    parser.add_argument("--scipy-points", type=types.at_least(0), default=0, metavar="N",
                         help="time scipy on N random grid points and scale up (0: all)")
     parser.add_argument("--threads", type=types.positive_int, help="CPU threads for Taichi")
     parser.add_argument("--arch", choices=types.ARCHES, default=None,
