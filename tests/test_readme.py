@@ -40,3 +40,20 @@ def test_ci_runs_the_readme_test_command():
 def test_the_readme_is_a_front_door():
     size = len(README.encode())
     assert size <= 16_384, f"README.md is {size} bytes: move detail into docs/"
+
+
+def test_the_readme_names_every_command_and_benchmark():
+    from hybridloop.cli.main import BENCHMARKS, build_parser
+
+    sub = next(a for a in build_parser()._actions if a.dest == "command")
+    missing = [c for c in sub.choices if f"hybridloop {c}" not in README]
+    assert not missing, f"add to the README's command list: {missing}"
+    assert not [b for b in BENCHMARKS if b not in README.split("hybridloop bench", 1)[1]]
+    code = "\n".join(re.findall(r"```bash\n(.*?)```", README, re.S))
+    named = set(re.findall(r"`hybridloop (\w+)", README)) | set(
+        re.findall(r"^hybridloop (\w+)", code, re.M))
+    assert named <= set(sub.choices) | {"--version"}, named - set(sub.choices)
+
+
+def test_the_readme_points_to_the_docs_index_near_its_top():
+    assert "(docs/index.md)" in README[:2500]

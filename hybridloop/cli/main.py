@@ -1,8 +1,9 @@
-"""Command line: ``hybridloop run|validate|list|schema|bench|poincare|analyze|isometric|
-continue``.
+"""Muscle work loops from basis loops: run scenario files, analyse recordings, study orbits.
 
-A thin ``cli(argv=None)``: parse, call the library, turn the project's errors into one
-line on stderr and exit status 2 (no traceback).
+The commands: ``run``, ``validate``, ``list``, ``schema`` and ``bench`` here, and the plug-in
+commands of ``PLUGIN_COMMANDS`` (``poincare``, ``analyze``, ``isometric``, ``continue``,
+``sweep``). A thin ``cli(argv=None)``: parse, call the library, turn the project's errors into
+one line on stderr and exit status 2 (no traceback).
 """
 
 from __future__ import annotations
@@ -29,7 +30,9 @@ BENCHMARKS = {"crossbridge": "hybridloop.cli.bench.crossbridge",
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = OneLineParser(prog="hybridloop", description=__doc__.splitlines()[0])
+    parser = OneLineParser(prog="hybridloop", description=__doc__.splitlines()[0],
+                           epilog="Start with `hybridloop list`; every command has --help. "
+                           "Guides: docs/index.md.")
     parser.add_argument("--version", action="version", version=f"hybridloop {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
 

@@ -77,15 +77,15 @@ def main(args: argparse.Namespace) -> int:
         result = run_sweep(plan, out, workers=args.workers, scheduler=args.scheduler,
                            resume=args.resume, threads=args.threads, progress=progress,
                            command=_command(args))
-    except HybridloopError:
-        if fresh or not args.out and not args.resume:
-            _remove_if_no_point(out, made)  # e.g. a cluster that would not start
-        raise
     except (SweepInterrupted, KeyboardInterrupt) as exc:  # a signal during the outputs, too
         signum = exc.signum if isinstance(exc, SweepInterrupted) else _signals.signum(exc)
         print(f"hybridloop: sweep interrupted by {signal.Signals(signum).name}; finished "
               f"points kept in {out} (--resume goes on)", file=sys.stderr)
         return 128 + signum
+    except HybridloopError:  # SweepInterrupted is one too: it is handled above
+        if fresh or not args.out and not args.resume:
+            _remove_if_no_point(out, made)  # e.g. a cluster that would not start
+        raise
     counts = result["counts"]
     if not args.quiet:
         print(f"sweep: {counts['done']} done, {counts['failed']} failed -> {out}",
