@@ -178,7 +178,7 @@ SWEEP_CASES = [
     (["sweep", SWEEP, "--workers", "2", "--scheduler", "tcp://127.0.0.1:1"],
      "--workers sizes a local cluster; with --scheduler"),
     (["sweep", SWEEP, "--scheduler", "no_such_file.json"],
-     "--scheduler no_such_file.json: no such scheduler file"),
+     "--scheduler no_such_file.json: cannot connect (no such scheduler file"),
     (["sweep", SWEEP, "--over", "stimulus.on"], "got 'stimulus.on'"),
     (["sweep", SWEEP, "--over", "=1,2"], "got '=1,2'"),
     (["sweep", SWEEP, "--over", "stimulus.on="], "got 'stimulus.on='"),

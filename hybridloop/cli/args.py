@@ -73,8 +73,8 @@ def check_cluster_options(args: argparse.Namespace, tasks: str) -> None:
     if args.scheduler and not _scheduler_like(args.scheduler):
         from ..core.errors import HybridloopError
 
-        raise HybridloopError(f"--scheduler {args.scheduler}: no such scheduler file, nor an "
-                              "address like tcp://host:8786 or host:8786")
+        raise HybridloopError(f"--scheduler {args.scheduler}: cannot connect (no such "
+                              "scheduler file, nor an address like tcp://host:8786)")
 
 
 def _scheduler_like(text: str) -> bool:
