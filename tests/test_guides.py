@@ -88,7 +88,8 @@ def test_own_recordings_walk_through(clone, capsys):
                           "scenarios/examples/own_recordings/onset120.ddf"))
     # the page: "Both give 1.047e-5 J for cycle 1 and a mean of 1.047e-5 J at 120.6°"
     for out in (csv, ddf):
-        rows = {line.split()[1]: line.split() for line in out.splitlines()[1:]}
+        rows = {line.split()[1]: line.split() for line in out.splitlines()[1:]
+                if not line.startswith("wrote ")}  # the table, not the paths of written files
         assert float(rows["1"][2]) == pytest.approx(1.047e-5, abs=5e-9)
         assert float(rows["mean"][2]) == pytest.approx(1.047e-5, abs=5e-9)
         assert rows["1"][4] == "120.6"
