@@ -16,7 +16,8 @@ import json
 import sys
 
 from ..core.errors import ScenarioError
-from ..scenario.specs.switched import _SWITCHED
+from ..scenario.specs.continuation import check_parameter
+from ..scenario.specs.switched import need_capability
 from .args import finite_float  # the step options are checked with the analysis's keys
 
 HELP = "continue a switched model's periodic orbit in one scenario key (folds, doublings)"
@@ -53,15 +54,15 @@ def main(args: argparse.Namespace) -> int:
 
 
 def _compute(args: argparse.Namespace) -> dict:
-    from ..scenario.load import load_scenario
-    from ..scenario.shipped import find_scenario
+    from ..scenario.shipped import load_named
     from ..workflows.continuation import branch_json, compute, settings
 
-    scenario = load_scenario(find_scenario(args.file), args.overrides)
-    where = str(scenario.source)
-    if scenario["model"]["type"] not in _SWITCHED:
-        raise ScenarioError(f"continue needs a switched model ({', '.join(_SWITCHED)}), got "
-                            f"{scenario['model']['type']!r}", key="model.type", file=where)
+    scenario = load_named(args.file, args.overrides)
+    where = args.file
+    need_capability(scenario.data, "continuation", "continue", file=where)
+    if scenario["length"]["type"] != "sine":
+        raise ScenarioError("continue needs a sinusoidal length", key="length.type", file=where)
+    check_parameter(scenario.data, args.parameter, option="--parameter", file=where)
     if args.start == args.stop:
         raise ScenarioError(f"--from and --to are both {args.start:g}: expected a range",
                             file=where)

@@ -17,7 +17,7 @@ import sys
 from pathlib import Path
 
 from ..core.errors import ScenarioError
-from ..scenario.specs.switched import _SWITCHED
+from ..scenario.specs.switched import need_capability
 from . import args as _types
 
 HELP = "periodic orbit of a switched model at a Poincaré section: fixed point, multipliers"
@@ -53,15 +53,12 @@ def _compute(args: argparse.Namespace) -> tuple[dict, str]:
 
     matplotlib.use("Agg")
     from ..figures.switched import orbit_figure
-    from ..scenario.load import load_scenario
-    from ..scenario.shipped import find_scenario
+    from ..scenario.shipped import load_named
     from ..workflows.switched import section_phase
 
-    scenario = load_scenario(find_scenario(args.file), args.overrides)
-    where = str(scenario.source)
-    if scenario["model"]["type"] not in _SWITCHED:
-        raise ScenarioError(f"poincare needs a switched model ({', '.join(_SWITCHED)}), got "
-                            f"{scenario['model']['type']!r}", key="model.type", file=where)
+    scenario = load_named(args.file, args.overrides)
+    where = args.file
+    need_capability(scenario.data, "switched", "poincare", file=where)
     if "stimulus" not in scenario.data or "length" not in scenario.data:
         raise ScenarioError("poincare needs [length] and [stimulus] tables", file=where)
     an = scenario["analysis"] if scenario["analysis"]["type"] == "orbit" else {}

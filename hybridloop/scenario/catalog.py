@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import importlib
 
-from .schema import SECTIONS, TypedSection
+from .schema import CAPABILITIES, SECTIONS, TypedSection, Variant
 
 SPEC_MODULES = (
     "hybridloop.scenario.specs.core",
@@ -35,6 +35,22 @@ def sections() -> dict[str, TypedSection]:
                     SECTIONS[section].add(variant)
         _loaded = True
     return SECTIONS
+
+
+def model_types(capability: str | None = None) -> tuple[str, ...]:
+    """The registered ``[model]`` types, sorted; with ``capability`` (a key of
+    ``schema.CAPABILITIES``: "switched", "continuation", "flowchart") only those that have it."""
+    if capability is not None and capability not in CAPABILITIES:
+        raise ValueError(f"capability: expected one of {', '.join(CAPABILITIES)}, got "
+                         f"{capability!r}")
+    variants = sections()["model"].variants
+    return tuple(sorted(name for name, v in variants.items()
+                        if capability is None or capability in v.capabilities))
+
+
+def model_variant(name: str) -> Variant:
+    """The registered ``Variant`` of ``[model] type = name`` (``KeyError`` if none)."""
+    return sections()["model"].variants[name]
 
 
 def resolve(path: str):

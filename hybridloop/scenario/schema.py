@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import math
 import re
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -29,6 +29,9 @@ KINDS = ("float", "int", "str", "bool", "float_list", "str_list", "int_or_auto",
 POSITIVE = {"lo": 0.0, "lo_open": True}
 DEGREES = {"unit": "degrees", "lo": 0.0, "hi": 360.0, "hi_open": True}
 _NAME = re.compile(r"[A-Za-z0-9_][A-Za-z0-9._-]*")
+# Every scenario number is a physical quantity in model units: beyond this magnitude a
+# product of two of them (a force k·ΔL, a work F·ΔL) no longer fits float64 safely.
+MAGNITUDE = 1e15
 NAME_MAX = 200  # file names hold 255 bytes; the run folder's temporary adds up to ~40
 
 
@@ -82,6 +85,11 @@ class Field:
     def _fail(self, value: Any, key: str) -> ScenarioError:
         return ScenarioError(f"expected {self.expected()}, got {_show(value)}", key=key)
 
+    def _too_large(self, value: float, key: str, where: str = "") -> ScenarioError:
+        return ScenarioError(f"expected {self.expected()} of magnitude at most {MAGNITUDE:g} "
+                             f"(a physical bound: products of larger values overflow the "
+                             f"model's float64 arithmetic), got {value!r}{where}", key=key)
+
     def _in_range(self, x: float) -> bool:
         if self.lo is not None and (x < self.lo or (self.lo_open and x == self.lo)):
             return False
@@ -93,6 +101,8 @@ class Field:
             raise self._fail(value, key)
         if not integer and not math.isfinite(value):
             raise self._fail(value, key)
+        if not integer and abs(value) > MAGNITUDE:
+            raise self._too_large(value, key)
         if integer and abs(value) > 2**63 - 1:
             raise ScenarioError(f"expected {self.expected()} that fits in 64 bits, got an "
                                 f"integer of {len(str(abs(value)))} digits", key=key)
@@ -137,6 +147,8 @@ class Field:
                     or not self._in_range(x)):
                 raise ScenarioError(f"expected {self.expected()}, got {_show(x)} at index {i}",
                                     key=key)
+            if abs(x) > MAGNITUDE:
+                raise self._too_large(x, key, f" at index {i}")
         return [float(x) for x in value]
 
     def _check_str_list(self, value: Any, key: str) -> list[str]:
@@ -190,6 +202,23 @@ def _join(prefix: str, key: str) -> str:
     return f"{prefix}.{key}" if prefix else key
 
 
+# What a model type can do, declared once on its Variant (``capabilities``); the checks of
+# the analyses and commands, the estimate and the README's model list read it from there
+# (``scenario.catalog.model_types``).
+CAPABILITIES = {
+    "switched": "a switched system (a `SwitchedModel`): periodic orbits, the `orbit` and "
+                "`work-map` analyses, `hybridloop poincare`",
+    "continuation": "its periodic orbits are continued in a scenario key (`continuation` "
+                    "analysis, `hybridloop continue`)",
+    "flowchart": "an ensemble that is equilibrated and advanced cycle by cycle (the "
+                 "`flowchart` analysis)",
+}
+# How ``scenario.estimate`` costs a simulation of the model: closed-form samples, switched
+# integration steps, mean-field lattice steps (steps × state components) or Monte Carlo
+# motor-steps.
+COST_MODELS = ("closed-form", "switched", "mean-field", "monte-carlo")
+
+
 @dataclass(frozen=True)
 class Variant:
     """One value of a typed section's ``type`` key and the fields it brings.
@@ -208,6 +237,18 @@ class Variant:
     needs: tuple[str, ...] = ()
     run_defaults: Mapping[str, Any] = field(default_factory=dict)
     check: str | None = None  # optional "module:callable(resolved_section, scenario_dict)"
+    # model variants only: what the model can do (keys of CAPABILITIES), how a run of it is
+    # costed (one of COST_MODELS) and the size of its state, ``state_dim(scenario_dict)``
+    capabilities: frozenset[str] = frozenset()
+    cost: str | None = None
+    state_dim: Callable[[Mapping[str, Any]], int] | None = None
+
+    def __post_init__(self) -> None:
+        unknown = set(self.capabilities) - set(CAPABILITIES)
+        if unknown:
+            raise ValueError(f"variant {self.name!r}: unknown capabilities {sorted(unknown)}")
+        if self.cost is not None and self.cost not in COST_MODELS:
+            raise ValueError(f"variant {self.name!r}: unknown cost model {self.cost!r}")
 
 
 @dataclass(frozen=True)

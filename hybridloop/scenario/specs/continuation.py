@@ -9,9 +9,9 @@ from __future__ import annotations
 from ...core.errors import ScenarioError
 from ..schema import POSITIVE as _POS
 from ..schema import Field, Variant
+from .switched import need_capability
 
 _NONNEG = {"lo": 0.0}
-_SWITCHED = ("maxwell", "sls", "hill")
 _PHASES = ("stimulus.on", "stimulus.off")
 
 ANALYSES = (
@@ -46,25 +46,12 @@ VARIANTS = {"analysis": ANALYSES}
 
 def check_continuation(section: dict, scenario: dict) -> None:
     """A switched model under a sine length; the parameter a number of the scenario."""
+    need_capability(scenario, "continuation", "analysis 'continuation'")
     model = scenario["model"]["type"]
-    if model not in _SWITCHED:
-        raise ScenarioError(f"analysis 'continuation' needs a switched model (one of "
-                            f"{', '.join(_SWITCHED)}), got {model!r}", key="model.type")
     if scenario["length"]["type"] != "sine":
         raise ScenarioError("a continuation needs a sinusoidal length", key="length.type")
     key = section["parameter"]
-    node = scenario
-    for part in key.split("."):
-        node = node.get(part) if isinstance(node, dict) else None
-    if isinstance(node, bool) or not isinstance(node, int | float):
-        raise ScenarioError(f"expected the dotted name of a numeric scenario key, got {key!r}",
-                            key="analysis.parameter")
-    if key.split(".")[0] not in ("model", "length", "stimulus"):
-        raise ScenarioError(f"expected a key of [model], [length] or [stimulus], got {key!r}",
-                            key="analysis.parameter")
-    if key in _PHASES and scenario["stimulus"]["type"] != "pulse-train":
-        raise ScenarioError(f"{key} is a pulse train's phase: set [stimulus] type = "
-                            "\"pulse-train\"", key="analysis.parameter")
+    check_parameter(scenario, key, key="analysis.parameter")
     if section["fixed_duty"] and key != "stimulus.on":
         raise ScenarioError(f"fixed_duty moves φ_B with φ_A: it needs parameter = "
                             f"\"stimulus.on\", got {key!r}", key="analysis.fixed_duty")
@@ -77,3 +64,52 @@ def check_continuation(section: dict, scenario: dict) -> None:
     if model == "hill" and scenario["model"]["dynamics"] == "twitch":
         raise ScenarioError("a continuation follows pulse-train switching, not twitch "
                             "activation", key="model.dynamics")
+
+
+_CONTINUED = ("model", "length", "stimulus")
+
+
+def numeric_keys(scenario: dict) -> list[str]:
+    """The dotted keys of [model], [length] and [stimulus] that hold a number: what a
+    continuation can follow."""
+    out: list[str] = []
+
+    def walk(node: dict, prefix: str) -> None:
+        for name, value in node.items():
+            if isinstance(value, dict):
+                walk(value, f"{prefix}.{name}")
+            elif isinstance(value, int | float) and not isinstance(value, bool):
+                out.append(f"{prefix}.{name}")
+
+    for section in _CONTINUED:
+        if isinstance(scenario.get(section), dict):
+            walk(scenario[section], section)
+    return out
+
+
+def check_parameter(scenario: dict, parameter: str, *, key: str | None = None,
+                    option: str | None = None, file: str | None = None) -> None:
+    """``parameter`` names a number of [model], [length] or [stimulus] that a continuation
+    can follow; else one line naming it and what is allowed (``option``, e.g.
+    "--parameter", says where it was typed; ``key``, the scenario key that holds it)."""
+    said = f"{option}: " if option else ""
+    allowed = numeric_keys(scenario)
+    if parameter not in allowed:
+        node: object = scenario
+        for part in parameter.split("."):
+            node = node.get(part) if isinstance(node, dict) else None
+        if node is None:
+            import difflib
+
+            near = difflib.get_close_matches(parameter, allowed, n=1)
+            why = "no such key" + (f"; did you mean {near[0]!r}?" if near else "")
+        elif parameter.split(".")[0] not in _CONTINUED:
+            why = "not a key of [model], [length] or [stimulus]"
+        else:
+            why = f"it holds {node!r}, not a number"
+        raise ScenarioError(f"{said}expected the dotted name of a numeric scenario key, got "
+                            f"{parameter!r} ({why}); the numeric keys of [model], [length] "
+                            f"and [stimulus] here: {', '.join(allowed)}", key=key, file=file)
+    if parameter in _PHASES and scenario["stimulus"]["type"] != "pulse-train":
+        raise ScenarioError(f"{said}{parameter} is a pulse train's phase: set [stimulus] "
+                            "type = \"pulse-train\"", key=key, file=file)

@@ -80,17 +80,24 @@ def _default(f: Field, value) -> Field:
     return replace(f, default=value)
 
 
+def _stateless(scenario: dict) -> int:
+    """The linear materials are closed forms of the phase: no internal state."""
+    return 0
+
+
 MODELS = (
     Variant("linear", _states(_LINEAR_STATE, {"force": 1.0, "storage": 1.0, "loss": 0.5},
                               {"storage": 0.4, "loss": 0.2}),
             "linear viscoelastic states: F = F_0 + ΔL(E′ sin ωt + E″ cos ωt) (eq. 2)",
             factory="hybridloop.models.materials:linear_model",
-            check="hybridloop.scenario.specs.core:check_linear_model"),
+            check="hybridloop.scenario.specs.core:check_linear_model",
+            cost="closed-form", state_dim=_stateless),
     Variant("elements", _states(_ELEMENT_STATE,
                                 {"stiffness": 1.0, "viscosity": 0.5, "force": 1.0},
                                 {"stiffness": 0.3, "neutral_length": 0.5, "viscosity": 0.1}),
             "tunable spring + damper + force generator in parallel (Fig 2a)",
-            factory="hybridloop.models.materials:element_model"),
+            factory="hybridloop.models.materials:element_model",
+            cost="closed-form", state_dim=_stateless),
 )
 
 _BASIS = ("model", "length", "stimulus")

@@ -85,6 +85,11 @@ def _check_length_range(model: dict, length: dict) -> None:
                             key="length.offset")
 
 
+def motors(scenario: dict) -> int:
+    """The state: one site per motor (attached or not, and its strain)."""
+    return scenario["model"]["n"]
+
+
 MODEL = Variant(
     "crossbridge", FIELDS,
     "Walcott (2014) crossbridge ensemble: N motors on a lattice, attachment at rate "
@@ -92,6 +97,7 @@ MODEL = Variant(
     factory="hybridloop.models.crossbridge:crossbridge_model",
     run_defaults=RUN_DEFAULTS,
     check="hybridloop.scenario.specs.crossbridge:check",
+    capabilities=frozenset({"flowchart"}), cost="monte-carlo", state_dim=motors,
 )
 
 

@@ -11,6 +11,7 @@ from __future__ import annotations
 from ...core.errors import ScenarioError
 from ...data.units import choices
 from ..schema import Field, Variant
+from .switched import need_capability
 
 # ``[analysis.export]``: the protocols written as recordings (hybridloop.workflows.flowchart_export)
 EXPORT_FIELDS = {
@@ -49,10 +50,7 @@ FIELDS = {
 
 def check(analysis: dict, scenario: dict) -> None:
     """The flow chart needs the crossbridge model, a sinusoid and a pulse train."""
-    if scenario.get("model", {}).get("type") not in ("crossbridge", "crossbridge-meanfield"):
-        raise ScenarioError("the flowchart analysis runs the crossbridge model "
-                            "(set model.type = \"crossbridge\" or \"crossbridge-meanfield\")",
-                            key="model.type")
+    need_capability(scenario, "flowchart", "the flowchart analysis")
     if scenario["length"]["type"] != "sine":
         raise ScenarioError("the flowchart needs a sinusoidal length", key="length.type")
     if scenario["stimulus"]["type"] != "pulse-train":

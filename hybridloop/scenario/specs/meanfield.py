@@ -7,6 +7,8 @@ attached motors live on an anchor grid (``docs/meanfield.md``). Only schema live
 
 from __future__ import annotations
 
+import math
+
 from ...core.errors import ScenarioError
 from ...models.meanfield.model import DT_DEFAULTS
 from ...models.meanfield.rhs import INTEGRATORS, RK4_STABLE
@@ -89,6 +91,25 @@ def _check_step(model: dict, scenario: dict, top: float) -> None:
                             key="run.dt")
 
 
+def state_dim(scenario: dict) -> int:
+    """Gap pivots, cluster pivots (closure "runs") and the anchors of the attached strains
+    over the length range: the size of ``models.meanfield.rhs.Lattice``'s state."""
+    from ...models.meanfield.ops import pivots
+
+    model, length = scenario["model"], scenario.get("length") or {}
+    runs = model["closure"] == "runs"
+    size = pivots(1 if runs else 0, model["exact"], model["max_gap"], model["ratio"]).size
+    if runs:
+        size += pivots(1, model["exact"], model["max_cluster"], model["ratio"]).size
+    offset, reach = length.get("offset", 0.0), length.get("amplitude", 0.0)
+    if length.get("type") == "sampled" and length.get("values"):
+        lo, hi = min(length["values"]), max(length["values"])
+    else:
+        lo, hi = offset - reach, offset + reach
+    h, margin = model["strain_step"], model["strain_margin"]  # as rhs.anchor_grid
+    return size + math.ceil((-lo + margin) / h) - math.floor((-hi - margin) / h) + 1
+
+
 MODEL = Variant(
     "crossbridge-meanfield", FIELDS,
     "N → ∞ limit of the Walcott (2014) crossbridge lattice: run-length distribution (closure "
@@ -97,6 +118,8 @@ MODEL = Variant(
     factory="hybridloop.models.meanfield.model:meanfield_model",
     run_defaults=RUN_DEFAULTS,
     check="hybridloop.scenario.specs.meanfield:check",
+    capabilities=frozenset({"switched", "flowchart"}), cost="mean-field",
+    state_dim=state_dim,
 )
 
 VARIANTS = {"model": (MODEL,)}

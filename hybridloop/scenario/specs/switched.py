@@ -9,6 +9,7 @@ factories are import paths resolved when a run needs them.
 from __future__ import annotations
 
 from ...core.errors import ScenarioError
+from ..catalog import model_types
 from ..schema import DEGREES as _DEG
 from ..schema import POSITIVE as _POS
 from ..schema import Field, Variant
@@ -58,6 +59,21 @@ def _hill_state(activation: float) -> dict[str, Field]:
     }
 
 
+# switched systems whose orbits the continuation follows (a NumPy parametrised return map)
+_ORBITS = frozenset({"switched", "continuation"})
+
+
+def _sls_dim(scenario: dict) -> int:
+    """One dashpot extension per Maxwell arm."""
+    return len(scenario["model"]["A"]["arm_stiffness"])
+
+
+def _hill_dim(scenario: dict) -> int:
+    """The activation a, or the k + 1 stages of the twitch cascade."""
+    model = scenario["model"]
+    return model["twitch_stages"] + 1 if model["dynamics"] == "twitch" else 1
+
+
 MODELS = (
     Variant("maxwell", {
         "jump": _JUMP,
@@ -66,7 +82,8 @@ MODELS = (
     }, "tunable Maxwell body (spring and dashpot in series) ∥ ideal force generator, as a "
        "switched system; state: the dashpot extension",
         factory="hybridloop.models.viscoelastic:maxwell_model", run_defaults={"dt": 0.01},
-        check="hybridloop.scenario.specs.switched:check_switched"),
+        check="hybridloop.scenario.specs.switched:check_switched",
+        capabilities=_ORBITS, cost="switched", state_dim=lambda scenario: 1),
     Variant("sls", {
         "jump": _JUMP,
         "A": _table("A (stimulated)", _sls_state(1.0, 0.5, [1.0], [1.0])),
@@ -74,7 +91,8 @@ MODELS = (
     }, "standard linear solid / generalised Maxwell body: parallel spring + M Maxwell arms ∥ "
        "ideal force generator; state: the M dashpot extensions",
         factory="hybridloop.models.viscoelastic:sls_model", run_defaults={"dt": 0.01},
-        check="hybridloop.scenario.specs.switched:check_sls"),
+        check="hybridloop.scenario.specs.switched:check_sls",
+        capabilities=_ORBITS, cost="switched", state_dim=_sls_dim),
     Variant("hill", {
         "dynamics": Field("str", "instant", "activation dynamics: \"instant\" (a jumps to the "
                           "state's level: the paper's splice), \"first-order\" (da/dt = "
@@ -93,7 +111,8 @@ MODELS = (
     }, "Hill-type muscle of Methods E (Todorov 2002) with switched activation; length in "
        "optimal lengths, time in seconds",
         factory="hybridloop.models.hill:hill_model", run_defaults={"dt": 0.002},
-        check="hybridloop.scenario.specs.switched:check_hill"),
+        check="hybridloop.scenario.specs.switched:check_hill",
+        capabilities=_ORBITS, cost="switched", state_dim=_hill_dim),
 )
 
 _NEEDS = ("model", "length", "stimulus")
@@ -134,9 +153,6 @@ VARIANTS = {"model": MODELS, "analysis": ANALYSES}
 
 
 # ------------------------------------------------------------------ cross-field checks
-
-_SWITCHED = ("maxwell", "sls", "hill", "crossbridge-meanfield")
-
 
 def _check_length(section: dict, scenario: dict) -> None:
     length = scenario.get("length")
@@ -203,10 +219,7 @@ def check_hill(section: dict, scenario: dict) -> None:
 
 
 def _need_switched_model(scenario: dict, analysis: str) -> None:
-    if scenario["model"]["type"] not in _SWITCHED:
-        raise ScenarioError(f"analysis '{analysis}' needs a switched model (one of "
-                            f"{', '.join(_SWITCHED)}), got {scenario['model']['type']!r}",
-                            key="model.type")
+    need_capability(scenario, "switched", f"analysis '{analysis}'")
     if scenario["length"]["type"] == "sampled":
         raise ScenarioError(f"analysis '{analysis}' needs a periodic length: \"sine\" or "
                             "\"isometric\"", key="length.type")
@@ -232,3 +245,23 @@ def check_work_map(section: dict, scenario: dict) -> None:
     if section["omega_min"] >= section["omega_max"]:
         raise ScenarioError(f"omega_min ({section['omega_min']:g}) must be below omega_max "
                             f"({section['omega_max']:g})", key="analysis.omega_max")
+
+
+_NOUNS = {"switched": "a switched model", "continuation": "a model whose orbits can be "
+          "continued", "flowchart": "an ensemble model"}
+
+
+def need_capability(scenario: dict, capability: str, what: str, *,
+                    file: str | None = None) -> None:
+    """Refuse (one line, key ``model.type``) a scenario whose model lacks ``capability``,
+    naming the model types that have it (from the registry, ``catalog.model_types``)."""
+    allowed = model_types(capability)
+    model = scenario.get("model")
+    if model is None:
+        raise ScenarioError(f"{what} needs {_NOUNS[capability]} in a [model] table (type one "
+                            f"of {', '.join(allowed)}); this scenario has none",
+                            key="model.type", file=file)
+    if model["type"] not in allowed:
+        raise ScenarioError(f"{what} needs {_NOUNS[capability]} (one of "
+                            f"{', '.join(allowed)}), got {model['type']!r}", key="model.type",
+                            file=file)
