@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import copy
 import math
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -97,20 +98,39 @@ class Scenario:
 
 
 def load_scenario(path: str | Path, overrides: list[str] | None = None, *,
-                  force: bool = False) -> Scenario:
+                  force: bool = False, shown: str | None = None) -> Scenario:
     """Read, override (``KEY=VALUE`` strings, values in TOML syntax) and validate a file.
 
-    Raises ``ScenarioError`` whose message is one line naming the file and the key; also
-    when the run would need more memory than the machine has or more work than any
-    sensible run (``scenario.estimate``), unless ``force``.
+    Raises ``ScenarioError`` whose message is one line naming the file (``shown``, e.g. the
+    shipped name the user typed, else the path) and the key; also when the run would need
+    more memory than the machine has or more work than any sensible run
+    (``scenario.estimate``), unless ``force``.
     """
     overrides = _argcheck.overrides(overrides)
     path = Path(path)
-    where = str(path)
+    where = shown or str(path)
     from ..system.textio import MAX_SCENARIO_BYTES, read_text
 
     text = read_text(path, _file_error(where), what="scenario file",
                      max_bytes=MAX_SCENARIO_BYTES)
+    return scenario_from_text(text, source=path, overrides=overrides or (), shown=where,
+                              force=force)
+
+
+def scenario_from_text(text: str, *, source: str | Path | None = None,
+                       overrides: Sequence[str] | Mapping[str, Any] = (),
+                       shown: str | None = None, resources: bool = True,
+                       force: bool = False) -> Scenario:
+    """The one way from TOML text to a validated ``Scenario``.
+
+    ``overrides``: ``KEY=VALUE`` strings (``--set``; values in TOML syntax) or a mapping of
+    dotted keys to values (a sweep point's). ``source`` is the file the text stands for
+    (relative paths inside it are taken from its folder); errors name ``shown`` (else
+    ``source``). ``resources``: refuse what ``scenario.estimate`` refuses (unless
+    ``force``); a worker re-reading a scenario its client already checked skips it.
+    """
+    source = Path(source) if source is not None else None
+    where = shown or (str(source) if source is not None else None)
     try:
         raw = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
@@ -118,20 +138,79 @@ def load_scenario(path: str | Path, overrides: list[str] | None = None, *,
     except RecursionError:  # tomllib recurses once per nesting level
         raise ScenarioError("malformed TOML: arrays or tables nested too deep (thousands of "
                             "levels; a scenario needs at most a few)", file=where) from None
+    pairs = (overrides.items() if isinstance(overrides, Mapping)
+             else (parse_override(item) for item in overrides))
     try:
-        for item in overrides or []:
-            key, value = parse_override(item)
+        given = []
+        for key, value in pairs:
             set_dotted(raw, key, value)
-        scenario = validate(raw, source=path)
+            given.append(key)
+        scenario = validate(raw, source=source)
     except ScenarioError as exc:
-        raise exc.in_file(where) from None
+        err = _named_override(exc, given, raw)
+        raise (err.in_file(where) if where else err) from None
     except RecursionError:
         raise ScenarioError("values nested too deep (a scenario needs at most a few levels)",
                             file=where) from None
-    from .estimate import check_resources
+    if resources:
+        from .estimate import check_resources
 
-    check_resources(scenario, force=force)
+        check_resources(scenario, force=force, shown=where)
     return scenario
+
+
+def _named_override(exc: ScenarioError, given: list[str], raw: dict[str, Any]
+                    ) -> ScenarioError:
+    """The error to show when validation failed: an override the schema cannot place is
+    what the user typed, so it is named (``--set model.bogus=1``, or a key set in a section
+    the file lacks), else the validation error itself."""
+    if exc.key in given:
+        return exc
+    for key in given:
+        problem = _misplaced(raw, key)
+        if problem:
+            return ScenarioError(problem, key=key)
+    return exc
+
+
+def _misplaced(raw: dict[str, Any], key: str) -> str | None:
+    """Why the dotted ``key`` has no place in the schema (None if it has, or if the schema's
+    own error says it better)."""
+    section, *rest = key.split(".")
+    if not rest:
+        return None
+    if section == "run":
+        fields = RUN_FIELDS
+    elif section in _TYPED:
+        typed = sections()[section]
+        type_name = raw[section].get("type", typed.default_type)
+        if type_name is None:
+            return (f"set by --set, but the scenario has no [{section}] table: set "
+                    f"{section}.type too (one of {', '.join(sorted(typed.variants))})")
+        if type_name not in typed.variants or rest == ["type"]:
+            return None
+        fields = typed.variants[type_name].fields
+    else:
+        return None
+    for i, part in enumerate(rest):
+        spec = fields.get(part)
+        if spec is None:
+            where = ".".join([section, *rest[:i]])
+            return (f"unknown key set by --set (allowed in [{where}]: "
+                    f"{', '.join(fields) or 'none'})")
+        if spec.kind != "table":
+            return None
+        fields = spec.fields or {}
+    return None
+
+
+def toml_value(text: str) -> Any:
+    """A value in TOML syntax (``50000``, ``[1, 2]``, ``"a"``, ``true``); text that is not
+    TOML is the string itself (``--set name=fast``)."""
+    try:
+        return tomllib.loads(f"v = {text.strip()}")["v"]
+    except tomllib.TOMLDecodeError:
+        return text.strip()
 
 
 def _file_error(where: str):
@@ -147,11 +226,7 @@ def parse_override(item: str) -> tuple[str, Any]:
     key = key.strip()
     if not sep or not key or any(not part for part in key.split(".")):
         raise ScenarioError(f"--set expects KEY=VALUE with a dotted key, got {item!r}")
-    try:
-        value = tomllib.loads(f"v = {text.strip()}")["v"]
-    except tomllib.TOMLDecodeError:
-        value = text.strip()
-    return key, value
+    return key, toml_value(text)
 
 
 def set_dotted(raw: dict[str, Any], key: str, value: Any) -> None:

@@ -39,6 +39,16 @@ def find_scenario(name_or_path: str) -> Path:
                         "(see `hybridloop list`)", file=name_or_path)
 
 
+def load_named(name_or_path: str, overrides: list[str] | None = None, *,
+               force: bool = False):
+    """``load_scenario`` of a path or shipped name (``find_scenario``); errors name what was
+    typed (``paper/fig6_sarcomere``), not where the package is installed."""
+    from .load import load_scenario
+
+    return load_scenario(find_scenario(name_or_path), overrides, force=force,
+                         shown=name_or_path)
+
+
 def is_shipped(path: Path) -> bool:
     """Whether ``path`` is one of the installed shipped scenario files."""
     try:

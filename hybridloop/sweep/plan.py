@@ -14,7 +14,8 @@ from typing import Any
 import numpy as np
 
 from ..core.errors import ScenarioError
-from ..scenario.load import Scenario, dump_toml, set_dotted, validate
+from ..scenario import load
+from ..scenario.load import Scenario, dump_toml
 from ..scenario.sweep_table import check_sweep, flatten, sweep_parts
 from .spec import (
     Axis,
@@ -65,16 +66,10 @@ class SweepPlan:
 def scenario_from_text(text: str, overrides: dict[str, Any], base_dir: str,
                        name: str) -> Scenario:
     """The point's scenario: base text + overrides, validated like ``--set`` values (the
-    resource limits of ``scenario.estimate`` included)."""
-    from ..scenario.estimate import check_resources
-    from ..scenario.load import tomllib
-
-    raw = tomllib.loads(text)
-    for key, value in overrides.items():
-        set_dotted(raw, key, value)
-    scenario = validate(raw, source=Path(base_dir) / f"{name}.toml")
-    check_resources(scenario)
-    return scenario
+    resource limits of ``scenario.estimate`` included), as ``scenario.load`` reads any text;
+    it stands for ``<base_dir>/<name>.toml`` (relative paths are taken from there)."""
+    return load.scenario_from_text(text, source=Path(base_dir) / f"{name}.toml",
+                                   overrides=overrides)
 
 
 def point_seed(seed: int, index: int) -> int:

@@ -39,7 +39,7 @@ _RANGE_TEXT = re.compile(r"^\s*([-+0-9.eE]+)\s*:\s*([-+0-9.eE]+)\s*:\s*(\d+)\s*$
 def parse_over(item: str) -> tuple[str, tuple[Any, ...]]:
     """``--over KEY=a:b:n`` (evenly spaced, ends included) or ``KEY=v1,v2,...`` (TOML values;
     a value that is not TOML is a string)."""
-    from ..scenario.load import parse_override, tomllib
+    from ..scenario.load import parse_override, toml_value
 
     key, sep, text = item.partition("=")
     key = key.strip()
@@ -47,13 +47,13 @@ def parse_over(item: str) -> tuple[str, tuple[Any, ...]]:
         raise ScenarioError(f"--over expects KEY=START:STOP:NUM or KEY=V1,V2,..., got {item!r}")
     match = _RANGE_TEXT.match(text)
     if match:
-        nums = [tomllib.loads(f"v = {g}")["v"] for g in match.groups()[:2]]
+        nums = [toml_value(g) for g in match.groups()[:2]]
         return key, axis_values({"start": nums[0], "stop": nums[1], "num": int(match[3])},
                                 f"--over {key}")
-    try:
-        return key, tuple(tomllib.loads(f"v = [{text}]")["v"])
-    except tomllib.TOMLDecodeError:
-        return key, tuple(parse_override(f"{key}={part}")[1] for part in text.split(","))
+    values = toml_value(f"[{text}]")
+    if isinstance(values, list):
+        return key, tuple(values)
+    return key, tuple(parse_override(f"{key}={part}")[1] for part in text.split(","))
 
 
 def evaluate(text: str | int | float, names: dict[str, Any], key: str) -> Any:

@@ -92,9 +92,11 @@ def protocols(setup: Setup, spec: dict, period: float) -> dict[str, tuple]:
 def scenario_model(text: str, source: str | None):
     """The scenario and its model, built once per process (a worker runs many tasks)."""
     from ..core.runtime import prefer, scenario_arch
-    from ..scenario.load import tomllib, validate
+    from ..scenario.load import scenario_from_text
 
-    scenario = validate(tomllib.loads(text), source=Path(source) if source else None)
+    # the client checked the resources before it sent the text
+    scenario = scenario_from_text(text, source=Path(source) if source else None,
+                                  resources=False)
     prefer(arch=scenario_arch(scenario))  # threads: the run's or the worker's setting
     return scenario, scenario.model()
 
