@@ -121,13 +121,12 @@ def _run(args: argparse.Namespace) -> int:
     matplotlib.use("Agg")
     from ..core.progress import Progress
     from ..core.runtime import quiet_banner
-    from ..scenario.load import load_scenario
-    from ..scenario.shipped import find_scenario
+    from ..scenario.shipped import load_named
     from ..workflows.runner import run_scenario
 
     if args.quiet:
         quiet_banner()
-    scenario = load_scenario(find_scenario(args.file), args.overrides, force=args.force)
+    scenario = load_named(args.file, args.overrides, force=args.force)
     if "sweep" in scenario.data:  # a sweep is many runs: refuse rather than run one silently
         raise HybridloopError(f"{args.file}: key 'sweep': this scenario is a sweep; run it "
                               f"with `hybridloop sweep {args.file}`")
@@ -167,19 +166,17 @@ def _executor(args: argparse.Namespace, scenario):
 
 def _validate(args: argparse.Namespace) -> int:
     from ..scenario.estimate import check_resources, estimate
-    from ..scenario.load import load_scenario
     from ..scenario.preflight import check_data_files
-    from ..scenario.shipped import find_scenario
+    from ..scenario.shipped import load_named
 
     failed = 0
     for file in args.files:
         try:
-            scenario = load_scenario(find_scenario(file), args.overrides,
-                                     force=args.force or args.estimate)
+            scenario = load_named(file, args.overrides, force=args.force or args.estimate)
             read = check_data_files(scenario)
             if args.estimate:
-                _print_estimate(file, estimate(scenario), args.json)
-                check_resources(scenario, force=args.force)  # would run refuse it?
+                _print_estimate(file, scenario, estimate(scenario), args.json)
+                check_resources(scenario, force=args.force, shown=file)  # would run refuse it?
             else:
                 print(f"{file}: ok" + (f" ({read} data files read)" if read else ""))
         except HybridloopError as exc:
@@ -188,14 +185,41 @@ def _validate(args: argparse.Namespace) -> int:
     return 2 if failed else 0
 
 
-def _print_estimate(file: str, est, as_json: bool) -> None:
+def _print_estimate(file: str, scenario, est, as_json: bool) -> None:
+    """One line (or JSON object) per file; a sweep's says the total over its points and the
+    time per point, since each point is a run of its own."""
     import json
 
+    points = _sweep_estimates(scenario) if "sweep" in scenario.data else None
     if as_json:
-        print(json.dumps({"file": file, **est.to_json()}))
+        out = {"file": file, **est.to_json()}
+        if points:
+            seconds = [p.seconds for p in points]
+            out["sweep"] = {"points": len(points), "seconds_total": sum(seconds),
+                            "seconds_per_point": sum(seconds) / len(points),
+                            "seconds_per_point_max": max(seconds),
+                            "memory_bytes_per_point_max": max(p.memory_bytes for p in points)}
+        print(json.dumps(out))
+    elif points:
+        from ..scenario.estimate import _duration
+
+        total = sum(p.seconds for p in points)
+        print(f"{file}: sweep of {len(points)} points, about {_duration(total)} in all (the "
+              "points one after another on this machine class; more cores share it), "
+              f"{_duration(total / len(points))} per point on average; one point: "
+              f"{est.describe()} (at the reference throughput; see docs/reliability.md)")
     else:
         print(f"{file}: {est.describe()} (at the reference throughput; see "
               "docs/reliability.md)")
+
+
+def _sweep_estimates(scenario) -> list:
+    """The estimate of every point of a sweep scenario (``sweep.plan``)."""
+    from ..scenario.estimate import estimate
+    from ..sweep.plan import plan_sweep
+
+    plan = plan_sweep(scenario)
+    return [estimate(plan.scenario(point)) for point in plan.points]
 
 
 def _list() -> int:
