@@ -64,10 +64,81 @@ def test_validate_estimate_prints_memory_work_and_time(capsys):
     assert cli(["validate", "--estimate", "--json", str(BASIS)]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["work"]["motor-steps"] == pytest.approx(1.05e9)
-    # docs/reliability.md states "about 7.6 s" for this file (motor-steps dominate)
-    assert out["seconds"] == pytest.approx(7.6, abs=0.1)
+    # docs/reliability.md states "about 11 s" for this file: 1.05e9 motor-steps at 2e8/s,
+    # 21,000 time steps at 1.5e4/s, 4 s of start-up and kernel load, the cycles and grids
+    assert out["seconds"] == pytest.approx(5.25 + 1.4 + 4.0 + 4608 / 5e6 + 18 / 115, rel=1e-9)
+    assert "about 11 s" in (ROOT / "docs" / "reliability.md").read_text()
     assert out["work"]["cycle loops"] == pytest.approx(3 * 6)  # 3 replicas × 6 cycles
     assert {"memory_bytes", "keys", "machine_memory_bytes"} <= set(out)
     assert cli(["validate", "--estimate", str(BASIS), "--set", "run.cycles=1000000000"]) == 2
     out, err = capsys.readouterr()
     assert "motor-steps" in out and "pass --force" in err  # the estimate, then the refusal
+
+
+FIG6 = ROOT / "scenarios" / "paper" / "fig6_sarcomere.toml"
+
+
+def test_flowchart_protocols_are_costed_until_the_steady_state_stops_them():
+    s = load_scenario(FIG6)
+    an, dt, n = s["analysis"], s["run"]["dt"], s["model"]["n"]
+    # 6 protocols (4 + the two small-amplitude bases), each 2·steady_cycles = 4 cycles of
+    # every period (not max_cycles = 12), and the isometric pre-runs at the two levels
+    steps = 6 * 4 * sum(an["periods"]) / dt + 2 * s["model"]["equilibrate"] / dt
+    est = E.estimate(s)
+    assert est.work["motor-steps"] == pytest.approx(n * steps, rel=1e-12)
+    assert est.work["time steps"] == pytest.approx(steps, rel=1e-12)
+    assert est.keys == list(dict.fromkeys(est.keys))  # each key once
+
+
+def test_expected_cycles_follow_the_detection_and_the_cap():
+    from hybridloop.scenario.cost_models import expected_cycles
+
+    assert expected_cycles({"steady_cycles": 2, "max_cycles": 12}) == 4
+    assert expected_cycles({"steady_cycles": 1, "max_cycles": 12}) == 2
+    assert expected_cycles({"steady_cycles": 5, "max_cycles": 6}) == 6
+
+
+# Wall times measured on the 2-core machine class (docs/validation.md, "Estimates against
+# measured runs"): the estimate must lie within a factor 1.5 of each.
+MEASURED = [
+    (FIG6, [], 340.0),                   # 5 min 40 s, 2026-12-15
+    (FIG6, [], 551.0),                   # 9 min 11 s, 2026-12-13 (README)
+    (FIG6, ["model.n=50000"], 71.0),     # the quick version (README)
+    (FIG6, ["model.n=50000"], 66.0),     # from its CPU time, 2026-12-21
+    (ROOT / "scenarios" / "examples" / "crossbridge_basis.toml", [], 12.3),
+    (ROOT / "scenarios" / "examples" / "flowchart_export.toml", [], 5.3),
+    (ROOT / "scenarios" / "paper" / "fig6_meanfield.toml", [], 20.6),
+    (ROOT / "scenarios" / "examples" / "meanfield_workmap.toml", [], 41.0),
+    (ROOT / "scenarios" / "examples" / "recorded_flowchart.toml", [], 3.1),
+]
+
+
+@pytest.mark.parametrize("path, sets, seconds", MEASURED,
+                         ids=[f"{p.stem}-{s[0] if s else 'default'}-{t:g}s"
+                              for p, s, t in MEASURED])
+def test_estimates_lie_within_a_factor_1_5_of_measured_runs(path, sets, seconds):
+    est = E.estimate(load_scenario(path, sets))
+    assert 1 / 1.5 <= est.seconds / seconds <= 1.5
+
+
+def test_a_sweep_estimate_gives_the_total_and_the_time_per_point(capsys):
+    sweep = ROOT / "scenarios" / "examples" / "crossbridge_phase_duration.toml"
+    assert cli(["validate", "--estimate", "--json", str(sweep)]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["sweep"]["points"] == 48
+    assert out["sweep"]["seconds_total"] == pytest.approx(48 * out["sweep"]["seconds_per_point"])
+    # every point simulates the same steps (only the pulse phases move): per point = the base
+    assert out["sweep"]["seconds_per_point"] == pytest.approx(out["seconds"], rel=1e-9)
+    assert cli(["validate", "--estimate", str(sweep)]) == 0
+    line = capsys.readouterr().out
+    assert "sweep of 48 points" in line and "in all" in line and "per point" in line
+
+
+def test_the_mean_field_state_dimension_is_the_lattice_s():
+    from hybridloop.scenario.catalog import model_variant
+
+    s = load_scenario(ROOT / "scenarios" / "paper" / "fig6_meanfield.toml",
+                      ["length.offset=0.3", 'model.closure="gaps"', "model.strain_step=0.03"])
+    lo, hi = s["length"]["offset"] - s["length"]["amplitude"], s["length"]["offset"] + 1.0
+    assert model_variant("crossbridge-meanfield").state_dim(s.data) == s.model().lattice(
+        lo, hi).dim

@@ -2,19 +2,60 @@
 scenario dict.
 
 Each function adds to an ``Estimate``: bytes held at once, work by unit, the largest step
-count of one simulation and the keys that drive them. Counts follow the workflows: the
-``loops`` analysis runs ``replicas`` simulations of ``cycles + discard`` length cycles at
-``run.dt`` and resamples every cycle on ``samples_per_cycle`` phases; the flow chart runs
-each protocol up to ``max_cycles`` cycles of each period; the work map solves one
-periodic orbit per grid point and sweep frequency from ``dim + 2`` state copies.
+count of one simulation and the keys that drive them. How one simulation is costed is the
+model's registered cost model (``Variant.cost``, ``scenario.catalog``): closed-form
+samples, switched integration steps (per state copy), mean-field lattice steps (time
+steps × the state's components, ``Variant.state_dim``) or Monte Carlo motor-steps.
+Counts follow the workflows: the ``loops`` analysis runs ``replicas`` simulations of
+``cycles + discard`` length cycles at ``run.dt`` and resamples every cycle on
+``samples_per_cycle`` phases; the flow chart runs each protocol until the steady-state
+detection at the section stops it (``expected_cycles``), at most ``max_cycles``; the work
+map solves one periodic orbit per grid point and sweep frequency from ``dim + 2`` state
+copies. A Monte Carlo run also pays a host cost per time step, whatever N (one kernel
+launch and its sums), and every run a fixed time (``fixed_seconds``): start-up, Taichi's
+kernel load and the figures.
 """
 
 from __future__ import annotations
 
 import math
 
+from .catalog import model_variant
+
 F64 = 8
-_SWITCHED_DIM = {"maxwell": 1, "hill": 5}
+
+# Seconds a run spends outside the simulation on the 2-core reference machine: the
+# interpreter, imports, figures and files (START_UP), and Taichi's initialisation and
+# cached-kernel load for a model on a Taichi kernel (TAICHI_LOAD). Measured as the CPU time
+# of the shipped crossbridge scenarios at N = 1,000, less their per-step cost
+# (docs/validation.md, "Estimates against measured runs").
+START_UP = 2.5
+TAICHI_LOAD = 1.5
+# A mean-field run also builds its lattice's tables and solves its isometric steady states
+# (Newton) before it integrates: measured on paper/fig6_meanfield (CPU time less the rest).
+MEANFIELD_SETUP = 11.0
+# Return-map iterations a mean-field work-map orbit takes to its tolerance (1e-9): chosen
+# so that the estimate of examples/meanfield_workmap matches its measured batch (35 s).
+MEANFIELD_MAP_CYCLES = 25
+
+
+def fixed_seconds(data: dict) -> float:
+    """The run's time outside the simulation (see ``START_UP``)."""
+    model = data.get("model") or {}
+    seconds = START_UP + (TAICHI_LOAD if model.get("engine") == "taichi" else 0.0)
+    if model and _cost(model) == "mean-field":
+        seconds += MEANFIELD_SETUP
+    return seconds
+
+
+def expected_cycles(spec: dict) -> int:
+    """Cycles a flow-chart protocol runs: the detection (``loops.steady``) needs
+    ``2·steady_cycles`` section samples before it can call a state steady, and then stops
+    once ``steady_cycles`` cycles follow the transient; the shipped charts' protocols start
+    equilibrated and stop at that first chance (18 protocols of fig6_sarcomere at N =
+    50,000: 17 after 4 cycles, one after 5), so a transient of one cycle is allowed for."""
+    steady = spec["steady_cycles"]
+    return min(spec["max_cycles"], max(2 * steady, steady + 1))
 
 
 def analysis_cost(data: dict, est) -> None:
@@ -22,6 +63,7 @@ def analysis_cost(data: dict, est) -> None:
     cost = _COSTS.get(kind)
     if cost is not None:
         cost(data, est)
+    est.add("fixed seconds", fixed_seconds(data))
 
 
 def _period(data: dict) -> float | None:
@@ -29,18 +71,26 @@ def _period(data: dict) -> float | None:
     return 2 * math.pi / omega if omega > 0 else None
 
 
-def _trace_columns(model: dict) -> int:
-    if model["type"] == "crossbridge":
+def _cost(model: dict) -> str:
+    return model_variant(model["type"]).cost or "closed-form"
+
+
+def _dim(data: dict) -> int:
+    """The model's state dimension, from its registered ``Variant.state_dim``."""
+    state_dim = model_variant(data["model"]["type"]).state_dim
+    return max(1, state_dim(data)) if state_dim else 1
+
+
+def _trace_columns(data: dict) -> int:
+    model = data["model"]
+    cost = _cost(model)
+    if cost == "monte-carlo":
         return 5 + 2 * model["groups"]
-    if model["type"] in ("maxwell", "sls", "hill", "crossbridge-meanfield"):
-        return 6 + _dim(model)
+    if cost == "switched":
+        return 6 + _dim(data)
+    if cost == "mean-field":
+        return 7  # the observables, not the lattice
     return 4
-
-
-def _dim(model: dict) -> int:
-    if model["type"] == "sls":
-        return len(model["A"]["arm_stiffness"])
-    return _SWITCHED_DIM.get(model["type"], 1)
 
 
 def simulation(data: dict, est, t_stop: float, copies: float = 1.0, keep_trace: bool = True,
@@ -50,18 +100,25 @@ def simulation(data: dict, est, t_stop: float, copies: float = 1.0, keep_trace: 
     steps = math.ceil(t_stop / dt - 1e-9) if t_stop / dt < 1e300 else float("inf")
     steps = max(steps, 1)
     t_end = steps * dt  # the protocol time the trace covers (without the pre-run)
-    est.keys.extend([*keys, "run.dt"])
-    kind = model["type"]
-    if kind == "crossbridge":
+    est.drive(*keys, "run.dt")
+    cost = _cost(model)
+    if cost == "monte-carlo":
         if model["initial"] == "equilibrated":
             steps += model["equilibrate"] / dt
-            est.keys.append("model.equilibrate")
+            est.drive("model.equilibrate")
         unit = "motor-steps" if model["engine"] == "taichi" else "motor-steps (numpy)"
         est.add(unit, model["n"] * steps * copies)
+        est.add("time steps", steps * copies)  # the host's work per step, whatever n
         est.memory_bytes += model["n"] * 48  # one ensemble at a time
-        est.keys.append("model.n")
+        est.drive("model.n")
         rows = steps / model["decimate"]
-    elif kind in ("maxwell", "sls", "hill", "crossbridge-meanfield"):
+    elif cost == "mean-field":
+        unit = "lattice steps" if model["engine"] == "taichi" else "lattice steps (numpy)"
+        est.add(unit, steps * copies * _dim(data))
+        est.add("mean-field steps", steps * copies)  # the host's work per step and column
+        est.drive("model.max_gap")
+        rows = steps
+    elif cost == "switched":
         est.add("integration steps", steps * copies)
         rows = steps
     else:
@@ -69,7 +126,7 @@ def simulation(data: dict, est, t_stop: float, copies: float = 1.0, keep_trace: 
         rows = steps
     est.steps = max(est.steps, steps)
     if keep_trace:
-        est.memory_bytes += 3 * rows * _trace_columns(model) * F64 * copies  # + temporaries
+        est.memory_bytes += 3 * rows * _trace_columns(data) * F64 * copies  # + temporaries
     return t_end
 
 
@@ -85,8 +142,8 @@ def _loops(data: dict, est, copies: float = 1.0) -> None:
     grid = replicas * seen * run["samples_per_cycle"]
     est.add("samples", grid)
     est.add("cycle loops", replicas * seen)
-    est.memory_bytes += grid * (6 + _trace_columns(data["model"])) * F64
-    est.keys.append("run.samples_per_cycle")
+    est.memory_bytes += grid * (6 + _trace_columns(data)) * F64
+    est.drive("run.samples_per_cycle")
 
 
 def _paper_panels(data: dict, est) -> None:
@@ -99,7 +156,7 @@ def _shape_grid(data: dict, est) -> None:
     grid = count * data["run"]["samples_per_cycle"]
     est.add("samples", grid)
     est.memory_bytes += 8 * grid * F64
-    est.keys.append("run.samples_per_cycle")
+    est.drive("run.samples_per_cycle")
 
 
 def _orbit(data: dict, est) -> None:
@@ -107,32 +164,50 @@ def _orbit(data: dict, est) -> None:
     if period is None:
         return
     cycles = an["max_cycles"] + an["transient"] + 12  # iterates, Newton, the shown cycles
-    simulation(data, est, cycles * period, copies=_dim(data["model"]) + 2,
+    simulation(data, est, cycles * period, copies=_dim(data) + 2,
                keys=("analysis.max_cycles", "length.omega"))
 
 
 def _work_map(data: dict, est) -> None:
     an = data["analysis"]
     orbits = an["grid"] * (an["grid"] - 1) + an["frequencies"]
-    copies = _dim(data["model"]) + 2
-    est.add("integration steps", orbits * copies * 2 * an["steps_per_cycle"])
+    dim = _dim(data)
+    copies = dim + 2
+    if _cost(data["model"]) == "mean-field":
+        _meanfield_work_map(data, est, orbits, dim)
+    else:
+        est.add("integration steps", orbits * copies * 2 * an["steps_per_cycle"])
     est.memory_bytes += orbits * (20e3 + copies * 64 * F64)  # systems and kernel tables
     est.steps = max(est.steps, 2 * an["steps_per_cycle"])
-    est.keys.extend(["analysis.steps_per_cycle", "analysis.grid", "analysis.frequencies"])
+    est.drive("analysis.steps_per_cycle", "analysis.grid", "analysis.frequencies")
+
+
+def _meanfield_work_map(data: dict, est, orbits: int, dim: int) -> None:
+    """Plain return-map iterations of the whole batch (``models.meanfield.orbit.
+    periodic_orbits``): ``MEANFIELD_MAP_CYCLES`` cycles per orbit, each of period/dt steps
+    (dt at most period/steps_per_cycle), every step one batched launch."""
+    an, period = data["analysis"], _period(data) or 1.0
+    steps = math.ceil(period / min(data["run"]["dt"], period / an["steps_per_cycle"]))
+    est.add("lattice steps", orbits * MEANFIELD_MAP_CYCLES * steps * dim)
+    est.add("mean-field steps", MEANFIELD_MAP_CYCLES * steps)
+    est.drive("run.dt", "model.max_gap")
 
 
 def _flowchart(data: dict, est) -> None:
     an, model, run = data["analysis"], data["model"], data["run"]
     protocols = 4 + (2 if an["small_amplitude"] > 0 else 0)
     replicas = run["replicas"]
-    levels = {"model": {**model, "initial": "rest"}, "run": run}
-    simulation(levels, est, model["equilibrate"], copies=2 * replicas, keep_trace=False,
-               keys=("model.equilibrate", "run.replicas"))
+    levels = {**data, "model": {**model, "initial": "rest"}}
+    if _cost(model) == "monte-carlo":  # the mean field solves its isometric states
+        simulation(levels, est, model["equilibrate"], copies=2 * replicas, keep_trace=False,
+                   keys=("model.equilibrate", "run.replicas"))
+    cycles = expected_cycles(an)
     for period in an["periods"]:
-        simulation(levels, est, an["max_cycles"] * period, copies=protocols * replicas,
-                   keep_trace=False, keys=("analysis.periods", "analysis.max_cycles"))
+        simulation(levels, est, cycles * period, copies=protocols * replicas,
+                   keep_trace=False, keys=("analysis.periods", "analysis.steady_cycles",
+                                           "analysis.max_cycles"))
     longest = an["max_cycles"] * max(an["periods"]) / run["dt"]
-    est.memory_bytes += 2 * longest * _trace_columns(model) * F64  # one joined trace
+    est.memory_bytes += 2 * longest * _trace_columns(data) * F64  # one joined trace
     est.memory_bytes += 2 * replicas * model.get("n", 0) * 9  # the Monte Carlo states kept
 
 

@@ -8,8 +8,10 @@ The estimate counts what a run holds and does, from the resolved scenario alone:
 * **work**: motor-steps (crossbridge: motors × time steps), integration steps (switched
   models: RK4 or exact-segment steps, summed over every orbit and copy) and samples
   (closed-form materials, phase grids);
-* **time**: work divided by the throughputs in ``THROUGHPUT``, measured on the 2-core
-  development machine (docs/reliability.md gives the commands): a scale, not a promise.
+* **time**: work divided by the throughputs in ``THROUGHPUT``, plus the fixed time of a
+  run (start-up, kernel load, figures), measured on the 2-core development machine
+  (docs/reliability.md gives the commands; docs/validation.md compares estimates with
+  measured runs): a scale, not a promise.
 
 The rule (``check_resources``): a scenario is refused, with one line naming the keys that
 drive the estimate, when its memory exceeds the machine's physical memory or its
@@ -26,13 +28,19 @@ from dataclasses import dataclass, field
 
 from ..core.errors import ScenarioError
 
-# Per second on the 2-core development machine (see docs/reliability.md for the commands):
+# Per second on the 2-core development machine (docs/reliability.md gives the commands and
+# docs/validation.md the runs they were checked against):
 THROUGHPUT = {
-    "motor-steps": 1.4e8,        # Taichi crossbridge kernel, 2 threads, shared machine
+    "motor-steps": 2.0e8,        # Taichi crossbridge kernel, 2 threads
     "motor-steps (numpy)": 1.4e7,  # its vectorised NumPy twin
+    "time steps": 1.5e4,         # the Monte Carlo's host work per time step (launch, sums)
+    "lattice steps": 4.0e7,      # mean-field batch: steps × columns × state components
+    "lattice steps (numpy)": 4.0e6,  # its NumPy reference
+    "mean-field steps": 6.7e3,   # the mean field's host work per step (launch, tables)
     "integration steps": 2.0e6,  # switched models, per state copy
     "samples": 5.0e6,            # closed-form materials and phase grids (NumPy)
     "cycle loops": 115.0,        # one cycle cut out, resampled and reduced (Python, per cycle)
+    "fixed seconds": 1.0,        # start-up, kernel load, figures (cost_models.fixed_seconds)
 }
 MOTOR_BYTES = 48  # Taichi fields + NumPy stash per crossbridge (uint8 flag, f64 strains, keys)
 MAX_SECONDS = 30 * 86400.0
@@ -52,31 +60,39 @@ class Estimate:
     def add(self, unit: str, amount: float) -> None:
         self.work[unit] = self.work.get(unit, 0.0) + amount
 
+    def drive(self, *keys: str) -> None:
+        """Record keys that drive the estimate (each once, in the order first met)."""
+        self.keys.extend(k for k in keys if k not in self.keys)
+
     @property
     def seconds(self) -> float:
         return sum(amount / THROUGHPUT[unit] for unit, amount in self.work.items())
 
     def describe(self) -> str:
-        work = ", ".join(f"{_count(v)} {u}" for u, v in self.work.items() if v) or "no work"
-        return f"{_bytes(self.memory_bytes)} memory, {work}, about {_duration(self.seconds)}"
+        work = ", ".join(f"{_count(v)} {u}" for u, v in self.work.items()
+                         if v and u != "fixed seconds") or "no simulation"
+        fixed = self.work.get("fixed seconds", 0.0)
+        return (f"{_bytes(self.memory_bytes)} memory, {work}, about {_duration(self.seconds)}"
+                + (f" (of which {_duration(fixed)} start-up and figures)" if fixed else ""))
 
     def to_json(self) -> dict:
         return {"memory_bytes": self.memory_bytes, "work": self.work,
-                "seconds": self.seconds, "keys": self.keys,
+                "seconds": self.seconds, "keys": list(dict.fromkeys(self.keys)),
                 "machine_memory_bytes": machine_memory()}
 
 
 def estimate(scenario) -> Estimate:
     """The estimate of a validated ``Scenario`` (see the module docstring)."""
-    from .estimate_models import analysis_cost
+    from .cost_models import analysis_cost
 
     est = Estimate()
     analysis_cost(scenario.data, est)
     return est
 
 
-def check_resources(scenario, *, force: bool = False) -> Estimate:
-    """Refuse (``ScenarioError``) a scenario beyond the machine or any sensible run."""
+def check_resources(scenario, *, force: bool = False, shown: str | None = None) -> Estimate:
+    """Refuse (``ScenarioError``) a scenario beyond the machine or any sensible run; the
+    message names ``shown`` (else the scenario's source)."""
     est = estimate(scenario)
     if force or _within(est):
         keys = ", ".join(dict.fromkeys(est.keys)) or "run"
@@ -84,7 +100,7 @@ def check_resources(scenario, *, force: bool = False) -> Estimate:
         blamed = culprits(scenario.data, est)
         keys = ", ".join(blamed)
         est.keys = blamed
-    where = str(scenario.source) if scenario.source else None
+    where = shown or (str(scenario.source) if scenario.source else None)
     n = scenario.get("model.n") if scenario.get("model.type") == "crossbridge" else None
     if n is not None and n > MAX_MOTORS:
         raise ScenarioError(f"{n:,} motors exceed the {MAX_MOTORS:,} a Taichi field indexes "
@@ -119,8 +135,8 @@ def culprits(data: dict, est: Estimate) -> list[str]:
     (else every key that drives it and differs from its default)."""
     import copy
 
-    from .estimate_models import analysis_cost
-    from .estimate_models import default_of as default
+    from .cost_models import analysis_cost
+    from .cost_models import default_of as default
 
     candidates = [k for k in dict.fromkeys(est.keys) if default(data, k) not in (None,
                                                                                   _get(data, k))]
