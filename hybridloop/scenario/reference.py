@@ -1,6 +1,7 @@
 """The scenario reference in Markdown, generated from the schema (``hybridloop schema``).
 
-The README's reference is this output; a test checks that every key appears there.
+The README's reference is this output; a test checks that every key appears there. The
+README's list of model types (``model_types_markdown``) comes from the same registry.
 """
 
 from __future__ import annotations
@@ -8,8 +9,8 @@ from __future__ import annotations
 from pathlib import Path
 
 from ..system.atomic import write_text
-from .catalog import sections
-from .schema import REQUIRED, RUN_FIELDS, TOP_LEVEL, Field
+from .catalog import model_types, model_variant, sections
+from .schema import CAPABILITIES, REQUIRED, RUN_FIELDS, TOP_LEVEL, Field
 
 
 def _default(f: Field) -> str:
@@ -54,19 +55,45 @@ def schema_markdown() -> str:
     return "\n".join(out)
 
 
+_COST_WORDS = {"closed-form": "closed form", "switched": "", "mean-field": "mean field",
+               "monte-carlo": "Monte Carlo"}
+
+
+def model_types_markdown() -> str:
+    """One line: every model type with its capabilities and cost model, from the registry
+    (``Variant.capabilities``, ``Variant.cost``), types of equal capabilities together."""
+    groups: dict[tuple, list[str]] = {}
+    for name in model_types():
+        variant = model_variant(name)
+        words = [c for c in CAPABILITIES if c in variant.capabilities]
+        words += [w for w in [_COST_WORDS.get(variant.cost or "", "")] if w]
+        groups.setdefault(tuple(words), []).append(name)
+    parts = [", ".join(f"`{n}`" for n in names) + ": " + ", ".join(words)
+             for words, names in groups.items()]
+    return ("**Model types** (capabilities from `hybridloop.scenario.catalog.model_types`): "
+            + "; ".join(parts) + ".")
+
+
 START, END = "<!-- schema:start -->", "<!-- schema:end -->"
+MODELS_START, MODELS_END = "<!-- model-types:start -->", "<!-- model-types:end -->"
 
 
-def readme_block(text: str) -> str:
-    """The reference currently between the markers of a README text."""
-    if START not in text or END not in text:
-        raise ValueError(f"the README lacks the markers {START} ... {END}")
-    return text.split(START, 1)[1].split(END, 1)[0].strip()
+def readme_block(text: str, start: str = START, end: str = END) -> str:
+    """The generated text currently between the markers of a README text."""
+    if start not in text or end not in text:
+        raise ValueError(f"the README lacks the markers {start} ... {end}")
+    return text.split(start, 1)[1].split(end, 1)[0].strip()
 
 
 def update_readme(path: Path) -> None:
+    """Rewrite the generated blocks of ``path``: the reference between the schema markers
+    and the model types between the model-types markers (whichever it has; at least one)."""
     text = path.read_text()
-    readme_block(text)  # checks the markers
-    head, rest = text.split(START, 1)
-    tail = rest.split(END, 1)[1]
-    write_text(path, f"{head}{START}\n{schema_markdown()}\n{END}{tail}")
+    blocks = [(START, END, schema_markdown), (MODELS_START, MODELS_END, model_types_markdown)]
+    present = [b for b in blocks if b[0] in text and b[1] in text]
+    if not present:
+        readme_block(text)  # names the markers it lacks
+    for start, end, make in present:
+        head, rest = text.split(start, 1)
+        text = f"{head}{start}\n{make()}\n{end}{rest.split(end, 1)[1]}"
+    write_text(path, text)
