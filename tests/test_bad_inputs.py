@@ -164,3 +164,121 @@ def test_bogus_arch_is_one_line(workdir, capsys, monkeypatch):
     monkeypatch.setenv("HYBRIDLOOP_ARCH", "bogus")
     check_one_line(["run", FAST], "HYBRIDLOOP_ARCH: expected one of cpu, gpu, cuda, vulkan",
                    capsys, workdir)
+
+
+# ------------------------------------------------------------------ run/validate, poincare,
+# continue: each message names what was typed (the key, the option, the shipped name), never
+# the installed package's path
+
+SHAPE = "paper/fig3b_shape_space"    # no [model] table
+BRANCH = "examples/continuation_hill_frequency"
+CONTINUE = ["continue", BRANCH, "--parameter", "length.omega", "--from", "1.5", "--to", "3"]
+NOT_A_FILE = str(ROOT / "README.md" / "orbit.png")  # its folder is a regular file
+
+RUN_VALIDATE = [
+    (["run", SHAPE, "--set", "model.bogus=1"],
+     f"{SHAPE}: key 'model.bogus': set by --set, but the scenario has no [model] table"),
+    (["validate", SHAPE, "--set", "model.bogus=1"], f"{SHAPE}: key 'model.bogus'"),
+    (["run", FAST, "--set", "model.bogus=1"], "key 'model.bogus': unknown key"),
+    (["run", FAST, "--set", "length.amplitude=1e308"],
+     "key 'length.amplitude': expected a finite number >= 0 of magnitude at most 1e+15"),
+    (["validate", FAST, "--set", "length.amplitude=1e308"], "got 1e+308"),
+    (["run", FAST, "--set", "length.offset=-1e300"], "key 'length.offset'"),
+    (["run", FAST, "--set", "model.A.force=1e200"], "key 'model.A.force'"),
+    (["run", FAST, "--set", "run.dtt=0.1"], "key 'run.dtt': unknown key"),
+    (["run", FAST, "--set", "run.dt=-0.1"], "key 'run.dt': expected a finite number > 0"),
+    (["run", FAST, "--set", "run.replicas=true"], "key 'run.replicas'"),
+    (["run", FAST, "--set", "=1"], "--set expects KEY=VALUE with a dotted key, got '=1'"),
+    (["run", FAST, "--set", "a..b=1"], "got 'a..b=1'"),
+    (["run", FAST, "--set", "bogus=1"], "key 'bogus': unknown key"),
+    (["run", FAST, "--set", 'stimulus.type="bogus"'], "key 'stimulus.type'"),
+    (["validate", FAST, "--set", "length.omega=0"], "key 'length.omega'"),
+    (["run", FAST, "--workers", "0"], "--workers: expected an integer >= 1, got 0"),
+    (["run", FAST, "--workers", "2"], "--workers: only analysis.type = 'flowchart'"),
+    (["run", FAST, "--workers", "2", "--scheduler", "tcp://127.0.0.1:1"], "--workers"),
+    (["run", "paper/nosuch"], "paper/nosuch: no such file, nor a shipped scenario"),
+    (["validate", "paper/nosuch"], "paper/nosuch: no such file"),
+    (["run", "examples/crossbridge_phase_duration"],
+     "examples/crossbridge_phase_duration: key 'sweep': this scenario is a sweep"),
+    (["validate", "--estimate", FAST, "--set", "run.cycles=1000000000"], "key 'run.cycles'"),
+    (["run", SHAPE, "--set", "analysis.n=1"], f"{SHAPE}: key 'analysis.n'"),
+    (["validate", "paper/fig6_sarcomere", "--set", "model.n=0"],
+     "paper/fig6_sarcomere: key 'model.n'"),
+    (["run", FAST, "--bogus"], "unrecognized arguments: --bogus"),
+]
+
+POINCARE = [
+    (["poincare", SHAPE], f"{SHAPE}: key 'model.type': poincare needs a switched model in a "
+     "[model] table (type one of crossbridge-meanfield, hill, maxwell, sls)"),
+    (["poincare", "paper/fig6_sarcomere"], "poincare needs a switched model (one of "
+     "crossbridge-meanfield, hill, maxwell, sls), got 'crossbridge'"),
+    (["poincare", FAST], "got 'elements'"),
+    (["poincare", "paper/fig2a_elements"], "got 'elements'"),
+    (["poincare", "examples/crossbridge_basis"], "examples/crossbridge_basis: key 'model.type'"),
+    (["poincare", "examples/crossbridge_phase_duration"], "got 'crossbridge'"),
+    (["poincare", "paper/fig5_sculpin_synthetic"], "this scenario has none"),
+    (["poincare", "examples/recorded_flowchart"], "this scenario has none"),
+    (["poincare", "paper/nosuch"], "paper/nosuch: no such file"),
+    (["poincare", HILL, "--section", "abc"], "--section: expected a finite number, got 'abc'"),
+    (["poincare", HILL, "--section=-inf"], "--section: expected a finite number, got '-inf'"),
+    (["poincare", HILL, "--set", "model.bogus=1"], f"{HILL}: key 'model.bogus'"),
+    (["poincare", HILL, "--set", "length.amplitude=1e308"], "key 'length.amplitude'"),
+    (["poincare", HILL, "--set", "run.dt=0"], "key 'run.dt'"),
+    (["poincare", HILL, "--set", "stimulus.on=400"], "key 'stimulus.on'"),
+    (["poincare", HILL, "--set", 'model.dynamics="bogus"'], "key 'model.dynamics'"),
+    (["poincare", HILL, "--set", "x"], "--set expects KEY=VALUE with a dotted key, got 'x'"),
+    (["poincare", HILL, "--png", "/proc/orbit.png"], "--png"),
+    (["poincare", HILL, "--png", NOT_A_FILE], "--png"),
+    (["poincare"], "the following arguments are required: file"),
+    (["poincare", HILL, "--bogus"], "unrecognized arguments: --bogus"),
+]
+
+CONTINUE_CASES = [
+    (["continue", SHAPE, *CONTINUE[2:]], f"{SHAPE}: key 'model.type': continue needs a model "
+     "whose orbits can be continued in a [model] table (type one of hill, maxwell, sls)"),
+    (["continue", "paper/fig6_meanfield", *CONTINUE[2:]], "(one of hill, maxwell, sls), got "
+     "'crossbridge-meanfield'"),
+    (["continue", "paper/fig6_sarcomere", *CONTINUE[2:]], "got 'crossbridge'"),
+    (["continue", "paper/fig2bc_sheared_ellipse", *CONTINUE[2:]], "got 'linear'"),
+    (["continue", "paper/fig5_sculpin_synthetic", *CONTINUE[2:]], "this scenario has none"),
+    (["continue", "paper/nosuch", *CONTINUE[2:]], "paper/nosuch: no such file"),
+    ([*CONTINUE[:3], "length.omegaa", *CONTINUE[4:]],
+     "--parameter: expected the dotted name of a numeric scenario key, got 'length.omegaa' "
+     "(no such key; did you mean 'length.omega'?)"),
+    ([*CONTINUE[:3], "model.jump", *CONTINUE[4:]], "got 'model.jump' (it holds"),
+    ([*CONTINUE[:3], "bogus", *CONTINUE[4:]], "got 'bogus' (no such key"),
+    ([*CONTINUE[:3], "run.dt", *CONTINUE[4:]],
+     "got 'run.dt' (not a key of [model], [length] or [stimulus])"),
+    ([*CONTINUE[:3], "length", *CONTINUE[4:]], "got 'length' (a table, not a number)"),
+    ([*CONTINUE[:5], "2", "--to", "2"], "--from and --to are both 2"),
+    ([*CONTINUE[:5], "nan", *CONTINUE[6:]], "--from: expected a finite number, got 'nan'"),
+    ([*CONTINUE[:7], "abc"], "--to: expected a finite number, got 'abc'"),
+    ([*CONTINUE, "--step", "0"], "--step: expected a finite number > 0, got '0'"),
+    ([*CONTINUE, "--step", "-1"], "--step: expected a finite number > 0"),
+    ([*CONTINUE, "--step", "nan"], "--step: expected a finite number, got 'nan'"),
+    ([*CONTINUE, "--min-step", "-1"], "--min-step: expected a finite number > 0"),
+    ([*CONTINUE, "--max-step", "0"], "--max-step: expected a finite number > 0"),
+    ([*CONTINUE, "--min-step", "0.5", "--max-step", "0.1"], "--min-step 0.5 exceeds --max-step"),
+    ([*CONTINUE, "--max-points", "0"], "--max-points: expected an integer >= 1, got 0"),
+    ([*CONTINUE, "--max-points", "1"], "--max-points: expected an integer >= 2"),
+    ([*CONTINUE, "--max-points", "2.5"], "--max-points: expected an integer >= 1, got '2.5'"),
+    ([*CONTINUE, "--fixed-duty"], "--fixed-duty needs --parameter stimulus.on"),
+    (["continue", BRANCH, "--from", "1", "--to", "2"],
+     "the following arguments are required: --parameter"),
+    ([*CONTINUE, "--set", "model.bogus=1"], f"{BRANCH}: key 'model.bogus'"),
+    ([*CONTINUE, "--set", "length.amplitude=1e308"], "key 'length.amplitude'"),
+]
+
+
+@pytest.mark.parametrize(("argv", "fragment"), RUN_VALIDATE + POINCARE + CONTINUE_CASES,
+                         ids=lambda v: " ".join(v) if isinstance(v, list) else "")
+def test_bad_scenario_command_is_one_line_naming_what_was_typed(argv, fragment, workdir,
+                                                                capsys):
+    from hybridloop.scenario.shipped import scenario_root
+
+    check_one_line(argv, fragment, capsys, workdir)
+    assert str(scenario_root()) not in capsys.readouterr().err
+
+
+def test_each_scenario_command_has_at_least_20_bad_invocations():
+    assert len(RUN_VALIDATE) >= 20 and len(POINCARE) >= 20 and len(CONTINUE_CASES) >= 20

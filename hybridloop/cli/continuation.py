@@ -18,7 +18,7 @@ import sys
 from ..core.errors import ScenarioError
 from ..scenario.specs.continuation import check_parameter
 from ..scenario.specs.switched import need_capability
-from .args import finite_float  # the step options are checked with the analysis's keys
+from .args import finite_float, positive_float, positive_int
 
 HELP = "continue a switched model's periodic orbit in one scenario key (folds, doublings)"
 
@@ -29,10 +29,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="dotted scenario key, e.g. length.omega or stimulus.on")
     parser.add_argument("--from", dest="start", type=finite_float, required=True, metavar="A")
     parser.add_argument("--to", dest="stop", type=finite_float, required=True, metavar="B")
-    parser.add_argument("--step", type=float, help="first step (parameter units)")
-    parser.add_argument("--min-step", type=float)
-    parser.add_argument("--max-step", type=float)
-    parser.add_argument("--max-points", type=int)
+    parser.add_argument("--step", type=positive_float, help="first step (parameter units)")
+    parser.add_argument("--min-step", type=positive_float)
+    parser.add_argument("--max-step", type=positive_float)
+    parser.add_argument("--max-points", type=positive_int)
     parser.add_argument("--fixed-duty", action="store_true",
                         help="with stimulus.on: move stimulus.off along (constant duty)")
     parser.add_argument("--period-two", action="store_true",
@@ -68,11 +68,12 @@ def _compute(args: argparse.Namespace) -> dict:
                             file=where)
     if args.fixed_duty and args.parameter != "stimulus.on":
         raise ScenarioError("--fixed-duty needs --parameter stimulus.on", file=where)
-    for name in ("step", "min_step", "max_step", "max_points"):
-        value = getattr(args, name)
-        if value is not None and value <= 0:
-            raise ScenarioError(f"--{name.replace('_', '-')} must be positive, got {value:g}",
-                                file=where)
+    if args.max_points is not None and args.max_points < 2:
+        raise ScenarioError(f"--max-points: expected an integer >= 2 (a branch has a first "
+                            f"and a last point), got {args.max_points}", file=where)
+    if args.min_step and args.max_step and args.min_step > args.max_step:
+        raise ScenarioError(f"--min-step {args.min_step:g} exceeds --max-step "
+                            f"{args.max_step:g}", file=where)
     st = settings(scenario, args.start, args.stop, step=args.step, min_step=args.min_step,
                   max_step=args.max_step, max_points=args.max_points)
     _, branch, second = compute(scenario, args.parameter, st, fixed_duty=args.fixed_duty,

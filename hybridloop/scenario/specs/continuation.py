@@ -105,6 +105,8 @@ def check_parameter(scenario: dict, parameter: str, *, key: str | None = None,
             why = "no such key" + (f"; did you mean {near[0]!r}?" if near else "")
         elif parameter.split(".")[0] not in _CONTINUED:
             why = "not a key of [model], [length] or [stimulus]"
+        elif isinstance(node, dict):
+            why = "a table, not a number"
         else:
             why = f"it holds {node!r}, not a number"
         raise ScenarioError(f"{said}expected the dotted name of a numeric scenario key, got "
