@@ -49,10 +49,16 @@ def schema_markdown() -> str:
         for vname, variant in sorted(section.variants.items()):
             out += ["", f"`type = \"{vname}\"`: {variant.doc}"
                     + (f". Model default `run` values: {dict(variant.run_defaults)}"
-                       if variant.run_defaults else "")]
+                       if variant.run_defaults else "")
+                    + (f". {_capabilities(variant)}" if name == "model" else "")]
             if variant.fields:
                 out += ["", head, *_rows(dict(variant.fields), f"{name}.")]
     return "\n".join(out)
+
+
+def _capabilities(variant) -> str:
+    can = ", ".join(f"`{c}`" for c in CAPABILITIES if c in variant.capabilities) or "none"
+    return f"Capabilities: {can}; cost model: {variant.cost}"
 
 
 _COST_WORDS = {"closed-form": "closed form", "switched": "", "mean-field": "mean field",
