@@ -55,10 +55,14 @@ def test_continue_command_json_matches_the_closed_form(tmp_path, capsys):
     (["--parameter", "model.type", "--from", "0", "--to", "1"], "numeric scenario key"),
     (["--parameter", "length.omega", "--from", "1", "--to", "1"], "expected a range"),
     (["--parameter", "length.omega", "--from", "1", "--to", "2", "--step", "-1"],
-     "--step must be positive"),
+     "--step: expected a finite number > 0, got '-1'"),
 ])
 def test_continue_command_rejects_bad_arguments_in_one_line(args, words, capsys):
-    assert cli(["continue", str(MAXWELL), *args]) == 2
+    try:
+        status = cli(["continue", str(MAXWELL), *args])
+    except SystemExit as exc:  # options are checked when parsed (argparse's one line)
+        status = exc.code
+    assert status == 2
     err = capsys.readouterr().err.strip()
     assert words in err and "\n" not in err
 
