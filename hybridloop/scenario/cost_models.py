@@ -50,12 +50,11 @@ def fixed_seconds(data: dict) -> float:
 
 def expected_cycles(spec: dict) -> int:
     """Cycles a flow-chart protocol runs: the detection (``loops.steady``) needs
-    ``2·steady_cycles`` section samples before it can call a state steady, and then stops
-    once ``steady_cycles`` cycles follow the transient; the shipped charts' protocols start
-    equilibrated and stop at that first chance (18 protocols of fig6_sarcomere at N =
-    50,000: 17 after 4 cycles, one after 5), so a transient of one cycle is allowed for."""
-    steady = spec["steady_cycles"]
-    return min(spec["max_cycles"], max(2 * steady, steady + 1))
+    ``2·steady_cycles`` section samples before it can call a state steady, and a protocol
+    started from the equilibrated state stops at that first chance (measured: 17 of the 18
+    protocols of fig6_sarcomere at N = 50,000 after 4 cycles, one after 5; all 18 of
+    fig6_meanfield after 4), at most ``max_cycles``."""
+    return min(spec["max_cycles"], 2 * spec["steady_cycles"])
 
 
 def analysis_cost(data: dict, est) -> None:
