@@ -207,6 +207,7 @@ def check_hill(section: dict, scenario: dict) -> None:
         if shortest <= 0:
             raise ScenarioError(f"the Hill model needs a positive length (in optimal lengths); "
                                 f"offset − amplitude = {shortest:g}", key="length.offset")
+    _check_activation_step(section, scenario)
     stim = scenario.get("stimulus")
     if not stim:
         return
@@ -216,6 +217,29 @@ def check_hill(section: dict, scenario: dict) -> None:
     if section["dynamics"] != "twitch" and stim["type"] not in ("pulse-train", "constant"):
         raise ScenarioError(f"dynamics = {section['dynamics']!r} switches at a pulse train's "
                             f"phases; got stimulus type {stim['type']!r}", key="stimulus.type")
+
+
+# RK4 on da/dt = −a/τ is stable for dt/τ < 2.785; the margin keeps the orbit's Newton
+# iteration converging (measured on figS1_hill_orbit: dt/τ = 2.5 converges, 3.3 does not)
+_RK4_STEPS_PER_TAU = 2.5
+
+
+def _check_activation_step(section: dict, scenario: dict) -> None:
+    """A time constant of the activation dynamics that the run's RK4 step resolves."""
+    run = scenario.get("run") or {}
+    if "dt" not in run or (scenario.get("analysis") or {}).get("type") == "work-map":
+        return  # the work map steps by analysis.steps_per_cycle
+    keys = {"first-order": ("A.tau", "B.tau"), "twitch": ("twitch_tau",)}
+    for key in keys.get(section["dynamics"], ()):
+        node = section
+        for part in key.split("."):
+            node = node[part]
+        if run["dt"] > _RK4_STEPS_PER_TAU * node:
+            raise ScenarioError(f"the activation time constant {node:g} is too short for "
+                                f"run.dt = {run['dt']:g}: RK4 needs dt <= "
+                                f"{_RK4_STEPS_PER_TAU:g}·τ, so τ >= "
+                                f"{run['dt'] / _RK4_STEPS_PER_TAU:g} (or shorten run.dt)",
+                                key=f"model.{key}")
 
 
 def _need_switched_model(scenario: dict, analysis: str) -> None:
