@@ -37,6 +37,7 @@ MEANFIELD_SETUP = 11.0
 # Return-map iterations a mean-field work-map orbit takes to its tolerance (1e-9): chosen
 # so that the estimate of examples/meanfield_workmap matches its measured batch (35 s).
 MEANFIELD_MAP_CYCLES = 25
+MEANFIELD_VECTORS = 32  # state-length vectors held per column (an upper bound, not measured)
 
 
 def fixed_seconds(data: dict) -> float:
@@ -115,7 +116,9 @@ def simulation(data: dict, est, t_stop: float, copies: float = 1.0, keep_trace: 
         unit = "lattice steps" if model["engine"] == "taichi" else "lattice steps (numpy)"
         est.add(unit, steps * copies * _dim(data))
         est.add("mean-field steps", steps * copies)  # the host's work per step and column
-        est.drive("model.max_gap")
+        # held per column: the state, its RK4 stages and Lawson factors, the event tables
+        est.memory_bytes = max(est.memory_bytes, MEANFIELD_VECTORS * _dim(data) * F64 * copies)
+        est.drive("model.max_gap", "length.amplitude", "model.strain_step")
         rows = steps
     elif cost == "switched":
         est.add("integration steps", steps * copies)
