@@ -147,7 +147,8 @@ def scenario_from_text(text: str, *, source: str | Path | None = None,
             given.append(key)
         scenario = validate(raw, source=source)
     except ScenarioError as exc:
-        err = _named_override(exc, given, raw)
+        how = "overridden" if isinstance(overrides, Mapping) else "set by --set"
+        err = _named_override(exc, given, raw, how)
         raise (err.in_file(where) if where else err) from None
     except RecursionError:
         raise ScenarioError("values nested too deep (a scenario needs at most a few levels)",
@@ -159,21 +160,21 @@ def scenario_from_text(text: str, *, source: str | Path | None = None,
     return scenario
 
 
-def _named_override(exc: ScenarioError, given: list[str], raw: dict[str, Any]
-                    ) -> ScenarioError:
+def _named_override(exc: ScenarioError, given: list[str], raw: dict[str, Any],
+                    how: str) -> ScenarioError:
     """The error to show when validation failed: an override the schema cannot place is
     what the user typed, so it is named (``--set model.bogus=1``, or a key set in a section
     the file lacks), else the validation error itself."""
     if exc.key in given:
         return exc
     for key in given:
-        problem = _misplaced(raw, key)
+        problem = _misplaced(raw, key, how)
         if problem:
             return ScenarioError(problem, key=key)
     return exc
 
 
-def _misplaced(raw: dict[str, Any], key: str) -> str | None:
+def _misplaced(raw: dict[str, Any], key: str, how: str) -> str | None:
     """Why the dotted ``key`` has no place in the schema (None if it has, or if the schema's
     own error says it better)."""
     section, *rest = key.split(".")
@@ -185,7 +186,7 @@ def _misplaced(raw: dict[str, Any], key: str) -> str | None:
         typed = sections()[section]
         type_name = raw[section].get("type", typed.default_type)
         if type_name is None:
-            return (f"set by --set, but the scenario has no [{section}] table: set "
+            return (f"{how}, but the scenario has no [{section}] table: set "
                     f"{section}.type too (one of {', '.join(sorted(typed.variants))})")
         if type_name not in typed.variants or rest == ["type"]:
             return None
@@ -196,7 +197,7 @@ def _misplaced(raw: dict[str, Any], key: str) -> str | None:
         spec = fields.get(part)
         if spec is None:
             where = ".".join([section, *rest[:i]])
-            return (f"unknown key set by --set (allowed in [{where}]: "
+            return (f"unknown key {how} (allowed in [{where}]: "
                     f"{', '.join(fields) or 'none'})")
         if spec.kind != "table":
             return None
