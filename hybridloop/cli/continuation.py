@@ -16,8 +16,9 @@ import json
 import sys
 
 from ..core.errors import ScenarioError
-from ..scenario.specs.switched import _SWITCHED
-from .args import finite_float  # the step options are checked with the analysis's keys
+from ..scenario.specs.continuation import check_parameter
+from ..scenario.specs.switched import need_capability
+from .args import finite_float, positive_float, positive_int
 
 HELP = "continue a switched model's periodic orbit in one scenario key (folds, doublings)"
 
@@ -28,10 +29,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="dotted scenario key, e.g. length.omega or stimulus.on")
     parser.add_argument("--from", dest="start", type=finite_float, required=True, metavar="A")
     parser.add_argument("--to", dest="stop", type=finite_float, required=True, metavar="B")
-    parser.add_argument("--step", type=float, help="first step (parameter units)")
-    parser.add_argument("--min-step", type=float)
-    parser.add_argument("--max-step", type=float)
-    parser.add_argument("--max-points", type=int)
+    parser.add_argument("--step", type=positive_float, help="first step (parameter units)")
+    parser.add_argument("--min-step", type=positive_float)
+    parser.add_argument("--max-step", type=positive_float)
+    parser.add_argument("--max-points", type=positive_int)
     parser.add_argument("--fixed-duty", action="store_true",
                         help="with stimulus.on: move stimulus.off along (constant duty)")
     parser.add_argument("--period-two", action="store_true",
@@ -53,25 +54,26 @@ def main(args: argparse.Namespace) -> int:
 
 
 def _compute(args: argparse.Namespace) -> dict:
-    from ..scenario.load import load_scenario
-    from ..scenario.shipped import find_scenario
+    from ..scenario.shipped import load_named
     from ..workflows.continuation import branch_json, compute, settings
 
-    scenario = load_scenario(find_scenario(args.file), args.overrides)
-    where = str(scenario.source)
-    if scenario["model"]["type"] not in _SWITCHED:
-        raise ScenarioError(f"continue needs a switched model ({', '.join(_SWITCHED)}), got "
-                            f"{scenario['model']['type']!r}", key="model.type", file=where)
+    scenario = load_named(args.file, args.overrides)
+    where = args.file
+    need_capability(scenario.data, "continuation", "continue", file=where)
+    if scenario["length"]["type"] != "sine":
+        raise ScenarioError("continue needs a sinusoidal length", key="length.type", file=where)
+    check_parameter(scenario.data, args.parameter, option="--parameter", file=where)
     if args.start == args.stop:
         raise ScenarioError(f"--from and --to are both {args.start:g}: expected a range",
                             file=where)
     if args.fixed_duty and args.parameter != "stimulus.on":
         raise ScenarioError("--fixed-duty needs --parameter stimulus.on", file=where)
-    for name in ("step", "min_step", "max_step", "max_points"):
-        value = getattr(args, name)
-        if value is not None and value <= 0:
-            raise ScenarioError(f"--{name.replace('_', '-')} must be positive, got {value:g}",
-                                file=where)
+    if args.max_points is not None and args.max_points < 2:
+        raise ScenarioError(f"--max-points: expected an integer >= 2 (a branch has a first "
+                            f"and a last point), got {args.max_points}", file=where)
+    if args.min_step and args.max_step and args.min_step > args.max_step:
+        raise ScenarioError(f"--min-step {args.min_step:g} exceeds --max-step "
+                            f"{args.max_step:g}", file=where)
     st = settings(scenario, args.start, args.stop, step=args.step, min_step=args.min_step,
                   max_step=args.max_step, max_points=args.max_points)
     _, branch, second = compute(scenario, args.parameter, st, fixed_duty=args.fixed_duty,
