@@ -295,6 +295,11 @@ def test_bad_isometric_invocations_are_one_line(workdir, capsys):
 SWEEP = "examples/crossbridge_phase_duration"
 
 SWEEP_CASES = [
+    # errors in a shipped scenario name what was typed, not the installed file's path
+    (["sweep", SWEEP, "--set", "model.bogus=1", "--dry-run"],
+     f"hybridloop: {SWEEP}: key 'model.bogus': unknown key"),
+    (["sweep", SWEEP, "--set", "length.omega=-1"],
+     f"hybridloop: {SWEEP}: key 'length.omega': expected a finite number > 0"),
     (["sweep", SWEEP, "--workers", "0"], "--workers: expected an integer >= 1, got 0"),
     (["sweep", SWEEP, "--workers", "-2"], "--workers: expected an integer >= 1, got -2"),
     (["sweep", SWEEP, "--workers", "two"], "--workers: expected an integer >= 1, got 'two'"),

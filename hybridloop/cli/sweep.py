@@ -43,8 +43,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def main(args: argparse.Namespace) -> int:
-    from ..scenario.load import load_scenario
-    from ..scenario.shipped import find_scenario
+    from ..scenario.shipped import load_named
     from ..sweep.engine import SweepInterrupted, run_sweep
     from ..sweep.plan import plan_sweep
     from ..sweep.progress import SweepProgress
@@ -52,7 +51,7 @@ def main(args: argparse.Namespace) -> int:
     from ..system.outdir import check_out_path, reserve_unique
 
     check_cluster_options(args, "points")
-    scenario = load_scenario(find_scenario(args.file), args.overrides)
+    scenario = load_named(args.file, args.overrides)
     for item in args.over:
         _check_over(item, scenario.data)
     plan = plan_sweep(scenario, args.over)
