@@ -13,7 +13,7 @@ from ..core.protocol import Length, Stimulus
 from ..core.trace import Trace
 from ..loops.basis import BasisLoop
 from ..switched.orbit_study import study_orbit
-from ..switched.poincare import OrbitStudy
+from ..switched.poincare import CycleBatch, OrbitSampler, OrbitStudy, ReferenceSampler, batch_orbits
 from ..switched.system import SwitchedSystem
 
 
@@ -47,6 +47,10 @@ class SwitchedModel(Model):
     - ``level_bases(length, high, low)`` the basis loops at constant stimulus levels
       ``high`` and ``low`` (closed forms where the model has them), the loops that an
       instantaneous splice of this model joins.
+
+    How its cycles are computed is ``orbit_sampler`` (one system from a section: the orbit
+    and ``poincare``) and ``cycle_batch`` (many systems at once: the work map); the orbit
+    finders themselves are the same for every model.
     """
 
     @abc.abstractmethod
@@ -62,19 +66,33 @@ class SwitchedModel(Model):
                     ) -> tuple[BasisLoop, BasisLoop]:
         """Basis loops at the constant stimulus levels ``high`` and ``low``."""
 
+    def orbit_sampler(self, system: SwitchedSystem, phase: float, dt: float) -> OrbitSampler:
+        """How the orbit tools compute this model's cycles from the section ``phase``: the
+        reference integrator with its exact monodromy unless overridden."""
+        return ReferenceSampler(system, phase, dt)
+
+    def cycle_batch(self, systems: list[SwitchedSystem], t_section=0.0,
+                    **options) -> CycleBatch:
+        """Many systems' cycles at once: the Taichi batch of linear-state modes
+        (``switched.batch.TaichiCycles``; options ``dt``, ``steps_per_cycle``, ``arch``,
+        ``threads``) unless overridden."""
+        from ..switched.batch import TaichiCycles
+
+        return TaichiCycles(systems, t_section, **options)
+
     def orbit_study(self, length: Length, stimulus: Stimulus, phase: float, **options
                     ) -> OrbitStudy:
-        """The periodic orbit at the section ``phase`` (``switched.orbit_study``); a model
-        with its own orbit solver (the mean-field sarcomere's batch) overrides it."""
+        """The periodic orbit at the section ``phase`` (``switched.orbit_study``)."""
         return study_orbit(self, length, stimulus, phase, **options)
 
-    def periodic_orbits(self, systems: list[SwitchedSystem], t_section: float = 0.0,
+    def periodic_orbits(self, systems: list[SwitchedSystem], t_section: float = 0.0, *,
+                        tol: float = 1e-9, max_cycles: int = 80,
                         **options) -> tuple[np.ndarray, np.ndarray]:
-        """Fixed points and net work of many systems' orbits in one batch (the Taichi batch of
-        linear-state modes, ``switched.batch.periodic_orbits``, unless overridden)."""
-        from ..switched.batch import periodic_orbits
-
-        return periodic_orbits(systems, t_section, **options)
+        """Fixed points and net work of many systems' orbits in one batch
+        (``poincare.batch_orbits`` on ``cycle_batch``; ``tol`` and ``max_cycles`` bound the
+        iteration of a batch whose return maps are not affine)."""
+        return batch_orbits(self.cycle_batch(systems, t_section, **options), tol=tol,
+                            max_cycles=max_cycles)
 
 
 class EnsembleRun(Protocol):

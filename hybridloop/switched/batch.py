@@ -5,16 +5,16 @@ affine jumps (identity, affine, impulse, projection), no state guards, a sinusoi
 isometric length with the cycle of the switches. One cycle from ``t_start`` is planned
 once (``cycle_plan``) and repeated: the switches are ``T``-periodic.
 
-``periodic_orbits`` finds each system's periodic orbit exactly for these affine return maps
-``P(x) = M x + p``: one cycle from ``x = 0`` and from each unit vector (``n + 1`` copies in
-one batch) gives ``M`` and ``p``, then ``x* = (I − M)⁻¹ p`` and one more cycle from ``x*``
-gives the net work of the periodic loop, whatever the transient's length.
+``TaichiCycles`` is the batch as a ``poincare.CycleBatch``: these return maps are affine,
+``P(x) = M x + p``, so ``periodic_orbits`` (``poincare.batch_orbits``) finds each system's
+periodic orbit exactly from ``n + 1`` copies in one batch, whatever the transient's length.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -23,6 +23,7 @@ from ..core.phase import sample_count, steps_for
 from ..core.protocol import IsometricLength, SineLength
 from ..core.runtime import KernelCache, padded
 from .modes import LinearMode
+from .poincare import CycleBatch, batch_orbits
 from .system import SwitchedSystem
 
 
@@ -202,42 +203,47 @@ def run_batch(systems: list[SwitchedSystem], x0, t_start=0.0, cycles: int = 1, *
     return result
 
 
+class TaichiCycles(CycleBatch):
+    """Cycles of linear-state switched systems on the Taichi batch kernel: their return maps
+    are affine, so ``batch_orbits`` solves each fixed point exactly. The kernel's tables are
+    built once; a cycle of some rows takes those rows of them."""
+
+    affine = True
+
+    def __init__(self, systems: list[SwitchedSystem], t_section=0.0, *, dt=None,
+                 steps_per_cycle: int | None = None, arch: str | None = None,
+                 threads: int | None = None):
+        super().__init__(systems, t_section)
+        if dt is None:
+            dt = np.array([s.period / steps_per_cycle for s in self.systems])
+        self.dt = np.broadcast_to(np.asarray(dt, dtype=float), (len(self.systems),))
+        self.arch, self.threads = arch, threads
+        self.tables = tables(self.systems, self.t_section, self.dt)
+
+    def cycle(self, X, rows):
+        tab = {**self.tables, "fields": {name: arr[rows]
+                                         for name, arr in self.tables["fields"].items()}}
+        res = run_batch([self.systems[i] for i in rows], X, self.t_section[rows], 1,
+                        dt=self.dt[rows], arch=self.arch, threads=self.threads, prepared=tab)
+        return res.x, res.work[:, 0]
+
+
 def periodic_orbits(systems: list[SwitchedSystem], t_section=0.0, *, dt=None,
                     steps_per_cycle: int | None = None, arch: str | None = None,
                     threads: int | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """(x*, W): state at the section and net work per cycle of each periodic orbit.
-
-    Uses the affine return map (exact for these systems) from ``n + 1`` copies per system,
-    then one cycle from ``x*``. Raises if ``I − M`` is singular (a neutral direction).
-    """
-    nb, n = len(systems), systems[0].dim
-    t_section = np.broadcast_to(np.asarray(t_section, dtype=float), (nb,))
-    copies = [s for s in systems for _ in range(n + 1)]  # n + 1 copies each
-    basis = np.vstack([np.zeros(n), np.eye(n)])
-    x0 = np.tile(basis, (nb, 1))
-    if dt is None:
-        dt = np.array([s.period / steps_per_cycle for s in systems])
-    dt = np.broadcast_to(np.asarray(dt, dtype=float), (nb,))
-    tab = tables(systems, t_section, dt)
-    first = run_batch(copies, x0, np.repeat(t_section, n + 1), 1, dt=np.repeat(dt, n + 1),
-                      arch=arch, threads=threads, prepared=_repeated(tab, n + 1))
-    end = first.x.reshape(nb, n + 1, n)
-    p = end[:, 0, :]
-    M = np.transpose(end[:, 1:, :] - p[:, None, :], (0, 2, 1))
-    lhs = np.eye(n)[None] - M
-    if np.any(np.abs(np.linalg.det(lhs)) < 1e-13):
-        raise HybridloopError("a return map has a multiplier 1: the periodic orbit is not "
-                              "isolated (no decay in some state direction)")
-    x_star = np.linalg.solve(lhs, p[..., None])[..., 0]
-    second = run_batch(systems, x_star, t_section, 1, dt=dt, arch=arch, threads=threads,
-                       prepared=tab)
-    return x_star, second.work[:, 0]
+    """(x*, W): state at the section and net work per cycle of each periodic orbit
+    (``poincare.batch_orbits`` on the Taichi batch: exact for these affine return maps)."""
+    return batch_orbits(TaichiCycles(systems, t_section, dt=dt, steps_per_cycle=steps_per_cycle,
+                                     arch=arch, threads=threads))
 
 
-def _repeated(tab: dict, k: int) -> dict:
-    """The tables with each trajectory's row repeated ``k`` times (copies of one system)."""
-    return {**tab, "fields": {name: np.repeat(arr, k, axis=0)
-                              for name, arr in tab["fields"].items()}}
+class SampledRun(NamedTuple):
+    """One trajectory of the batch sampled every step of the output grid."""
+
+    t: np.ndarray
+    force: np.ndarray
+    states: np.ndarray  # (samples, n)
+    mode: np.ndarray  # the mode's name at each sample
 
 
 def simulate_system(system: SwitchedSystem, x0, t_stop: float, dt: float, *,
@@ -257,4 +263,4 @@ def simulate_system(system: SwitchedSystem, x0, t_stop: float, dt: float, *,
     res = run_batch([system], np.asarray(x0, dtype=float)[None, :], 0.0, cycles, dt=dt,
                     samples=samples, sample_dt=dt, arch=arch, threads=threads)
     names = np.array(res.mode_names)
-    return res.t[0], res.force[0], res.states[0], names[res.mode[0]]
+    return SampledRun(res.t[0], res.force[0], res.states[0], names[res.mode[0]])

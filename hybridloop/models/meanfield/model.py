@@ -161,15 +161,20 @@ class MeanfieldModel(SwitchedModel):
         return tuple(SampledBasis.from_loop(basis_loop(self, length, level), length.amplitude)
                      for level in (high, low))
 
-    def orbit_study(self, length, stimulus, phase, **kwargs):
-        from .orbit import orbit_study
+    def orbit_sampler(self, system: MeanfieldSystem, phase: float, dt: float):
+        """Cycles on the batch integrator, Newton by the chord method
+        (``orbit.MeanfieldSampler``)."""
+        from .orbit import MeanfieldSampler
 
-        return orbit_study(self, length, stimulus, phase, **kwargs)
+        return MeanfieldSampler(self, system, phase, dt)
 
-    def periodic_orbits(self, systems, t_section=0.0, **kwargs):
-        from .orbit import periodic_orbits
+    def cycle_batch(self, systems, t_section=0.0, **options):
+        """A work map's cycles in one batch of this model's integrator, iterated to their
+        orbits (``orbit.MeanfieldCycles``; options ``steps_per_cycle``, ``arch``,
+        ``threads``)."""
+        from .orbit import MeanfieldCycles
 
-        return periodic_orbits(self, systems, t_section, **kwargs)
+        return MeanfieldCycles(self, systems, t_section, **options)
 
 
 @dataclass
