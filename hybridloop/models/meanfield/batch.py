@@ -1,9 +1,7 @@
 """Step plans and batch integration of the mean-field lattice: Taichi kernel or NumPy reference.
 
-A plan is the list of steps of one trajectory: equal steps no longer than ``dt`` over
-[t0, t1], with extra boundaries at every switch of the stimulus (segment-exact stepping, ε
-constant inside a step: the midpoint value), and a flag per step telling whether it ends on
-the uniform sample grid. ``integrate`` advances a batch of columns, each with its own plan and
+A plan (``models.meanfield.plans``) is the list of steps of one trajectory.
+``integrate`` advances a batch of columns, each with its own plan and
 sinusoidal or isometric length, by one of two methods: ``"lawson"`` (the default: the
 integrating-factor RK4 of ``models.meanfield.lawson``, stable at any step) or ``"rk4"``
 (classical RK4, stable for dt·(ε·max_gap + 3) < 2.7), on the Taichi kernels
@@ -13,60 +11,15 @@ NumPy references (``engine = "numpy"``, also any other length protocol).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 
 from ...core.errors import HybridloopError
-from ...core.phase import steps_for
-from ...core.protocol import IsometricLength, Length, SineLength, Stimulus
+from ...core.protocol import IsometricLength, Length, SineLength
 from .lawson import DEFECT_LIMIT, LawsonTables, lawson_step
+from .plans import BatchOut, Plan, make_plan
 from .rhs import INTEGRATORS, Lattice
 
-
-@dataclass(frozen=True)
-class Plan:
-    t: np.ndarray  # step starts
-    h: np.ndarray  # step lengths
-    eps: np.ndarray  # ε inside each step
-    sample: np.ndarray  # bool: the step ends on the uniform grid
-
-    @property
-    def steps(self) -> int:
-        return self.t.size
-
-
-def make_plan(stimulus: Stimulus, t0: float, t1: float, dt: float, samples: int = 0) -> Plan:
-    """Equal steps <= dt over [t0, t1], split at the stimulus's switches.
-
-    Every step on the uniform grid is sampled; with ``samples`` = n, the grid holds the n
-    times t0 + (t1 − t0)(k + 1)/n and only steps ending there are sampled.
-    """
-    n = steps_for(t1 - t0, dt)
-    if samples:
-        n = samples * -(-n // samples)
-    grid = t0 + (t1 - t0) * np.arange(n + 1) / n
-    switches = np.asarray(stimulus.switch_times(t0, t1), dtype=float)
-    tol = 1e-9 * max(1.0, abs(t1))
-    inside = switches[(switches > t0 + tol) & (switches < t1 - tol)]
-    if inside.size:
-        near = np.min(np.abs(grid[:, None] - inside[None, :]), axis=0) <= tol
-        inside = inside[~near]
-    edges = np.sort(np.concatenate([grid, inside]))
-    on_grid = np.isin(edges, grid[::n // samples] if samples else grid)
-    mids = 0.5 * (edges[1:] + edges[:-1])
-    eps = np.asarray(stimulus(mids), dtype=float)
-    return Plan(edges[:-1], np.diff(edges), eps, on_grid[1:])
-
-
-@dataclass
-class BatchOut:
-    X: np.ndarray  # (dim, batch) end states
-    work: np.ndarray  # (batch,) −∫F dL over the plan
-    force: list[np.ndarray]  # per column: tension after every sampled step
-    attached: list[np.ndarray]
-    states: np.ndarray | None = None  # (samples, dim): column 0 after every sampled step
-    defect: float = 0.0  # largest invariant defect of a Lawson step before its projection
+__all__ = ["BatchOut", "Plan", "integrate", "make_plan"]
 
 
 def integrate(lat: Lattice, X: np.ndarray, plans: list[Plan], lengths: list[Length], *,
@@ -84,10 +37,9 @@ def integrate(lat: Lattice, X: np.ndarray, plans: list[Plan], lengths: list[Leng
                                     for L in lengths):
         out = _integrate_numpy(lat, X, plans, lengths, method, keep_states)
     else:
-        from .kernel_io import integrate_taichi
+        from .taichi_driver import integrate_taichi
 
-        out = BatchOut(*integrate_taichi(lat, X, plans, lengths, method, arch, threads,
-                                         keep_states))
+        out = integrate_taichi(lat, X, plans, lengths, method, arch, threads, keep_states)
     if out.defect > DEFECT_LIMIT or not np.isfinite(out.defect):
         step = max(float(np.max(p.h)) for p in plans if p.steps)
         raise HybridloopError(f"mean-field Lawson step: the invariants moved by "

@@ -45,6 +45,7 @@ an error instead of a wrong answer. This module is the NumPy reference; the Taic
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -210,11 +211,19 @@ def project(W: np.ndarray, X0: np.ndarray, X1: np.ndarray) -> tuple[np.ndarray, 
     return X1 + d * (W.T @ lam), float(np.max(np.abs(r)))
 
 
+class LawsonStep(NamedTuple):
+    """One Lawson step of a batch's columns (or of one column: then x is (dim,), work a
+    scalar)."""
+
+    x: np.ndarray  # X₁
+    work: np.ndarray  # ∫−F dL over the step, per column
+    defect: float  # the largest invariant defect before the projection
+
+
 def lawson_step(tab: LawsonTables, exps: np.ndarray, X: np.ndarray, t: float, h: float,
-                level: int, entry: int, lam_g: float, length) -> tuple[np.ndarray, np.ndarray,
-                                                                       float]:
+                level: int, entry: int, lam_g: float, length) -> LawsonStep:
     """One Lawson RK4 step of the columns of X (dim,) or (dim, batch), real or complex, all
-    on one step of one plan: (X₁, ∫−F dL per column, largest defect)."""
+    on one step of one plan."""
     lat = tab.lat
     single = X.ndim == 1
     X = X.reshape(lat.dim, -1)
@@ -255,4 +264,4 @@ def lawson_step(tab: LawsonTables, exps: np.ndarray, X: np.ndarray, t: float, h:
     X1 = expo(ex + (x2 - ex) / 3.0 + h / 3.0 * (n2 + n3)) + h / 6.0 * n4
     X1, defect = project(lat.invariant_rows, X, X1)
     work = h / 6.0 * (w1 + 2.0 * w2 + 2.0 * w3 + w4)
-    return (X1[:, 0], work[0], defect) if single else (X1, work, defect)
+    return LawsonStep(X1[:, 0], work[0], defect) if single else LawsonStep(X1, work, defect)

@@ -24,7 +24,8 @@ from ...loops.basis import SampledBasis
 from ...switched.modes import Mode
 from ...switched.system import SwitchedSystem, system_for_stimulus
 from ..base import SwitchedModel
-from .batch import BatchOut, Plan, integrate, make_plan
+from .batch import integrate
+from .plans import BatchOut, Plan, make_plan
 from .rhs import RK4_STABLE, Lattice, MeanfieldParams, anchor_grid, bernoulli_state
 
 

@@ -35,8 +35,8 @@ from ...switched.poincare import (
     batch_orbits,
     solve_orbit,
 )
-from .batch import Plan, make_plan
 from .lawson import LawsonTables, lawson_step
+from .plans import Plan, make_plan
 
 
 def _cycle(model, system, X, t_s: float, dt: float):
@@ -85,7 +85,7 @@ def monodromy_complex_step(model, system, x, t_s: float, dt: float) -> np.ndarra
     exps, c = tab.gap_exps(), tab.choices[0]
     for k, (t, step) in enumerate(zip(plan.t, plan.h, strict=True)):
         Z = lawson_step(tab, exps, Z, t, step, int(c.level[k]), int(c.entry[k]),
-                        float(c.lam[k]), length)[0]
+                        float(c.lam[k]), length).x
     return Z.imag / h
 
 

@@ -1,4 +1,5 @@
-"""The Taichi side of the mean-field batch: tables into kernel fields, plans in blocks, records out.
+"""The Taichi driver of the mean-field batch: tables into kernel fields, plans in blocks, records
+out.
 
 ``integrate_taichi`` is ``batch.integrate`` on ``kernels/meanfield.py`` (RK4) or
 ``kernels/meanfield_lawson.py`` (Lawson): the lattice's tables are loaded once per compiled
@@ -15,6 +16,7 @@ from ...core.errors import HybridloopError
 from ...core.protocol import IsometricLength, Length, SineLength
 from ...core.runtime import KernelCache, padded
 from .lawson import LawsonTables
+from .plans import BatchOut, Plan
 from .rhs import Lattice
 
 _KERNELS = KernelCache(keep=4)  # one compiled kernel per capacity
@@ -121,9 +123,10 @@ def _round(k: int, step: int) -> int:
     return max(step, -(-int(k) // step) * step)
 
 
-def integrate_taichi(lat, X, plans, lengths, method, arch, threads, keep_states):
-    """``batch.integrate`` on the Taichi kernels (see the module docstring): the fields of
-    ``batch.BatchOut``, in order."""
+def integrate_taichi(lat: Lattice, X: np.ndarray, plans: list[Plan], lengths: list[Length],
+                     method: str, arch: str | None, threads: int | None,
+                     keep_states: bool) -> BatchOut:
+    """``batch.integrate`` on the Taichi kernels (see the module docstring)."""
     nb = X.shape[1]
     tab = LawsonTables(lat, plans) if method == "lawson" else None
     kern = _kernel(lat, nb, arch, threads, tab)
@@ -155,9 +158,9 @@ def integrate_taichi(lat, X, plans, lengths, method, arch, threads, keep_states)
             if keep_states and b == 0:
                 states.append(kern.rec_x.to_numpy()[:sl.stop - sl.start][keep, :lat.dim])
     defect = float(kern.defect.to_numpy()[:nb].max()) if tab is not None else 0.0
-    return (kern.x.to_numpy()[:nb, :lat.dim].T.copy(), kern.work.to_numpy()[:nb].copy(),
-            [np.concatenate(f) for f in forces], [np.concatenate(a) for a in atts],
-            np.concatenate(states) if keep_states else None, defect)
+    return BatchOut(kern.x.to_numpy()[:nb, :lat.dim].T.copy(), kern.work.to_numpy()[:nb].copy(),
+                    [np.concatenate(f) for f in forces], [np.concatenate(a) for a in atts],
+                    np.concatenate(states) if keep_states else None, defect)
 
 
 def _load_block(kern, plans, tab: LawsonTables | None, start: int, cap: int) -> None:
