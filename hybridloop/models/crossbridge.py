@@ -33,24 +33,18 @@ from ..core.runtime import KernelCache, init_taichi, taichi_config
 from ..core.trace import Trace
 from .base import Model
 from .crossbridge_engine import CrossbridgeEngine, TaichiEngine
+from .lattice import LatticeParams
 
 BLOCK = 256  # steps whose tables travel to the engine at once
 
 
 @dataclass(frozen=True)
-class CrossbridgeParams:
-    """Model parameters (defaults: the paper's Methods) and run options."""
+class CrossbridgeParams(LatticeParams):
+    """The lattice's physics (``LatticeParams``: N, C, D, E, K, distance, groups, equilibrate;
+    the paper's Methods) and the Monte Carlo's run options."""
 
-    n: int = 500_000
-    C: int = 11
-    D: float = 100.0
-    E: float = 1.0
-    K: float = 0.2
-    distance: str = "lattice"  # "lattice": adjacent neighbour at i = 1; "gaps": at i = 0
     chain: int = 0  # sites per periodic chain; 0: one ring per group
-    groups: int = 1  # independent sub-ensembles, also reported one by one (replicas)
-    initial: str = "rest"  # "rest": all detached; "equilibrated": isometric pre-run
-    equilibrate: float = 60.0  # duration of that pre-run (model time)
+    initial: str = "rest"  # "rest": all detached; "equilibrated": the isometric pre-run first
     decimate: int = 1  # keep every k-th sample
     engine: str = "taichi"  # or "numpy" (the vectorised twin)
 

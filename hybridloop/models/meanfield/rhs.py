@@ -28,6 +28,7 @@ from functools import cached_property
 import numpy as np
 
 from ...core.errors import HybridloopError
+from ..lattice import LatticeParams
 from .ops import Pivots, attach_tables, detach_tables, merge_table, pivots, shift_table
 
 CLOSURES = ("gaps", "runs")
@@ -36,14 +37,16 @@ RK4_STABLE = 2.7  # RK4 is stable for dt·(ε·max_gap + 3) below this (the fast
 
 
 @dataclass(frozen=True)
-class MeanfieldParams:
-    """Model parameters (the paper's Methods) and discretisation of the mean-field state."""
+class MeanfieldParams(LatticeParams):
+    """The lattice's physics (``LatticeParams``: C, D, E, K, distance, equilibrate; the paper's
+    Methods) and the discretisation of the mean-field state.
 
-    C: int = 11
-    D: float = 100.0
-    E: float = 1.0
-    K: float = 0.2
-    distance: str = "lattice"
+    N is 0 (N → ∞) and groups 1: the flow chart, which also drives the Monte Carlo, reads them
+    as one deterministic replica; ``equilibrate`` is only the duration shown for the isometric
+    pre-run (the steady state itself is solved for).
+    """
+
+    n: int = 0
     closure: str = "runs"
     integrator: str = "lawson"
     exact: int = 22  # run lengths held exactly up to here (2C), geometric pivots beyond
@@ -52,11 +55,6 @@ class MeanfieldParams:
     max_cluster: int = 100  # last cluster pivot (runs closure)
     strain_step: float = 0.05  # anchor grid step (model length)
     strain_margin: float = 0.6  # grid reach beyond the anchors of strain 0 (6σ at D = 100)
-    # read by the flow chart, which also drives the Monte Carlo: N = 0 stands for N → ∞, one
-    # deterministic "replica", and the duration shown for the isometric pre-run
-    n: int = 0
-    groups: int = 1
-    equilibrate: float = 60.0
 
     def __post_init__(self) -> None:
         if self.closure not in CLOSURES:
