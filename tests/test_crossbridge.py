@@ -217,3 +217,26 @@ def test_domain_cut_does_not_change_the_run(monkeypatch, domain_sites):
         np.testing.assert_allclose(kern.force, ref.force, rtol=1e-12)
     finally:
         ce._ENGINES.clear()
+
+
+def test_one_record_of_the_lattice_physics():
+    """The Monte Carlo and the mean field take the lattice's physics from one record
+    (``LatticeParams``): the same fields with the same defaults (N → ∞ aside), and each
+    model's scenario keys have the record's defaults and units."""
+    from hybridloop.models.lattice import LATTICE_FIELDS, LatticeParams
+    from hybridloop.models.meanfield.rhs import MeanfieldParams
+    from hybridloop.scenario.specs.crossbridge import FIELDS as MC_FIELDS
+    from hybridloop.scenario.specs.meanfield import FIELDS as MF_FIELDS
+
+    mc, mf, lattice = CrossbridgeParams(), MeanfieldParams(), LatticeParams()
+    assert isinstance(mc, LatticeParams) and isinstance(mf, LatticeParams)
+    assert mf.n == 0 and mc.n == lattice.n == 500_000
+    for name, (unit, _) in LATTICE_FIELDS.items():
+        if name != "n":
+            assert getattr(mc, name) == getattr(mf, name) == getattr(lattice, name), name
+        for params, spec in ((mc, MC_FIELDS), (mf, MF_FIELDS)):
+            if name in spec:
+                assert spec[name].default == getattr(params, name), name
+                assert spec[name].unit == unit, name
+    assert set(LATTICE_FIELDS) <= set(MC_FIELDS)
+    assert {"C", "D", "E", "K", "distance", "equilibrate"} <= set(MF_FIELDS)

@@ -161,3 +161,36 @@ def test_cli_poincare_text_and_errors(capsys):
     err = capsys.readouterr().err
     assert rc == 2
     assert "model.type" in err and "switched model" in err and len(err.strip().splitlines()) == 1
+
+
+def test_the_chord_variant_of_the_one_finder_reaches_the_same_orbit():
+    """``solve_orbit`` steered by a sampler's data: with ``chord`` (the mean-field variant's
+    Newton, which keeps ∂P/∂x while the iteration contracts) on the nonlinear reference system
+    it reaches the fixed point and multipliers that full Newton reaches."""
+    from hybridloop.switched.poincare import ReferenceSampler, solve_orbit
+
+    class Chord(ReferenceSampler):
+        chord = True
+        max_newton = 40
+
+    system = _nonlinear_system()
+    full = solve_orbit(ReferenceSampler(system, 1.0, 0.01), [0.0, 0.0])
+    chord = solve_orbit(Chord(system, 1.0, 0.01), [0.0, 0.0])
+    assert np.abs(chord.fixed_point - full.fixed_point).max() < 1e-9
+    assert np.allclose(np.sort_complex(chord.multipliers), np.sort_complex(full.multipliers),
+                       atol=1e-8)
+    assert chord.work == pytest.approx(full.work, rel=1e-9)
+
+
+def test_a_newton_failure_names_the_sampler():
+    """A sampler's ``label`` prefixes the finder's one-line error."""
+    from hybridloop.core.errors import HybridloopError
+    from hybridloop.switched.poincare import ReferenceSampler, solve_orbit
+
+    class Named(ReferenceSampler):
+        label = "test orbit"
+
+    with pytest.raises(HybridloopError, match=r"^test orbit: Newton's method did not converge "
+                                              r"in 1 steps"):
+        solve_orbit(Named(_nonlinear_system(), 1.0, 0.01), [3.0, -2.0], transient=0,
+                    max_newton=1)

@@ -136,3 +136,25 @@ def test_the_batch_refuses_what_it_cannot_integrate():
     object.__setattr__(user.switches[0], "jump", UserJump(lambda t, x: 2 * x))
     with pytest.raises(HybridloopError, match="affine"):
         run_batch([user], [[0.0, 0.0]], 0.0, 1, steps_per_cycle=10)
+
+
+def test_iterated_batch_orbits_reach_the_affine_solution():
+    """``batch_orbits``'s two variants on one batch: iterating the return maps (the mean-field
+    batch's way) converges to the fixed points and works that the affine solve gives exactly."""
+    from hybridloop.switched.batch import TaichiCycles
+    from hybridloop.switched.poincare import batch_orbits
+
+    class Iterated(TaichiCycles):
+        affine = False
+
+        def initial_states(self):
+            return np.zeros((len(self.systems), self.systems[0].dim))
+
+    model = _sls()
+    systems = [model.system(LENGTH, PulseTrain(1.0, 0.0, a, b, 1.0))
+               for a, b in ((0.4, 3.9), (5.0, 1.0), (2.0, 2.5))]
+    x_exact, w_exact = batch_orbits(TaichiCycles(systems, 0.0, steps_per_cycle=128))
+    x_iter, w_iter = batch_orbits(Iterated(systems, 0.0, steps_per_cycle=128), tol=1e-13,
+                                  max_cycles=400)
+    assert np.abs(x_iter - x_exact).max() < 1e-10
+    assert np.abs(w_iter - w_exact).max() < 1e-10
