@@ -11,6 +11,7 @@ section is the switch-on plane φ_A, except when φ_A itself moves alone (then �
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 
@@ -76,8 +77,17 @@ def settings(scenario: Scenario, start: float, stop: float, **given) -> Settings
                     dt=scenario["run"]["dt"], newton_tol=an.get("newton_tol", 1e-11))
 
 
+class Continued(NamedTuple):
+    """A computed continuation: what the run folder and ``hybridloop continue`` report."""
+
+    family: Family  # the system at each parameter value and the section
+    branch: Branch
+    period_two: Branch | None  # the period-2 branch from the first period doubling, if asked
+
+
 def compute(scenario: Scenario, key: str, st: Settings, *, fixed_duty: bool = False,
-            period_two: bool = False) -> tuple[Family, Branch, Branch | None]:
+            period_two: bool = False) -> Continued:
+    """The branch of ``key`` over ``st`` (and the period-2 branch with ``period_two``)."""
     family = scenario_family(scenario, key, fixed_duty)
     system = family.make(st.start)
     x0 = scenario.model().initial_state(system)
@@ -86,7 +96,7 @@ def compute(scenario: Scenario, key: str, st: Settings, *, fixed_duty: bool = Fa
     doublings = [s for s in branch.special if s.kind == "period-doubling"]
     if period_two and doublings:
         second = period_two_branch(family, branch, doublings[0], st)
-    return family, branch, second
+    return Continued(family, branch, second)
 
 
 def branch_table(branch: Branch) -> tuple[list[str], list[list]]:
