@@ -1,12 +1,12 @@
-"""Step plans and batch integration of the mean-field lattice: Taichi kernel or NumPy reference.
+"""Batch integration of the mean-field lattice: Taichi kernel or NumPy reference.
 
-A plan (``models.meanfield.plans``) is the list of steps of one trajectory.
-``integrate`` advances a batch of columns, each with its own plan and
-sinusoidal or isometric length, by one of two methods: ``"lawson"`` (the default: the
-integrating-factor RK4 of ``models.meanfield.lawson``, stable at any step) or ``"rk4"``
-(classical RK4, stable for dt·(ε·max_gap + 3) < 2.7), on the Taichi kernels
-(``kernels/meanfield.py``, ``kernels/meanfield_lawson.py``; ``engine = "taichi"``) or on the
-NumPy references (``engine = "numpy"``, also any other length protocol).
+``integrate`` advances a batch of columns, each with its own step plan
+(``models.meanfield.plans``) and sinusoidal or isometric length, by one of two methods:
+``"lawson"`` (the default: the integrating-factor RK4 of ``models.meanfield.lawson``, stable
+at any step) or ``"rk4"`` (classical RK4, stable for dt·(ε·max_gap + 3) < 2.7), on the Taichi
+kernels (``kernels/meanfield.py``, ``kernels/meanfield_lawson.py``; ``engine = "taichi"``,
+driven by ``models.meanfield.taichi_driver``) or on the NumPy references
+(``engine = "numpy"``, also any other length protocol).
 """
 
 from __future__ import annotations
