@@ -44,6 +44,7 @@ an error instead of a wrong answer. This module is the NumPy reference; the Taic
 
 from __future__ import annotations
 
+import weakref
 from dataclasses import dataclass
 from typing import NamedTuple
 
@@ -51,6 +52,14 @@ import numpy as np
 
 from ...core.errors import HybridloopError
 from .rhs import Lattice
+
+# the Lawson tables derived from each lattice (its cluster eigenbasis, the gap exponentials
+# of every (ε, τ) in use), kept as long as the lattice lives and no longer
+_DERIVED: weakref.WeakKeyDictionary[Lattice, dict] = weakref.WeakKeyDictionary()
+
+
+def _derived(lat: Lattice) -> dict:
+    return _DERIVED.setdefault(lat, {})
 
 PER_OCTAVE = 16  # shorter steps' gap exponentials on τ = (h/2)·2^(−k/16)
 DEFECT_LIMIT = 1e-3  # |W x₁ − W x| of one step beyond which the step is too long
@@ -134,12 +143,12 @@ class LawsonTables:
                                                        np.split(lam, cuts), strict=True)]
 
     def gap_exps(self) -> np.ndarray:
-        """exp(τ F(ε)) of every entry in use, (entries, ng, ng); cached on the lattice."""
+        """exp(τ F(ε)) of every entry in use, (entries, ng, ng); cached per lattice."""
         from scipy.linalg import expm
 
         if getattr(self, "_exps", None) is not None:
             return self._exps
-        cache = self.lat.__dict__.setdefault("_lawson_exps", {})
+        cache = _derived(self.lat).setdefault("gap_exps", {})
         if len(cache) > 4096:
             cache.clear()
         out = np.zeros((max(1, len(self._entries)),) + self.F.shape[1:])
@@ -155,14 +164,14 @@ class LawsonTables:
 def cluster_basis(lat: Lattice) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(V, V⁻¹, λ) of the cluster fragmentation D_c = V diag(λ) V⁻¹, V upper triangular
     (D_c is: a cluster splits into shorter ones); checked against ``expm``. Cached."""
-    if "_lawson_basis" in lat.__dict__:
-        return lat.__dict__["_lawson_basis"]
-    if not lat.n_clu:
-        basis = (np.zeros((0, 0)), np.zeros((0, 0)), np.zeros(0))
-    else:
-        basis = _triangular_eigenbasis(lat.cluster_fragmentation, lat.params.max_cluster)
-    lat.__dict__["_lawson_basis"] = basis
-    return basis
+    derived = _derived(lat)
+    if "cluster_basis" not in derived:
+        if not lat.n_clu:
+            derived["cluster_basis"] = (np.zeros((0, 0)), np.zeros((0, 0)), np.zeros(0))
+        else:
+            derived["cluster_basis"] = _triangular_eigenbasis(lat.cluster_fragmentation,
+                                                              lat.params.max_cluster)
+    return derived["cluster_basis"]
 
 
 def _triangular_eigenbasis(D: np.ndarray, max_cluster: int):

@@ -94,6 +94,7 @@ class Lattice:
         self.n_lat = self.n_gap + self.n_clu
         self.dim = self.n_lat + self.anchors.size
         self.powers = np.arange(p.C + 1) / p.C
+        self._fragmentations: dict = {}  # fragmentation(weight) per ε: a few levels recur
 
     # ---------------------------------------------------------------- pieces of the state
     @cached_property
@@ -196,7 +197,7 @@ class Lattice:
 
     def fragmentation(self, weight: tuple[float, ...]):
         """(Σ_k w_k (P_k − diag loss_k), the event-rate rows), cached per ε."""
-        cache = self.__dict__.setdefault("_frag_cache", {})
+        cache = self._fragmentations
         if weight not in cache:
             from scipy import sparse
 
