@@ -1,6 +1,7 @@
-"""The crossbridge lattice's physical parameters: one record, written once, that the Monte Carlo
-(``models.crossbridge.CrossbridgeParams``) and its mean-field limit
-(``models.meanfield.rhs.MeanfieldParams``) both extend with their own discretisation.
+"""The crossbridge lattice's physical parameters (`LatticeParams`), one record for both models.
+
+The Monte Carlo (``models.crossbridge.CrossbridgeParams``) and its mean-field limit
+(``models.meanfield.rhs.MeanfieldParams``) both extend it with their own discretisation.
 
 The lattice is Walcott's (2014, the paper's Methods): N motors on periodic rings; a detached
 motor attaches at rate β(i, j, ε) set by the distances i, j to the nearest attached motor on
