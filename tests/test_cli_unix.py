@@ -54,7 +54,8 @@ def test_an_installed_copy_finds_its_data_from_any_folder(installed_copy, tmp_pa
     assert find_scenario("examples/workloopR_duration") == (
         installed_copy / "examples" / "workloopR_duration.toml")
     assert cli(["list"]) == 0
-    assert "needs a source checkout" not in capsys.readouterr().out
+    listed = capsys.readouterr().out
+    assert "examples/workloopR_duration " in listed and "needs a source checkout" not in listed
     assert cli(["validate", "examples/workloopR_duration"]) == 0
     assert "examples/workloopR_duration: ok (5 data files read)" in capsys.readouterr().out
 

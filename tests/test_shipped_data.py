@@ -49,7 +49,9 @@ WITH_DATA = {p: _named_files(p) for p in SHIPPED}
 def test_the_examples_that_read_recordings_name_their_files():
     names = {p.relative_to(SCENARIOS).with_suffix("").as_posix(): len(f)
              for p, f in WITH_DATA.items() if f}
-    assert names == {"examples/workloopR_duration": 5, "examples/recorded_flowchart": 6}
+    assert names == {"examples/workloopR_duration": 5, "examples/recorded_flowchart": 6,
+                     "examples/own_recordings/flowchart": 4,
+                     "examples/own_recordings/leave_one_out": 6}
 
 
 @pytest.mark.parametrize("path", [p for p, f in WITH_DATA.items() if f],

@@ -226,12 +226,10 @@ def _sweep_estimates(scenario) -> list:
 
 
 def _list() -> int:
-    from ..scenario.shipped import needs_checkout, shipped_scenarios
+    from ..scenario.shipped import shipped_scenarios
 
     for name, description in shipped_scenarios():
-        mark = " [needs a source checkout: its data are test fixtures]" if needs_checkout(
-            name) else ""
-        print(f"{name:40s} {description}{mark}")
+        print(f"{name:40s} {description}")
     return 0
 
 

@@ -30,10 +30,6 @@ def find_scenario(name_or_path: str) -> Path:
         return path
     shipped = scenario_root() / (name_or_path.removesuffix(".toml") + ".toml")
     if shipped.exists():
-        from .datafiles import checkout_copy, missing_files
-
-        if missing_files(shipped):  # its data are fixtures of a source checkout
-            return checkout_copy(name_or_path.removesuffix(".toml")) or shipped
         return shipped
     raise ScenarioError("no such file, nor a shipped scenario of that name "
                         "(see `hybridloop list`)", file=name_or_path)
@@ -56,11 +52,3 @@ def is_shipped(path: Path) -> bool:
     except ValueError:
         return False
     return True
-
-
-def needs_checkout(name: str) -> bool:
-    """A shipped scenario whose data files can be found neither next to the installed copy
-    nor in a source checkout seen from the working directory."""
-    from .datafiles import checkout_copy, missing_files
-
-    return bool(missing_files(scenario_root() / f"{name}.toml")) and checkout_copy(name) is None
