@@ -12,14 +12,81 @@ from numpy.typing import ArrayLike
 SIGN_NOTE = "L>0 lengthening, F>0 contracting; W = −∮F dL (green +, red −)"
 POSITIVE = "#2ca02c"
 NEGATIVE = "#d62728"
+WORK_CMAP = "RdYlGn"  # heat maps of net work: red negative, green positive, centred at 0
+SMALL = 8  # points: the smallest text of a figure (legends, notes, tick labels of dense axes)
+TITLE = 9  # points: panel titles
+SAVE_DPI = 130  # the runner saves at this
+MIN_SHORT = 1000 / SAVE_DPI  # inches: a figure of three or more panels is >= 1000 px a side
+# Model units (docs/crossbridge.md): time 1/k_a, length one power stroke d, force the
+# tension k·d per crossbridge, so work per cycle is k·d² per crossbridge.
+XB_LENGTH, XB_FORCE, XB_WORK = "d", "k·d per crossbridge", "k·d² per crossbridge"
 
 
 def subplots(nrows: int = 1, ncols: int = 1, size: float = 3.2, **kwargs):
+    """A grid of ``size``-inch panels; three or more panels are enlarged together (their
+    shape kept) until the figure's short side is ``MIN_SHORT``."""
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(nrows, ncols, figsize=(size * ncols, size * nrows), squeeze=False,
+    width, height = size * ncols, size * nrows
+    if nrows * ncols >= 3 and min(width, height) < MIN_SHORT:
+        scale = MIN_SHORT / min(width, height)
+        width, height = width * scale, height * scale
+    fig, axes = plt.subplots(nrows, ncols, figsize=(width, height), squeeze=False,
                              constrained_layout=True, **kwargs)
     return fig, axes
+
+
+def grid_shape(n: int, max_cols: int = 4) -> tuple[int, int]:
+    """Rows and columns for ``n`` panels: near square (2 × 2 for 3 or 4), at most
+    ``max_cols`` wide, so that a few panels do not make a long thin strip."""
+    cols = min(max_cols, max(1, int(np.ceil(np.sqrt(n)))))
+    return int(np.ceil(n / cols)), cols
+
+
+def hide_unused(axes, used: int) -> None:
+    for ax in np.ravel(axes)[used:]:
+        ax.set_visible(False)
+
+
+def legend_outside(ax, **kwargs):
+    """The legend to the right of the panel, where it covers nothing."""
+    kwargs.setdefault("fontsize", SMALL)
+    return ax.legend(loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0,
+                     **kwargs)
+
+
+def figure_legend(fig, axes, ncol: int = 4, note: str | None = SIGN_NOTE, **kwargs):
+    """One legend for the labelled lines of ``axes`` (each label once), below the panels,
+    with ``note`` (the sign convention) as its title: a footnote would sit on it."""
+    handles: dict[str, object] = {}
+    for ax in np.ravel(axes):
+        for handle, label in zip(*ax.get_legend_handles_labels(), strict=True):
+            handles.setdefault(label, handle)
+    if not handles:
+        return None
+    kwargs.setdefault("fontsize", SMALL)
+    if note:
+        kwargs.setdefault("title", note)
+        kwargs.setdefault("title_fontsize", SMALL)
+    return fig.legend(list(handles.values()), list(handles), loc="outside lower center",
+                      ncol=min(ncol, len(handles)), **kwargs)
+
+
+def headroom_legend(ax, loc: str = "upper left", **kwargs):
+    """A legend in a band added above the data: the y axis grows by the legend's height,
+    so the legend sits over empty space and every curve stays visible below it."""
+    kwargs.setdefault("fontsize", SMALL)
+    legend = ax.legend(loc=loc, **kwargs)
+    fig = ax.figure
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    canvas = fig.canvas if isinstance(fig.canvas, FigureCanvasAgg) else FigureCanvasAgg(fig)
+    renderer = canvas.get_renderer()
+    box = legend.get_window_extent(renderer)
+    frac = min(0.6, (box.height + 6) / max(ax.get_window_extent(renderer).height, 1.0))
+    y0, y1 = ax.get_ylim()
+    ax.set_ylim(y0, y0 + (y1 - y0) / (1.0 - frac))
+    return legend
 
 
 def winding_number(length: ArrayLike, force: ArrayLike, px: np.ndarray,
@@ -73,8 +140,12 @@ def shade_work(ax, length: ArrayLike, force: ArrayLike, resolution: int = 160,
     gx, gy = np.meshgrid(np.linspace(x.min() - pad_x, x.max() + pad_x, resolution),
                          np.linspace(y.min() - pad_y, y.max() + pad_y, resolution))
     w = winding_number(x, y, gx, gy)
-    ax.contourf(gx, gy, w, levels=[-1e9, -0.5, 0.5, 1e9],
-                colors=[NEGATIVE, (1.0, 1.0, 1.0, 0.0), POSITIVE], alpha=alpha)
+    shading = ax.contourf(gx, gy, w, levels=[-1e9, -0.5, 0.5, 1e9],
+                          colors=[NEGATIVE, (1.0, 1.0, 1.0, 0.0), POSITIVE], alpha=alpha)
+    # a filled contour pins the view to its grid (sticky edges): the loop's peaks would
+    # touch the frame; let the axes keep their margins around the lines instead
+    shading.sticky_edges.x.clear()
+    shading.sticky_edges.y.clear()
 
 
 def plot_loop(ax, length: ArrayLike, force: ArrayLike, *, shade: bool = False,
@@ -120,8 +191,8 @@ def label_loop_axes(ax, length_unit: str = "model length", force_unit: str = "mo
     ax.set_xlabel(f"length L ({length_unit})")
     ax.set_ylabel(f"force F ({force_unit})")
     if note:
-        ax.set_title(SIGN_NOTE, fontsize=6, loc="left")
+        ax.set_title(SIGN_NOTE, fontsize=SMALL, loc="left")
 
 
 def footnote(fig, text: str = SIGN_NOTE) -> None:
-    fig.text(0.01, -0.02, text, fontsize=7, ha="left", va="top")
+    fig.text(0.01, -0.02, text, fontsize=SMALL, ha="left", va="top")

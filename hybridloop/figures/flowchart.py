@@ -17,18 +17,30 @@ from . import axes as figs
 
 
 def flowchart_figure(name: str, setup, columns: list[dict], n: int, replicas: int):
-    """Fig 6c: per period, basis loops; a(φ) with the pulse; work, spliced, predicted loops."""
-    fig, axes = figs.subplots(3, len(columns), size=3.3)
+    """Fig 6c: per period, basis loops; a(φ) with the pulse; work, spliced, predicted loops.
+
+    The curves' styles are one legend below the panels; each panel's numbers (r, and the
+    work ratio W_pred/W_loop of a prediction to the work loop) are in its title.
+    """
+    if len(columns) == 1:  # one period: a 2 × 2 grid, not a tall strip
+        fig, axes = figs.subplots(2, 2, size=4.0)
+        cells = [(axes[0, 0], axes[0, 1], axes[1, 0])]
+        axes[1, 1].set_visible(False)
+    else:
+        fig, axes = figs.subplots(3, len(columns), size=3.6)
+        cells = [tuple(axes[:, col]) for col in range(len(columns))]
     drawn = _SeamCloser(setup)
-    for col, c in enumerate(columns):
-        _basis_panel(axes[0, col], setup, c, drawn)
-        _activation_panel(axes[1, col], setup, c)
-        _work_loop_panel(axes[2, col], c, drawn)
+    for (top, middle, bottom), c in zip(cells, columns, strict=True):
+        _basis_panel(top, setup, c, drawn)
+        _activation_panel(middle, setup, c)
+        _work_loop_panel(bottom, c, drawn)
     seam = (f"; drift across the averaged cycles (≤ {max(drawn.steps):.2g} at φ = 0) spread "
             "over each cycle" if drawn.steps else "")
-    fig.suptitle(f"{name}: N = {n:,}, dt = {setup.dt:g}/k_a, "
-                 f"{replicas} replicas (bands ±2 SEM){seam}", fontsize=9)
-    figs.footnote(fig)
+    size = f"N = {n:,}" if n else "mean field (N → ∞)"
+    fig.suptitle(f"{name}: flow chart, {size}, dt = {setup.dt:g}/k_a, {replicas} "
+                 f"replica{'s' if replicas != 1 else ''} (bands ±2 SEM){seam}", fontsize=10)
+    figs.figure_legend(fig, axes, ncol=3, note=figs.SIGN_NOTE + "; W_pred/W_loop: net work "
+                       "of a prediction over that of the work loop")
     return fig
 
 
@@ -54,9 +66,8 @@ def _basis_panel(ax, setup, c: dict, drawn) -> None:
     for key, color, label in (("basis_A", "tab:blue", f"A: ε = {setup.high:.3g}"),
                               ("basis_B", "tab:orange", f"B: ε = {setup.low:.3g}")):
         _band(ax, m[key].length, drawn(m[key].mean), m[key].sem, color, label)
-    ax.set_title(f"T = {c['period']:g}/k_a: basis loops", fontsize=9)
-    figs.label_loop_axes(ax, "power strokes d", "k·d per crossbridge", note=False)
-    ax.legend(fontsize=6)
+    ax.set_title(f"T = {c['period']:g}/k_a: basis loops A, B", fontsize=figs.TITLE)
+    figs.label_loop_axes(ax, figs.XB_LENGTH, figs.XB_FORCE, note=False)
 
 
 def _activation_panel(ax, setup, c: dict) -> None:
@@ -64,37 +75,37 @@ def _activation_panel(ax, setup, c: dict) -> None:
     phase_deg = np.degrees(phase_grid(setup.n_phase))
     _shade_window(ax, *(np.degrees([setup.phi_a, setup.phi_b]) % 360))
     ax.plot(phase_deg, cur["activation"].mean(axis=0), color="k", lw=1.2,
-            label="a(φ): range → 0..1")
+            label="a(φ): isometric force, range → 0..1")
     ax.plot(phase_deg, cur["activation_levels"].mean(axis=0), color="0.5", lw=0.9,
             ls="--", label="a(φ): isometric levels of B, A → 0, 1")
     ax.set_xlabel("phase φ = ωt (degrees)")
-    ax.set_ylabel("a (normalised isometric force)")
-    ax.set_ylim(-0.05, 1.1)
-    ax.legend(fontsize=6, loc="lower right")
+    ax.set_ylabel("activation a (normalised isometric force)")
+    ax.set_title(f"T = {c['period']:g}/k_a: isometric response a(φ)", fontsize=figs.TITLE)
+    ax.margins(y=0.05)
 
 
 def _work_loop_panel(ax, c: dict, drawn) -> None:
     m, cur, s = c["measured"], c["curves"], c["summary"]
     L, work = m["work_loop"].length, m["work_loop"]
     figs.plot_loop(ax, L, drawn(work.mean), shade=True, color="k", lw=1.4,
-                   label=f"work loop, W = {net_work(L, work.mean):.3g}")
+                   label="work loop (shaded by the sign of its work)")
     figs.plot_loop(ax, L, drawn(cur["spliced"].mean(axis=0)), color="tab:green", ls="--",
-                   lw=1.0, label=f"spliced (r = {s['spliced']['r']:.3f})")
+                   lw=1.0, label="spliced: basis loops switched at φ_A, φ_B")
     figs.plot_loop(ax, L, drawn(cur["predicted"].mean(axis=0)), color="tab:red", lw=1.0,
-                   label=f"predicted (r = {s['predicted']['r']:.3f}, "
-                         f"W/W = {s['predicted']['work_ratio']:.2f})")
-    pl = s["predicted_levels"]
+                   label="predicted: bases mixed by a(φ)")
+    pl, pr = s["predicted_levels"], s["predicted"]
     figs.plot_loop(ax, L, drawn(cur["predicted_levels"].mean(axis=0)), color="tab:purple",
-                   lw=0.8, ls=":", arrow=False,
-                   label=f"predicted, a by levels (r = {pl['r']:.3f}, "
-                         f"W/W = {pl['work_ratio']:.2f})")
-    figs.label_loop_axes(ax, "power strokes d", "k·d per crossbridge", note=False)
-    ax.legend(fontsize=6)
+                   lw=0.8, ls=":", arrow=False, label="predicted, a(φ) by isometric levels")
+    figs.label_loop_axes(ax, figs.XB_LENGTH, figs.XB_FORCE, note=False)
+    ax.set_title(f"T = {c['period']:g}/k_a: W_loop = {net_work(L, work.mean):.3g} "
+                 f"{figs.XB_WORK}\nr: spliced {s['spliced']['r']:.3f}, predicted "
+                 f"{pr['r']:.3f}, levels {pl['r']:.3f}\nW_pred/W_loop: predicted "
+                 f"{pr['work_ratio']:.2f}, levels {pl['work_ratio']:.2f}", fontsize=figs.SMALL)
 
 
 def small_amplitude_figure(setup, spec: dict, columns: list[dict]):
     """Fig 6 supplement: small-amplitude basis loops scaled up, and their prediction."""
-    fig, axes = figs.subplots(2, len(columns), size=3.3)
+    fig, axes = figs.subplots(2, len(columns), size=3.6)
     phase = phase_grid(setup.n_phase)
     for col, c in enumerate(columns):
         m, cur, s = c["measured"], c["curves"], c["summary"]
@@ -109,20 +120,23 @@ def small_amplitude_figure(setup, spec: dict, columns: list[dict]):
             f = mod.force(phase)
             ax.plot(np.append(L, L[0]), np.append(f, f[0]), color=color, ls=":", lw=1.2,
                     label=f"{key} from ΔL = {spec['small_amplitude']:g}, scaled")
-        ax.set_title(f"T = {c['period']:g}/k_a: basis loops", fontsize=9)
-        figs.label_loop_axes(ax, "power strokes d", "k·d per crossbridge", note=False)
-        ax.legend(fontsize=6)
+        ax.set_title(f"T = {c['period']:g}/k_a: basis loops A, B", fontsize=figs.TITLE)
+        figs.label_loop_axes(ax, figs.XB_LENGTH, figs.XB_FORCE, note=False)
         ax = axes[1, col]
         figs.plot_loop(ax, L, m["work_loop"].mean, shade=True, color="k", lw=1.4,
                        label="work loop")
         figs.plot_loop(ax, L, cur["predicted"].mean(axis=0), color="tab:red", lw=1.0,
-                       label=f"predicted, large ΔL (r = {s['predicted']['r']:.3f})")
+                       label=f"predicted from the ΔL = {setup.amplitude:g} bases")
         figs.plot_loop(ax, L, cur["predicted_small"].mean(axis=0), color="tab:purple",
                        ls="--", lw=1.0,
-                       label=f"predicted, small ΔL (r = {s['predicted_small']['r']:.3f})")
-        figs.label_loop_axes(ax, "power strokes d", "k·d per crossbridge", note=False)
-        ax.legend(fontsize=6)
-    figs.footnote(fig)
+                       label=f"predicted from the ΔL = {spec['small_amplitude']:g} bases")
+        figs.label_loop_axes(ax, figs.XB_LENGTH, figs.XB_FORCE, note=False)
+        ax.set_title(f"T = {c['period']:g}/k_a: r of the predictions\nlarge ΔL "
+                     f"{s['predicted']['r']:.3f}, small ΔL {s['predicted_small']['r']:.3f}",
+                     fontsize=figs.TITLE)
+    fig.suptitle("flow chart, small-amplitude variant: basis loops measured at a small "
+                 "amplitude and scaled up", fontsize=10)
+    figs.figure_legend(fig, axes, ncol=3)
     return fig
 
 
