@@ -1,33 +1,54 @@
 """Figures of a sweep from its tidy rows: one figure per metric.
 
 One axis: the metric against the axis with ±1 SEM error bars. Two axes: a heat map (x = first
-axis, y = second) with the optimum starred. More: the two fastest axes as heat maps, one
+axis, y = second) with the optimum outlined. More: the two fastest axes as heat maps, one
 panel per combination of the slower ones. Net work and r are best at their largest value,
 the work ratio (predicted / work loop) closest to 1. The metrics are the flow chart's
 comparison of the predicted loop with the work loop (r, work ratio, the work loop's net
-work) where the workflow compares, else the run's net work.
+work) where the workflow compares, else the run's net work. Net work is coloured as
+everywhere in the project: green positive, red negative, on a map centred at 0; the work
+ratio on a map centred at 1. Axes carry the keys' units from the schema.
 """
 
 from __future__ import annotations
 
 import itertools
-import math
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from ..figures import axes as figs
+from ..scenario.units import key_unit
 from ..system.atomic import replaced
 from .plan import SweepPlan, axis_number
-from .spec import Axis
+from .spec import Axis, expression_names
 
-# (column, SEM column, label, best: "max" or "one")
-COMPARED = (("pearson_r", "pearson_r_sem", "r (predicted vs work loop)", "max"),
-            ("work_ratio", "work_ratio_sem", "work ratio W_predicted / W_work loop", "one"),
-            ("net_work_reference", "net_work_reference_sem", "net work of the work loop W",
-             "max"))
-RUN = (("net_work", "net_work_sem", "net work W", "max"),)
+# (column, SEM column, label, best: "max" or "one"); "{work}" is the model's work unit
+COMPARED = (("pearson_r", "pearson_r_sem", "r, predicted vs work loop (dimensionless)", "max"),
+            ("work_ratio", "work_ratio_sem",
+             "work ratio W_predicted / W_work loop (dimensionless)", "one"),
+            ("net_work_reference", "net_work_reference_sem",
+             "net work of the work loop W ({work})", "max"))
+RUN = (("net_work", "net_work_sem", "net work W ({work})", "max"),)
+LABEL_PT = figs.SMALL  # cell labels: at least the smallest text of every figure
+
+
+def work_unit(plan: SweepPlan) -> str:
+    """Work per cycle in the model's units (the crossbridge's are named)."""
+    model = plan.scenario(plan.points[0])["model"]["type"] if plan.points else ""
+    return figs.XB_WORK if str(model).startswith("crossbridge") else "model force × length"
+
+
+def axis_label(plan: SweepPlan, axis: Axis) -> str:
+    """``key (unit)``: a sweep variable takes the unit of the key its expression sets."""
+    scenario = plan.scenario(plan.points[0]) if plan.points else {}
+    unit = key_unit(scenario, axis.key)
+    if not unit and axis.is_variable:
+        for key, expr in plan.derived.items():
+            if axis.key in expression_names(expr) and key_unit(scenario, key):
+                return f"{axis.key} ({key_unit(scenario, key)}, as {key})"
+    return f"{axis.key} ({unit or 'no unit'})"
 
 
 def select(rows: list[dict]) -> tuple[list[dict], tuple, str]:
@@ -55,14 +76,17 @@ def sweep_figures(out: Path, plan: SweepPlan, rows: list[dict]) -> list[str]:
     groups = _groups(chosen)
     written = []
     (out / "figures").mkdir(exist_ok=True)
+    work = work_unit(plan)
     for group, group_rows in groups.items():
         for column, sem, label, best in metrics:
             if not any(r.get(column) is not None for r in group_rows):
                 continue
+            label = label.format(work=work)
             fig = _figure(plan, axes, group_rows, column, sem, label, best)
             suffix = f"_T{group:g}" if group is not None else ""
-            title = f"{plan.name}: {label}" + (f", {note}" if note else "")
-            fig.suptitle(title + (f", T = {group:g}" if group is not None else ""), fontsize=9)
+            title = f"{plan.name}: {label.split(' (')[0]}" + (
+                f" ({note} loop)" if note and column != "net_work_reference" else "")
+            fig.suptitle(title + (f", T = {group:g}" if group is not None else ""), fontsize=10)
             rel = f"figures/sweep_{column}{suffix}.png"
             try:
                 with replaced(out / rel) as tmp:  # a map is never seen half-written
@@ -90,26 +114,58 @@ def _figure(plan, axes: list[Axis], rows, column, sem, label, best):
     by_point = {r["point"]: r for r in rows}
     values = {p.index: p.values for p in plan.points}
     if len(axes) == 1:
-        fig, ax = figs.subplots(1, 1, size=4.0)
-        _line(ax[0, 0], axes[0], by_point, values, column, sem, label, best)
+        fig, ax = figs.subplots(1, 1, size=4.4)
+        _line(ax[0, 0], axes[0], by_point, values, column, sem, label, best,
+              axis_label(plan, axes[0]))
         return fig
     slow = axes[:-2]
     combos = list(itertools.product(*(a.values for a in slow))) or [()]
-    ncols = min(4, len(combos))
-    nrows = math.ceil(len(combos) / ncols)
-    fig, grid = figs.subplots(nrows, ncols, size=3.4)
+    nrows, ncols = figs.grid_shape(len(combos))
+    fig, grid = figs.subplots(nrows, ncols, size=_cell_size(axes[-2], axes[-1]))
     data = [_cells(axes, combo, slow, by_point, values, column) for combo in combos]
     finite = np.concatenate([d[np.isfinite(d)] for d in data]) if data else np.array([])
-    norm, cmap = _norm(finite, best)
+    norm, cmap = _norm(finite, best, column)
+    labels = (axis_label(plan, axes[-2]), axis_label(plan, axes[-1]))
+    scenario = plan.scenario(plan.points[0]) if plan.points else {}
+    units = {a.key: key_unit(scenario, a.key) for a in slow}
     for k, (combo, cells) in enumerate(zip(combos, data, strict=True)):
         ax = grid[k // ncols, k % ncols]
-        title = ", ".join(f"{a.key} = {_label(v)}" for a, v in zip(slow, combo, strict=True))
-        image = _heat(ax, axes[-2], axes[-1], cells, norm, cmap, best)
-        ax.set_title(title, fontsize=8)
+        title = ", ".join(f"{a.key} = {_label(v)} {units[a.key]}".strip()
+                          for a, v in zip(slow, combo, strict=True))
+        image = _heat(ax, axes[-2], axes[-1], cells, norm, cmap, best, labels)
+        ax.set_title("\n".join(t for t in (title, ax.get_title()) if t), fontsize=figs.TITLE)
     for k in range(len(combos), nrows * ncols):
         grid[k // ncols, k % ncols].set_visible(False)
     fig.colorbar(image, ax=grid.ravel().tolist(), shrink=0.8, label=label)
+    _fit_cell_labels(fig)
     return fig
+
+
+def _cell_size(x_axis: Axis, y_axis: Axis) -> float:
+    """Panel inches: wide enough that a cell holds its label at ``LABEL_PT``."""
+    return float(np.clip(0.7 * max(len(x_axis.values), len(y_axis.values)), 3.6, 8.0))
+
+
+def _fit_cell_labels(fig) -> None:
+    """Cell labels wider or taller than their cell would spill into the neighbours: a
+    panel whose labels do not all fit shows none (the colour bar still reads the value)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    canvas = fig.canvas if isinstance(fig.canvas, FigureCanvasAgg) else FigureCanvasAgg(fig)
+    canvas.draw()
+    renderer = canvas.get_renderer()
+    for ax in fig.axes:
+        cells = [t for t in ax.texts if t.get_gid() == "cell"]
+        if not cells:
+            continue
+        nx = len(ax.get_xticks())
+        ny = len(ax.get_yticks())
+        box = ax.get_window_extent(renderer)
+        w, h = box.width / max(nx, 1), box.height / max(ny, 1)
+        if any(t.get_window_extent(renderer).width > 0.92 * w
+               or t.get_window_extent(renderer).height > 0.92 * h for t in cells):
+            for t in cells:
+                t.remove()
 
 
 def _cells(axes, combo, slow, by_point, values, column) -> np.ndarray:
@@ -127,35 +183,47 @@ def _cells(axes, combo, slow, by_point, values, column) -> np.ndarray:
     return cells
 
 
-def _norm(finite: np.ndarray, best: str):
-    from matplotlib.colors import Normalize, TwoSlopeNorm
+def _norm(finite: np.ndarray, best: str, column: str):
+    """Net work: green positive, red negative, centred at 0. The work ratio: centred at 1.
+    Others (r): a sequential map over their range."""
+    from matplotlib.colors import CenteredNorm, Normalize
 
     lo, hi = (float(finite.min()), float(finite.max())) if finite.size else (0.0, 1.0)
-    if best == "one" and lo < 1.0 < hi:
-        return TwoSlopeNorm(1.0, lo, hi), "RdBu_r"
+    if column.startswith("net_work"):
+        return CenteredNorm(0.0, max(abs(lo), abs(hi)) or 1e-12), figs.WORK_CMAP
+    if best == "one":
+        return CenteredNorm(1.0, max(abs(lo - 1.0), abs(hi - 1.0)) or 1e-12), "RdBu_r"
     return Normalize(lo, hi if hi > lo else lo + 1e-12), "viridis"
 
 
-def _heat(ax, x_axis: Axis, y_axis: Axis, cells, norm, cmap, best):
+def _heat(ax, x_axis: Axis, y_axis: Axis, cells, norm, cmap, best, labels):
+    from matplotlib.patches import Rectangle
+
     image = ax.imshow(cells, origin="lower", aspect="auto", norm=norm, cmap=cmap)
-    ax.set_xticks(range(len(x_axis.values)), [_label(v) for v in x_axis.values], fontsize=7)
-    ax.set_yticks(range(len(y_axis.values)), [_label(v) for v in y_axis.values], fontsize=7)
-    ax.set_xlabel(x_axis.key)
-    ax.set_ylabel(y_axis.key)
+    ax.set_xticks(range(len(x_axis.values)), [_label(v) for v in x_axis.values],
+                  fontsize=figs.SMALL)
+    ax.set_yticks(range(len(y_axis.values)), [_label(v) for v in y_axis.values],
+                  fontsize=figs.SMALL)
+    ax.set_xlabel(labels[0])
+    ax.set_ylabel(labels[1])
     if cells.size <= 120:
         for (i, j), v in np.ndenumerate(cells):
             if np.isfinite(v):
-                ax.text(j, i, f"{v:.2g}", ha="center", va="center", fontsize=6, color="w"
-                        if norm(v) < 0.35 or norm(v) > 0.85 else "k")
+                shade = norm(v)
+                ax.text(j, i, f"{v:.2g}", ha="center", va="center", fontsize=LABEL_PT,
+                        gid="cell", color="w" if shade < 0.2 or shade > 0.8 else "k")
     k = optimum(cells.ravel(), best)
-    if k is not None:
+    if k is not None:  # outlined, so that its value stays readable
         i, j = np.unravel_index(k, cells.shape)
-        ax.plot(j, i, marker="*", ms=14, mfc="gold", mec="k", label="optimum")
-        ax.legend(fontsize=6, loc="upper right")
+        ax.add_patch(Rectangle((j - 0.5, i - 0.5), 1.0, 1.0, fill=False, ec="k", lw=2.2,
+                               zorder=3))
+        ax.set_title(f"best (outlined): {cells[i, j]:.3g} at {x_axis.key} = "
+                     f"{_label(x_axis.values[j])}, {y_axis.key} = {_label(y_axis.values[i])}",
+                     fontsize=figs.SMALL)
     return image
 
 
-def _line(ax, axis: Axis, by_point, values, column, sem, label, best) -> None:
+def _line(ax, axis: Axis, by_point, values, column, sem, label, best, xlabel) -> None:
     xs, ys, es = [], [], []
     for index, vals in values.items():
         row = by_point.get(index)
@@ -165,16 +233,18 @@ def _line(ax, axis: Axis, by_point, values, column, sem, label, best) -> None:
         xs.append(x if x is not None else axis.values.index(vals[axis.key]))
         ys.append(float(row[column]))
         es.append(float(row[sem]) if row.get(sem) not in (None, "") else 0.0)
-    ax.errorbar(xs, ys, yerr=es, marker="o", ms=4, capsize=2, lw=1.0, color="k")
+    ax.errorbar(xs, ys, yerr=es, marker="o", ms=4, capsize=2, lw=1.0, color="k",
+                label="mean ± 1 SEM")
     k = optimum(np.array(ys), best)
-    if k is not None:
-        ax.plot(xs[k], ys[k], marker="*", ms=14, mfc="gold", mec="k", ls="",
-                label=f"optimum: {axis.key} = {_label(values_at(axis, xs[k]))}")
-        ax.legend(fontsize=7)
+    if k is not None:  # a ring around the point: the point and its error bar stay visible
+        ax.plot(xs[k], ys[k], marker="o", ms=13, mfc="none", mec="#ff7f0e", mew=2.0, ls="",
+                label=f"best: {ys[k]:.3g} at {axis.key} = {_label(values_at(axis, xs[k]))}")
+    ax.margins(0.08)
     if all(axis_number(v) is None for v in axis.values):
         ax.set_xticks(range(len(axis.values)), [_label(v) for v in axis.values])
-    ax.set_xlabel(axis.key)
+    ax.set_xlabel(xlabel)
     ax.set_ylabel(label)
+    figs.headroom_legend(ax)
 
 
 def values_at(axis: Axis, x: float) -> Any:
