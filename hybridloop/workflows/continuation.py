@@ -134,6 +134,7 @@ def work_loop(family: Family, pt, dt: float, cycles: int = 1, n: int = 256):
 def continuation(scenario: Scenario, ctx: RunContext) -> None:
     """Run the analysis: the branch (and the period-2 branch), table, metrics, figures."""
     from ..figures.continuation import branch_figure, loops_figure
+    from ..scenario.units import key_unit
 
     an = scenario["analysis"]
     st = settings(scenario, an["start"], an["stop"])
@@ -152,11 +153,13 @@ def continuation(scenario: Scenario, ctx: RunContext) -> None:
         files.append("tables/branch_period2.csv")
         ctx.metrics["period_two"] = branch_json(second)
     ctx.metrics["files"] = files
-    ctx.save_figure("branch", branch_figure(branch, second, scenario.name))
+    unit = key_unit(scenario, an["parameter"])
+    ctx.save_figure("branch", branch_figure(branch, second, scenario.name, unit))
     if an["loops"]:
         picks = _loop_points(branch, an["loops"])
         loops = [(pt, *work_loop(family, pt, st.dt)) for pt in picks]
-        ctx.save_figure("work_loops", loops_figure(loops, branch.parameter, scenario.name))
+        ctx.save_figure("work_loops", loops_figure(loops, branch.parameter, scenario.name,
+                                                   unit))
 
 
 def _loop_points(branch: Branch, count: int) -> list:
