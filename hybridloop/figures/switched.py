@@ -28,7 +28,8 @@ def orbit_figure(study: OrbitStudy, title: str):
     _draw_state(fig.add_subplot(2, 2, 3), study)
     _draw_convergence(fig.add_subplot(2, 2, 4), study)
     r = study.result
-    fig.suptitle(f"{title}: spliced periodic orbit, W = {r.work:.4g} per cycle; "
+    fig.suptitle(f"{title}: spliced periodic orbit, W = {r.work:.4g} per cycle (model "
+                 "force·length); "
                  f"max|μ| = {r.max_abs_multiplier:.3g}, slowest τ = "
                  f"{r.slowest_time_constant:.3g} (model time)", fontsize=10)
     figs.footnote(fig)
@@ -54,16 +55,18 @@ def _draw_phase_space(ax, study: OrbitStudy) -> None:
         X, Z = np.meshgrid(xs, [zlo, zhi])
         Y, _ = np.meshgrid(ys, [zlo, zhi])
         ax.plot_surface(X, Y, Z, alpha=0.15, color="0.4")
-        ax.text(xs[1], ys[1], zhi, f"{name}: {math.degrees(phi):.1f}°", fontsize=7)
+        ax.text(xs[1], ys[1], zhi, f"plane {name}: φ = {math.degrees(phi):.1f}°",
+                fontsize=figs.TITLE, bbox={"fc": "white", "ec": "none", "alpha": 0.7})
     for ev, f0, f1 in study.jumps:
         L, v = float(length(ev.t)), float(length.velocity(ev.t))
         ax.plot([L, L], [v, v], [f0, f1], color="#d62728", lw=2.0)
         ax.scatter([L], [v], [f1], color="#d62728", s=12)
-    ax.set_xlabel("L (model length)", fontsize=8)
-    ax.set_ylabel("dL/dt (length/time)", fontsize=8)
-    ax.set_zlabel("F (model force)", fontsize=8)
-    ax.set_title("phase space: switching planes (grey), jumps (red)", fontsize=9)
-    ax.legend(fontsize=7, loc="upper left")
+    ax.set_xlabel("L (model length)", fontsize=figs.SMALL)
+    ax.set_ylabel("dL/dt (model length/time)", fontsize=figs.SMALL)
+    ax.set_zlabel("F (model force)", fontsize=figs.SMALL)
+    ax.tick_params(labelsize=figs.SMALL)
+    ax.set_title("phase space: switching planes (grey), jumps (red)", fontsize=figs.TITLE)
+    ax.legend(fontsize=figs.SMALL, loc="upper left")
 
 
 def _closed(*arrays):
@@ -78,14 +81,18 @@ def _draw_loops(ax, study: OrbitStudy) -> None:
     lp = study.loop
     figs.plot_loop(ax, lp.length, lp.force, shade=True, color="k", lw=1.5,
                    label=f"spliced: W = {study.result.work:.3g}")
+    names = []
     for ev, f0, f1 in study.jumps:
         L = float(study.system.length(ev.t))
-        ax.plot([L, L], [f0, f1], color="#d62728", lw=1.5)
-        ax.annotate(ev.name, (L, f1), fontsize=7, color="#d62728", xytext=(3, 3),
-                    textcoords="offset points")
+        ax.plot([L, L], [f0, f1], color="#d62728", lw=2.0,
+                label="jumps at the switching planes" if not names else None)
+        names.append(f"{ev.name} at L = {L:.3g}")
     figs.label_loop_axes(ax, note=False)
-    ax.set_title("work loops (green: W > 0, red: W < 0)", fontsize=9)
-    ax.legend(fontsize=7)
+    title = "work loops (green: W > 0, red: W < 0)"
+    if names:  # named in the title: a label beside a jump sat on the loops
+        title += "\njumps (red): " + ", ".join(names)
+    ax.set_title(title, fontsize=figs.TITLE)
+    figs.headroom_legend(ax)
 
 
 def _draw_state(ax, study: OrbitStudy) -> None:
@@ -95,23 +102,30 @@ def _draw_state(ax, study: OrbitStudy) -> None:
     ax.plot(deg, x, color="0.6", lw=0.8, label="from the initial state")
     cycles = int(np.ceil((deg[-1] - deg[0]) / 360.0)) + 1
     base = math.degrees(r.section_phase) // 360 * 360
-    for k in range(cycles):
-        ax.plot(np.degrees(study.loop.phase) + base + 360 * k, study.loop.extra["state_1"],
-                color="k", lw=1.0, label="periodic orbit" if k == 0 else None)
-        for name, phi in study.switch_phases.items():
-            at = math.degrees(phi) + base + 360 * k
-            ax.axvline(at, color="0.4", ls=":", lw=0.8)
-            if deg[0] <= at <= deg[-1]:
-                ax.text(at, 1.0, f" {name}", fontsize=7, va="top",
-                        transform=ax.get_xaxis_transform())
     it = r.iterates[:, 0]
-    ax.scatter(math.degrees(r.section_phase) + 360 * np.arange(it.size), it, color="#d62728",
-               s=14, zorder=3, label="return-map iterates")
-    ax.set_xlim(deg[0], deg[-1])
+    at_section = math.degrees(r.section_phase) + 360 * np.arange(it.size)
+    lo, hi = min(deg[0], at_section.min()), max(deg[-1], at_section.max())
+    labelled: set[str] = set()
+    for k in range(cycles):
+        ph = np.degrees(study.loop.phase) + base + 360 * k
+        inside = (ph >= lo) & (ph <= hi)  # the orbit drawn over the window only
+        ax.plot(ph[inside], study.loop.extra["state_1"][inside], color="k", lw=1.0,
+                label="periodic orbit" if k == 0 else None)
+        for (name, phi), style in zip(study.switch_phases.items(), (":", "-."),
+                                      strict=False):
+            at = math.degrees(phi) + base + 360 * k
+            if lo <= at <= hi:  # told apart by style in the legend: labels here overlapped
+                ax.axvline(at, color="0.4", ls=style, lw=0.8,
+                           label=None if name in labelled else
+                           f"plane {name} (φ = {math.degrees(phi):.1f}°)")
+                labelled.add(name)
+    ax.scatter(at_section, it, color="#d62728", s=14, zorder=3, label="return-map iterates")
+    ax.set_xlim(lo - 0.02 * (hi - lo), hi + 0.02 * (hi - lo))
     ax.set_xlabel("phase ωt (degrees)")
     ax.set_ylabel("internal state x₁ (model units)")
-    ax.set_title("state on the section: iterates converge to the fixed point", fontsize=9)
-    ax.legend(fontsize=7)
+    ax.set_title("state on the section: iterates converge to the fixed point",
+                 fontsize=figs.TITLE)
+    figs.headroom_legend(ax, ncol=2)
 
 
 def _draw_convergence(ax, study: OrbitStudy) -> None:
@@ -129,42 +143,45 @@ def _draw_convergence(ax, study: OrbitStudy) -> None:
     ax.set_xlabel("cycle k (return-map iteration)")
     ax.set_ylabel("distance to the fixed point (model units)")
     conv = r.cycles_to_converge
-    ax.set_title(f"converged after {conv if conv is not None else '>max'} cycles", fontsize=9)
-    ax.legend(fontsize=7)
+    ax.set_title(f"converged after {conv if conv is not None else '>max'} cycles",
+                 fontsize=figs.TITLE)
+    ax.legend(fontsize=figs.SMALL, loc="lower left")
 
 
 def work_map_figure(phases, grid_sim, grid_pred, omegas, sweep_sim, sweep_pred, scenario,
                      stim):
     from matplotlib.colors import TwoSlopeNorm
 
-    fig, axes = figs.subplots(1, 4, size=3.4)
+    fig, grid = figs.subplots(2, 2, size=4.0)
+    axes = grid.ravel()
     lim = float(np.nanmax(np.abs(np.concatenate([grid_sim.ravel(), grid_pred.ravel()]))))
-    norm = TwoSlopeNorm(vcenter=0.0, vmin=-lim, vmax=lim)
+    norm = TwoSlopeNorm(vcenter=0.0, vmin=-lim, vmax=lim)  # lim > 0 unless all work is 0
     deg = np.degrees(phases)
     diff = grid_sim - grid_pred
     dlim = float(np.nanmax(np.abs(diff))) or 1e-16
-    label = "net work W (force·length)"
-    panels = ((grid_sim, "simulated periodic orbit", norm, "RdYlGn", label),
-              (grid_pred, "instantaneous splice (eq. 9)", norm, "RdYlGn", label),
+    label = "net work W (model force·length)"
+    panels = ((grid_sim, "simulated periodic orbit", norm, figs.WORK_CMAP, label),
+              (grid_pred, "instantaneous splice (eq. 9)", norm, figs.WORK_CMAP, label),
               (diff, "simulated − splice", TwoSlopeNorm(0.0, -dlim, dlim), "PuOr",
-               "W_simulated − W_splice (force·length)"))
-    for ax, (data, title, nrm, cmap, label) in zip(axes[0, :3], panels, strict=True):
+               "W_simulated − W_splice (model force·length)"))
+    for ax, (data, title, nrm, cmap, label) in zip(axes[:3], panels, strict=True):
         im = ax.pcolormesh(deg, deg, data.T, norm=nrm, cmap=cmap, shading="nearest")
-        ax.plot(math.degrees(stim.phi_on), math.degrees(stim.phi_off), "k*", ms=9)
+        ax.plot(math.degrees(stim.phi_on), math.degrees(stim.phi_off), "o", ms=9, mfc="none",
+                mec="k", mew=1.5)  # a ring: the cell under it stays visible
         ax.set_xlabel("φ_A, switch on (degrees)")
         ax.set_ylabel("φ_B, switch off (degrees)")
-        ax.set_title(title, fontsize=9)
+        ax.set_title(title + "\n(ring: the scenario's φ_A, φ_B)", fontsize=figs.TITLE)
         fig.colorbar(im, ax=ax, shrink=0.8, label=label)
-    ax = axes[0, 3]
+    ax = axes[3]
     if omegas.size:
         ax.semilogx(omegas, sweep_sim, "k-", label="simulated")
         ax.semilogx(omegas, sweep_pred, "--", color="#1f77b4", label="splice (eq. 9)")
         ax.axhline(0.0, color="0.6", lw=0.6)
-        ax.legend(fontsize=7)
+        figs.headroom_legend(ax)
     ax.set_xlabel("ω (rad per model time)")
-    ax.set_ylabel("net work W (force·length)")
-    ax.set_title(f"at φ_A = {math.degrees(stim.phi_on):.1f}°, "
-                 f"φ_B = {math.degrees(stim.phi_off):.1f}°", fontsize=9)
+    ax.set_ylabel("net work W (model force·length)")
+    ax.set_title(f"against frequency at φ_A = {math.degrees(stim.phi_on):.1f}°, "
+                 f"φ_B = {math.degrees(stim.phi_off):.1f}°", fontsize=figs.TITLE)
     fig.suptitle(f"{scenario.name}: net work per cycle (green: W > 0, the muscle does work)",
                  fontsize=10)
     figs.footnote(fig)
