@@ -16,7 +16,7 @@ WORK_CMAP = "RdYlGn"  # heat maps of net work: red negative, green positive, cen
 SMALL = 8  # points: the smallest text of a figure (legends, notes, tick labels of dense axes)
 TITLE = 9  # points: panel titles
 SAVE_DPI = 130  # the runner saves at this
-MIN_SHORT = 1000 / SAVE_DPI  # inches: a figure of three or more panels is >= 1000 px a side
+MIN_SHORT = 7.7  # inches: a figure of three or more panels is >= 1000 px a side at SAVE_DPI
 # Model units (docs/crossbridge.md): time 1/k_a, length one power stroke d, force the
 # tension k·d per crossbridge, so work per cycle is k·d² per crossbridge.
 XB_LENGTH, XB_FORCE, XB_WORK = "d", "k·d per crossbridge", "k·d² per crossbridge"
@@ -125,6 +125,28 @@ def _crossings_right(x, y, x1, y1, level: float, qx: np.ndarray) -> np.ndarray:
     sign = np.where(up[crossing], 1.0, -1.0)[order]
     from_here = np.append(np.cumsum(sign[::-1])[::-1], 0.0)  # signs of crossings i, i+1, ...
     return from_here[np.searchsorted(at[order], qx, side="right")]
+
+
+def clear_spots(cs, avoid_x: ArrayLike, avoid_y: ArrayLike, xlim, ylim) -> list:
+    """For each line of the contour set ``cs``, its point farthest (in axes fractions)
+    from the points to avoid: where ``clabel(cs, manual=...)`` puts a label that covers
+    no data."""
+    ax_ = np.asarray(avoid_x, dtype=float).ravel()
+    ay_ = np.asarray(avoid_y, dtype=float).ravel()
+    sx, sy = (xlim[1] - xlim[0]) or 1.0, (ylim[1] - ylim[0]) or 1.0
+    spots = []
+    for path in cs.get_paths():
+        v = path.vertices
+        if not len(v):
+            continue
+        inner = ((v[:, 0] > xlim[0] + 0.08 * sx) & (v[:, 0] < xlim[1] - 0.08 * sx)
+                 & (v[:, 1] > ylim[0] + 0.08 * sy) & (v[:, 1] < ylim[1] - 0.08 * sy))
+        v = v[inner]
+        if not len(v):
+            continue
+        d = np.hypot((v[:, None, 0] - ax_[None]) / sx, (v[:, None, 1] - ay_[None]) / sy)
+        spots.append(tuple(v[int(np.argmax(d.min(axis=1)))]))
+    return spots
 
 
 def shade_work(ax, length: ArrayLike, force: ArrayLike, resolution: int = 160,
