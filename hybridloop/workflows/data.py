@@ -17,7 +17,7 @@ import numpy as np
 from ..core.errors import DegenerateProtocolError
 from ..core.phase import TWO_PI
 from ..core.trace import Trace
-from ..figures.data import (
+from ..figures.leave_one_out import (
     activation_figure,
     loops_figure,
     scores_figure,

@@ -15,18 +15,12 @@ from . import axes as figs
 MEASURED, PREDICTED, BASIS = "k", "#1f77b4", "0.6"
 
 
-def _grid(n: int) -> tuple[int, int]:
-    cols = min(n, 4)
-    return int(np.ceil(n / cols)), cols
-
-
 def loops_figure(data: loo.LoopSet, folds: list[loo.Fold], options: loo.FitOptions):
     """Each held-out loop: measured (black, work shaded), predicted (blue dashed) and the
     stimulated basis ellipse of its fold (grey), like Fig 5c."""
-    rows, cols = _grid(len(folds))
-    fig, axes = figs.subplots(rows, cols, size=2.9)
-    for ax in axes.ravel()[len(folds):]:
-        ax.set_visible(False)
+    rows, cols = figs.grid_shape(len(folds))
+    fig, axes = figs.subplots(rows, cols, size=3.4)
+    figs.hide_unused(axes, len(folds))
     for ax, fold in zip(axes.ravel(), folds, strict=False):
         lp = data.loops[fold.held_out]
         p = fold.fit.params
@@ -42,11 +36,12 @@ def loops_figure(data: loo.LoopSet, folds: list[loo.Fold], options: loo.FitOptio
         figs.plot_loop(ax, lp.length, fold.predicted, color=PREDICTED, lw=1.1, ls="--",
                        label="predicted")
         ax.set_title(f"{lp.name}: r = {fold.r:.3f}\nW = {1e3 * fold.work_measured:.3g} mJ "
-                     f"(pred. {1e3 * fold.work_predicted:.3g})", fontsize=7)
+                     f"(predicted {1e3 * fold.work_predicted:.3g} mJ)", fontsize=figs.TITLE)
         figs.label_loop_axes(ax, data.length_unit, data.force_unit, note=False)
-        ax.tick_params(labelsize=6)
-    axes[0, 0].legend(fontsize=6, loc="best")
-    figs.footnote(fig)
+        ax.tick_params(labelsize=figs.SMALL)
+    fig.suptitle(f"leave-one-out (Fig 5c): each loop predicted from a fit to the other "
+                 f"{len(data.loops) - 1}", fontsize=10)
+    figs.figure_legend(fig, axes, ncol=3)
     return fig
 
 
@@ -54,7 +49,7 @@ def _positions(data: loo.LoopSet) -> tuple[np.ndarray, str, list[str] | None]:
     phases = np.degrees([lp.stimulus_phase for lp in data.loops])
     if np.ptp(phases) > 5.0:
         return phases, "stimulus phase of the first spike (degrees)", None
-    return np.arange(len(data.loops)), "loop", [lp.name for lp in data.loops]
+    return np.arange(len(data.loops)), "loop (recording)", [lp.name for lp in data.loops]
 
 
 def scores_figure(data: loo.LoopSet, folds: list[loo.Fold]):
@@ -62,7 +57,7 @@ def scores_figure(data: loo.LoopSet, folds: list[loo.Fold]):
     with the two naive baselines (Fig 5 supplement)."""
     x, xlabel, ticks = _positions(data)
     fig, axes = figs.subplots(2, 1, size=3.6)
-    fig.set_size_inches(6.0, 6.0)
+    fig.set_size_inches(8.6, 6.4)  # the legends beside the panels
     top, bottom = axes[:, 0]
     r = [f.r for f in folds]
     top.plot(x, r, "o-", color=PREDICTED, label="splice (leave-one-out)")
@@ -70,9 +65,12 @@ def scores_figure(data: loo.LoopSet, folds: list[loo.Fold]):
              label="mean of other loops")
     top.plot(x, [f.baseline["shifted"]["r"] for f in folds], "^:", color="#ff7f0e",
              label="others shifted by stimulus phase")
-    top.set_ylabel("Pearson r (measured, predicted)")
+    top.set_ylabel("Pearson r, measured vs predicted (dimensionless)")
+    top.set_xlabel(xlabel)
     top.axhline(0.0, color="0.8", lw=0.6)
-    top.legend(fontsize=6)
+    top.set_title("shape: correlation of the held-out loop with its prediction",
+                  fontsize=figs.TITLE)
+    figs.legend_outside(top)
     bottom.plot(x, [1e3 * f.work_measured for f in folds], "ko-", label="measured")
     bottom.plot(x, [1e3 * f.work_predicted for f in folds], "o--", color=PREDICTED,
                 label="predicted")
@@ -83,28 +81,35 @@ def scores_figure(data: loo.LoopSet, folds: list[loo.Fold]):
     bottom.axhline(0.0, color="0.8", lw=0.6)
     bottom.set_ylabel("net work W = −∮F dL (mJ)")
     bottom.set_xlabel(xlabel)
-    bottom.legend(fontsize=6)
+    bottom.set_title("net work of the held-out loop", fontsize=figs.TITLE)
+    figs.legend_outside(bottom)
     for ax in (top, bottom):
+        ax.margins(x=0.06, y=0.08)
         if ticks:
-            ax.set_xticks(x, ticks, fontsize=6)
+            ax.set_xticks(x, ticks, fontsize=figs.SMALL, rotation=20, ha="right")
+    fig.suptitle("leave-one-out scores against stimulus timing, with two naive baselines",
+                 fontsize=10)
     return fig
 
 
 def activation_figure(data: loo.LoopSet, full: loo.Fit, twitch_fit=None):
     """a(φ) of every loop (all-loop fit) with its spikes; the twitch and its fit if recorded."""
-    fig, axes = figs.subplots(1, 2 if twitch_fit else 1, size=3.6)
+    fig, axes = figs.subplots(1, 2 if twitch_fit else 1, size=4.4)
+    fig.set_size_inches(4.4 * (2 if twitch_fit else 1) + 2.2, 4.4)  # legend beside
     ax = axes[0, 0]
     omega = 2 * np.pi / data.period
     for lp, a in zip(data.loops, full.activation, strict=True):
         (line,) = ax.plot(np.degrees(lp.phase), a, lw=1, label=lp.name)
         ax.plot(np.degrees(np.mod(omega * lp.spikes, 2 * np.pi)), np.zeros(lp.spikes.size),
                 "|", color=line.get_color(), ms=8)
+    ax.set_xlim(0, 360)
+    ax.margins(y=0.05)
     ax.set_xlabel("phase of the length cycle φ (degrees; L = L0 + ΔL sin φ)")
-    ax.set_ylabel("activation a (common peak = 1)")
-    ax.set_title(f"periodic: {data.method}; delay {1e3 * full.params['delay']:.2f} ms",
-                 fontsize=7)
+    ax.set_ylabel("activation a (dimensionless, common peak = 1)")
+    ax.set_title(f"a(φ) of each loop (ticks: spikes); periodic: {data.method}, delay "
+                 f"{1e3 * full.params['delay']:.2f} ms", fontsize=figs.TITLE)
     if len(data.loops) <= 12:
-        ax.legend(fontsize=5, ncol=2)
+        figs.legend_outside(ax, ncol=1 if len(data.loops) <= 6 else 2)
     if twitch_fit:
         ax2 = axes[0, 1]
         t = np.linspace(0.0, 8 * twitch_fit.twitch.peak_time, 400)
@@ -116,9 +121,11 @@ def activation_figure(data: loo.LoopSet, full: loo.Fit, twitch_fit=None):
                  label=f"c·t^k·e^(−t/τ): k = {twitch_fit.twitch.k:.2f}, "
                        f"τ = {1e3 * twitch_fit.twitch.tau:.2f} ms")
         ax2.set_xlabel("time after the stimulus (ms)")
-        ax2.set_ylabel("twitch force, (F − baseline)/peak")
-        ax2.set_title(f"fit RMS {100 * twitch_fit.rms:.1f} % of peak", fontsize=7)
-        ax2.legend(fontsize=6)
+        ax2.set_ylabel("twitch force (F − baseline)/peak (dimensionless)")
+        ax2.set_title(f"twitch and its fit: RMS {100 * twitch_fit.rms:.1f} % of peak",
+                      fontsize=figs.TITLE)
+        figs.headroom_legend(ax2, loc="upper right")
+    fig.suptitle("activation of the loop set (fit on all loops)", fontsize=10)
     return fig
 
 
@@ -130,16 +137,19 @@ def shape_figure(data: loo.LoopSet, full: loo.Fit, points: list[dict]):
 
     from ..loops.shape import nondimensional_loop
 
-    fig, axes = figs.subplots(1, 2, size=4.2)
+    fig, axes = figs.subplots(1, 2, size=4.4)
+    fig.set_size_inches(11.0, 4.8)  # the legend beside the loops
     ax, right = axes[0]
     placed = [p for p in points if "x" in p]
     xs, ys = np.array([p["x"] for p in placed]), np.array([p["y"] for p in placed])
     colours = plt.get_cmap("twilight")(np.linspace(0.0, 1.0, len(placed), endpoint=False))
     ax.plot(xs, ys, color="0.8", lw=0.8, zorder=1)
-    for p, colour in zip(placed, colours, strict=True):
+    for k, (p, colour) in enumerate(zip(placed, colours, strict=True)):
         ax.plot(p["x"], p["y"], "o", color=colour, mec="k", mew=0.4, ms=5, zorder=2)
-        ax.annotate(p["loop"], (p["x"], p["y"]), fontsize=6, xytext=(4, 3),
-                    textcoords="offset points")
+        # alternately above and below: neighbours along the path are close
+        ax.annotate(p["loop"], (p["x"], p["y"]), fontsize=figs.SMALL,
+                    xytext=(4, 6) if k % 2 == 0 else (4, -6), textcoords="offset points",
+                    va="bottom" if k % 2 == 0 else "top")
         glyph = nondimensional_loop(p["de_storage"], p["de_loss"], np.radians(p["phi_a_deg"]),
                                     np.radians(p["phi_b_deg"]), 256)
         figs.plot_loop(right, glyph.length, glyph.force, color=colour, lw=0.9,
@@ -150,18 +160,24 @@ def shape_figure(data: loo.LoopSet, full: loo.Fit, points: list[dict]):
     if np.any((-1.0 - lims >= ylim[0]) & (-1.0 - lims <= ylim[1])) or (
             (-1.0 - lims[0] - ylim[1]) * (-1.0 - lims[1] - ylim[0]) < 0):
         ax.plot(lims, -1.0 - lims, color="0.5", lw=0.8, ls="--", label="w_n = 0 (x + y = −1)")
-        ax.legend(fontsize=6)
+        figs.headroom_legend(ax)
+        w_zero = ""
     else:
-        ax.text(0.02, 0.02, "w_n > 0 for every loop shown (w_n = 0 on x + y = −1)"
-                if np.all(np.array([p["w_net"] for p in placed]) > 0) else
-                "w_n = 0 on x + y = −1 (outside the view)", transform=ax.transAxes, fontsize=6)
-    ax.set_ylim(*ylim)
+        w_zero = ("\nw_n > 0 for every loop shown (w_n = 0 on x + y = −1)"
+                  if np.all(np.array([p["w_net"] for p in placed]) > 0) else
+                  "\nw_n = 0 on x + y = −1 (outside the view)")
+        ax.set_ylim(*ylim)
+    ax.margins(x=0.12)
     ax.set_xlabel("w′/w0 (storage-modulus work / ideal-force work)")
     ax.set_ylabel("w″/w0 (loss-modulus work / ideal-force work)")
-    ax.set_title("fit on all loops, first harmonic; φ_A, φ_B where a = ½ max a", fontsize=7)
+    ax.set_title("the loops in the shape space, joined by stimulus timing" + w_zero,
+                 fontsize=figs.TITLE)
     right.set_xlabel("ℓ = sin φ (length / ΔL)")
-    right.set_ylabel("f = (F − F_B)/(F_A0 − F_B0)")
-    right.set_title(figs.SIGN_NOTE, fontsize=6, loc="left")
+    right.set_ylabel("f = (F − F_B)/(F_A0 − F_B0) (dimensionless)")
+    right.set_title("normalised spliced loops (eq. 4)", fontsize=figs.TITLE)
     if len(placed) <= 12:
-        right.legend(fontsize=5, ncol=2)
+        figs.legend_outside(right, ncol=1 if len(placed) <= 6 else 2)
+    fig.suptitle("shape space of the loop set: fit on all loops, first harmonic; φ_A, φ_B "
+                 "where a = ½ max a", fontsize=10)
+    figs.footnote(fig)
     return fig
