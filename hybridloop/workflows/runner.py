@@ -17,6 +17,7 @@ from ..core.errors import HybridloopError
 from ..core.progress import QUIET, Progress
 from ..core.tasks import SERIAL, Executor
 from ..core.trace import Trace
+from ..figures.axes import SAVE_DPI
 from ..scenario.catalog import resolve, sections
 from ..scenario.load import Scenario
 
@@ -76,12 +77,13 @@ class RunContext:
                                  "net_work_predicted": net_work_predicted, **extra})
 
     def save_figure(self, name: str, fig) -> str:
-        """Save a matplotlib figure as ``figures/<name>.png`` and close it."""
+        """Save a matplotlib figure as ``figures/<name>.png`` and close it (tight bounding
+        box: cropped, never rescaled, so text keeps its size in points)."""
         import matplotlib.pyplot as plt
 
         rel = f"figures/{name}.png"
         (self.folder / "figures").mkdir(exist_ok=True)
-        fig.savefig(self.folder / rel, dpi=130, bbox_inches="tight")
+        fig.savefig(self.folder / rel, dpi=SAVE_DPI, bbox_inches="tight")
         plt.close(fig)
         self.figures.append(rel)
         return rel
@@ -98,7 +100,8 @@ def run_scenario(scenario: Scenario, out: str | Path, *, progress: Progress = QU
     is an error unless ``overwrite`` and it is a run folder. It holds ``scenario.toml``
     (resolved), ``summary.json``, ``traces/*.csv`` and ``figures/*.png``. Returns the folder.
     ``executor`` (``core.tasks``) runs the independent pieces of workflows that have them
-    (the flow chart's protocols); the results do not depend on it.
+    (the flow chart's protocols); the results do not depend on it. Unless ``progress`` is
+    quiet, the figures' paths are printed on standard output once the folder is in place.
     """
     from ..core.runtime import prefer, scenario_arch
     from ..system import signals as _signals
@@ -121,11 +124,23 @@ def run_scenario(scenario: Scenario, out: str | Path, *, progress: Progress = QU
         (tmp / "scenario.toml").write_text(scenario.to_toml())
         (tmp / "summary.json").write_text(_summary_json(ctx, elapsed))
         with _signals.deferred():
-            return slot.commit()
+            folder = slot.commit()
     except BaseException:
         with _signals.deferred():
             slot.abandon()
         raise
+    list_figures(folder, ctx.figures, progress)
+    return folder
+
+
+def list_figures(folder: Path, figures: Sequence[str], progress: Progress = QUIET) -> None:
+    """Print each figure's path (``figure: <folder>/figures/<name>.png``) on standard output,
+    unless ``progress`` is quiet. The run folder's path is printed after these by the CLI,
+    as the last line."""
+    if progress.quiet:
+        return
+    for rel in figures:
+        print(f"figure: {Path(folder) / rel}", flush=True)
 
 
 def _summary_json(ctx: RunContext, elapsed: float) -> str:
