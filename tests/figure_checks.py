@@ -246,3 +246,22 @@ def assert_checklist(fig):
     assert_legends_clear(fig)
     assert_figure_texts_apart(fig)
     assert_work_colours(fig)
+
+
+def synthetic_sweep_rows(plan, record: str) -> list[dict]:
+    """Rows shaped like ``sweep.csv``'s for every point of ``plan``, with smooth made-up
+    values of both signs: ``record`` "run" (a run's net work) or "comparison" (the flow
+    chart's r, work ratio and work-loop work)."""
+    rows = []
+    for p in plan.points:
+        vals = [float(v) if isinstance(v, int | float) else 0.0 for v in p.values.values()]
+        s = float(np.sin(np.radians(vals[-1])) + np.cos(np.radians(sum(vals[:-1]))))
+        if record == "run":
+            rows.append({"point": p.index, "record": "metrics", "net_work": 0.4 * s - 0.1,
+                         "net_work_sem": 0.02})
+        else:
+            rows.append({"point": p.index, "record": "comparison", "candidate": "predicted",
+                         "pearson_r": 0.9 + 0.09 * s / 2, "work_ratio": 1.0 + 0.4 * s,
+                         "net_work_reference": 0.5 * s - 0.2, "pearson_r_sem": 0.01,
+                         "work_ratio_sem": 0.05, "net_work_reference_sem": 0.01})
+    return rows

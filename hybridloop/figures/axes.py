@@ -127,6 +127,61 @@ def _crossings_right(x, y, x1, y1, level: float, qx: np.ndarray) -> np.ndarray:
     return from_here[np.searchsorted(at[order], qx, side="right")]
 
 
+_OFFSETS = ((5, 5, "left", "bottom"), (-5, 5, "right", "bottom"), (5, -5, "left", "top"),
+            (-5, -5, "right", "top"), (0, 9, "center", "bottom"), (0, -9, "center", "top"))
+
+
+def annotate_clear(ax, xs: ArrayLike, ys: ArrayLike, texts: list[str],
+                   fontsize: float = SMALL) -> list:
+    """Label the points (xs, ys) with ``texts``, each on the side (of six around its point)
+    whose box covers the fewest drawn points and no earlier label. Call it after the lines."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    fig = ax.figure
+    canvas = fig.canvas if isinstance(fig.canvas, FigureCanvasAgg) else FigureCanvasAgg(fig)
+    canvas.draw()
+    renderer = canvas.get_renderer()
+    drawn = _display_points(ax)
+    placed, boxes = [], []
+    for x, y, text in zip(np.ravel(xs), np.ravel(ys), texts, strict=True):
+        best = None
+        for dx, dy, ha, va in _OFFSETS:
+            label = ax.annotate(text, (x, y), xytext=(dx, dy), textcoords="offset points",
+                                ha=ha, va=va, fontsize=fontsize)
+            box = label.get_window_extent(renderer)
+            inside = ((drawn[:, 0] > box.x0) & (drawn[:, 0] < box.x1)
+                      & (drawn[:, 1] > box.y0) & (drawn[:, 1] < box.y1)).sum()
+            frame = ax.get_window_extent(renderer)
+            outside = not (frame.x0 <= box.x0 and box.x1 <= frame.x1
+                           and frame.y0 <= box.y0 and box.y1 <= frame.y1)
+            cost = int(inside) + 1000 * sum(box.overlaps(b) for b in boxes) + 500 * outside
+            if best is None or cost < best[0]:
+                if best is not None:
+                    best[1].remove()
+                best = (cost, label, box)
+            else:
+                label.remove()
+        placed.append(best[1])
+        boxes.append(best[2])
+    return placed
+
+
+def _display_points(ax) -> np.ndarray:
+    """Display coordinates along every data line of ``ax`` (every 3 pixels) and its markers."""
+    pts = [np.zeros((0, 2))]
+    for line in ax.get_lines():
+        xy = np.column_stack([np.asarray(line.get_xdata(), float),
+                              np.asarray(line.get_ydata(), float)])
+        xy = ax.transData.transform(xy[np.all(np.isfinite(xy), axis=1)])
+        if len(xy) > 1:
+            seg = np.diff(xy, axis=0)
+            n = np.maximum(1, np.ceil(np.hypot(seg[:, 0], seg[:, 1]) / 3.0)).astype(int)
+            xy = np.concatenate([np.linspace(a, b, k, endpoint=False)
+                                 for a, b, k in zip(xy[:-1], xy[1:], n, strict=True)])
+        pts.append(xy)
+    return np.concatenate(pts)
+
+
 def clear_spots(cs, avoid_x: ArrayLike, avoid_y: ArrayLike, xlim, ylim) -> list:
     """For each line of the contour set ``cs``, its point farthest (in axes fractions)
     from the points to avoid: where ``clabel(cs, manual=...)`` puts a label that covers

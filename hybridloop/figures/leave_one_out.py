@@ -144,12 +144,8 @@ def shape_figure(data: loo.LoopSet, full: loo.Fit, points: list[dict]):
     xs, ys = np.array([p["x"] for p in placed]), np.array([p["y"] for p in placed])
     colours = plt.get_cmap("twilight")(np.linspace(0.0, 1.0, len(placed), endpoint=False))
     ax.plot(xs, ys, color="0.8", lw=0.8, zorder=1)
-    for k, (p, colour) in enumerate(zip(placed, colours, strict=True)):
+    for p, colour in zip(placed, colours, strict=True):
         ax.plot(p["x"], p["y"], "o", color=colour, mec="k", mew=0.4, ms=5, zorder=2)
-        # alternately above and below: neighbours along the path are close
-        ax.annotate(p["loop"], (p["x"], p["y"]), fontsize=figs.SMALL,
-                    xytext=(4, 6) if k % 2 == 0 else (4, -6), textcoords="offset points",
-                    va="bottom" if k % 2 == 0 else "top")
         glyph = nondimensional_loop(p["de_storage"], p["de_loss"], np.radians(p["phi_a_deg"]),
                                     np.radians(p["phi_b_deg"]), 256)
         figs.plot_loop(right, glyph.length, glyph.force, color=colour, lw=0.9,
@@ -168,6 +164,7 @@ def shape_figure(data: loo.LoopSet, full: loo.Fit, points: list[dict]):
                   "\nw_n = 0 on x + y = −1 (outside the view)")
         ax.set_ylim(*ylim)
     ax.margins(x=0.12)
+    figs.annotate_clear(ax, xs, ys, [p["loop"] for p in placed])
     ax.set_xlabel("w′/w0 (storage-modulus work / ideal-force work)")
     ax.set_ylabel("w″/w0 (loss-modulus work / ideal-force work)")
     ax.set_title("the loops in the shape space, joined by stimulus timing" + w_zero,

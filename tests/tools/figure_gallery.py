@@ -78,25 +78,6 @@ def _analyze() -> dict:
     return {"workloop": recording_figure(rec, rec.analyze("lo", (2, 4)), "lo")}
 
 
-def synthetic_rows(plan, record: str) -> list[dict]:
-    """Rows shaped like ``sweep.csv``'s, with smooth made-up values of both signs."""
-    import numpy as np
-
-    rows = []
-    for p in plan.points:
-        vals = [float(v) if isinstance(v, int | float) else 0.0 for v in p.values.values()]
-        s = float(np.sin(np.radians(vals[-1])) + np.cos(np.radians(sum(vals[:-1]))))
-        if record == "run":
-            rows.append({"point": p.index, "record": "metrics", "net_work": 0.4 * s - 0.1,
-                         "net_work_sem": 0.02})
-        else:
-            rows.append({"point": p.index, "record": "comparison", "candidate": "predicted",
-                         "pearson_r": 0.9 + 0.09 * s / 2, "work_ratio": 1.0 + 0.4 * s,
-                         "net_work_reference": 0.5 * s - 0.2, "pearson_r_sem": 0.01,
-                         "work_ratio_sem": 0.05, "net_work_reference_sem": 0.01})
-    return rows
-
-
 def _sweep(scenario_name: str, record: str, over=(), one: bool = False) -> dict:
     import tempfile
 
@@ -111,7 +92,9 @@ def _sweep(scenario_name: str, record: str, over=(), one: bool = False) -> dict:
     if one:
         plan.axes = [a for a in plan.axes if a.key == "stimulus.on"]
         plan.points = [p for p in plan.points if p.values.get("duration") == 90.0]
-    rows = synthetic_rows(plan, record)
+    import figure_checks
+
+    rows = figure_checks.synthetic_sweep_rows(plan, record)
     kept: dict = {}
     original = plt.close
 
