@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from figure_checks import assert_nothing_clipped
+from figure_checks import assert_checklist
 
 from hybridloop import load_scenario, run_scenario, shape_from_moduli
 from hybridloop.models.materials import ElementState
@@ -18,7 +18,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 @pytest.fixture
 def run(tmp_path, figures):
-    """Run a shipped scenario; every figure it saves must show its loops unclipped."""
+    """Run a shipped scenario; every figure it saves must pass the figure checklist."""
 
     def go(name: str, tmp_path: Path = tmp_path, overrides=()) -> dict:
         scenario = load_scenario(ROOT / "scenarios" / name, list(overrides))
@@ -26,7 +26,7 @@ def run(tmp_path, figures):
         summary = json.loads((folder / "summary.json").read_text())
         assert sorted(f"figures/{k}.png" for k in figures) == sorted(summary["figures"])
         for fig in figures.values():
-            assert_nothing_clipped(fig)
+            assert_checklist(fig)
         summary["_figures"] = dict(figures)
         return summary
 

@@ -6,6 +6,8 @@ like the paper's figures. The CLI selects the Agg backend; nothing here needs a 
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 from numpy.typing import ArrayLike
 
@@ -20,6 +22,19 @@ MIN_SHORT = 7.7  # inches: a figure of three or more panels is >= 1000 px a side
 # Model units (docs/crossbridge.md): time 1/k_a, length one power stroke d, force the
 # tension k·d per crossbridge, so work per cycle is k·d² per crossbridge.
 XB_LENGTH, XB_FORCE, XB_WORK = "d", "k·d per crossbridge", "k·d² per crossbridge"
+
+
+class Units(NamedTuple):
+    """How a figure names a model's units of length, force, time and work."""
+
+    length: str
+    force: str
+    time: str
+    work: str
+
+
+MODEL_UNITS = Units("model length", "model force", "model time", "model force × length")
+CROSSBRIDGE_UNITS = Units(XB_LENGTH, XB_FORCE, "1/k_a", XB_WORK)
 
 
 def subplots(nrows: int = 1, ncols: int = 1, size: float = 3.2, **kwargs):

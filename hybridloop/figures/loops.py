@@ -10,7 +10,9 @@ from . import axes as figs
 
 
 def loops_figure(name: str, omega: float, traces: list[Trace], mean_loop: Loop,
-                 sem_loop: Loop, kept: list[int], net_work_mean: float):
+                 sem_loop: Loop, kept: list[int], net_work_mean: float,
+                 units: figs.Units = figs.MODEL_UNITS):
+    """Mean loop, force over the cycle, observables in time; ``units`` name the model's."""
     extra_names = [k for k in traces[0].extra if k != "stimulus"]
     rows, cols = figs.grid_shape(2 + len(extra_names))
     fig, axes = figs.subplots(rows, cols, size=3.6)
@@ -23,7 +25,7 @@ def loops_figure(name: str, omega: float, traces: list[Trace], mean_loop: Loop,
     for sign in (-1, 1):
         figs.plot_loop(ax, mean_loop.length, mean_loop.force + sign * band, arrow=False,
                        color="0.5", lw=0.6, label="±2 SEM" if sign > 0 else None)
-    figs.label_loop_axes(ax, note=False)
+    figs.label_loop_axes(ax, units.length, units.force, note=False)
     ax.set_title("mean loop of the kept cycles", fontsize=figs.TITLE)
     figs.headroom_legend(ax, fontsize=figs.SMALL)
     ax = panels[1]
@@ -33,7 +35,7 @@ def loops_figure(name: str, omega: float, traces: list[Trace], mean_loop: Loop,
                     alpha=0.5, lw=0, label="±2 SEM")
     ax.set_xlim(0, 360)
     ax.set_xlabel("phase ωt (degrees)")
-    ax.set_ylabel("force F (model force)")
+    ax.set_ylabel(f"force F ({units.force})")
     ax.set_title("force over one cycle", fontsize=figs.TITLE)
     figs.headroom_legend(ax, fontsize=figs.SMALL)
     period = 2 * np.pi / omega
@@ -43,10 +45,10 @@ def loops_figure(name: str, omega: float, traces: list[Trace], mean_loop: Loop,
         if kept[0] > 0:
             ax.axvspan(0, kept[0] * period, color="0.9", label="transient (dropped)")
             figs.headroom_legend(ax, fontsize=figs.SMALL)
-        ax.set_xlabel("time t (model time)")
+        ax.set_xlabel(f"time t ({units.time})")
         ax.set_ylabel(f"{extra} (model units)")
         ax.set_title(f"{extra}, replica 0", fontsize=figs.TITLE)
     fig.suptitle(f"{name}: cycles {kept[0]}–{kept[-1]} kept, W = {net_work_mean:.4g} per "
-                 "cycle (model force × length)", fontsize=10)
+                 f"cycle ({units.work})", fontsize=10)
     figs.footnote(fig)
     return fig

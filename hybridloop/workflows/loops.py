@@ -12,6 +12,7 @@ import numpy as np
 from ..core.errors import HybridloopError
 from ..core.random import replica_seed
 from ..core.trace import Loop, Trace
+from ..figures.axes import CROSSBRIDGE_UNITS, MODEL_UNITS
 from ..figures.loops import loops_figure
 from ..scenario.load import Scenario
 from .runner import RunContext
@@ -35,9 +36,11 @@ def loops(scenario: Scenario, ctx: RunContext) -> None:
         "net_work_sem": float(replica_means.std(ddof=1) / np.sqrt(replica_means.size))
         if replica_means.size > 1 else None,
     })
+    crossbridge = str(scenario["model"]["type"]).startswith("crossbridge")
     ctx.save_figure("loops", loops_figure(scenario.name, scenario.length_protocol().omega,
                                           traces, mean_loop, sem_loop, kept,
-                                          ctx.metrics["net_work_mean"]))
+                                          ctx.metrics["net_work_mean"],
+                                          CROSSBRIDGE_UNITS if crossbridge else MODEL_UNITS))
 
 
 def simulate_replicas(scenario: Scenario, ctx: RunContext) -> list[Trace]:
