@@ -32,6 +32,7 @@ RUNS = {
     "orbit": ("paper/figS1_hill_orbit", []),
     "work_map": ("examples/workmap_maxwell", []),
     "continuation": ("examples/continuation_phase", []),
+    "continuation_frequency": ("examples/continuation_hill_frequency", []),
 }
 OTHER = ("analyze", "sweep_2axes", "sweep_3axes", "sweep_1axis")
 
