@@ -139,17 +139,11 @@ def _draw_glyph(ax, loop, x: float, y: float, half: float) -> None:
     figs.plot_loop(ax, gl, gf, color="k", lw=0.7, arrow=False)
 
 
-def traversal_figure(omegas, e_s, e_l, points, stiffness):
-    import matplotlib.pyplot as plt
-
-    n = len(points)
-    fig = plt.figure(figsize=(max(2.0 * n, figs.MIN_SHORT), max(7.0, figs.MIN_SHORT)),
-                     constrained_layout=True)
-    grid = fig.add_gridspec(2, n)
-    ax = fig.add_subplot(grid[0, : n // 2])
+def _draw_nyquist(ax, omegas, e_s, e_l, stiffness) -> None:
+    """The Maxwell body's moduli on its semicircle, each labelled outside the circle."""
     theta = np.linspace(0, np.pi, 200)
     ax.plot(stiffness * (0.5 + 0.5 * np.cos(theta)), stiffness * 0.5 * np.sin(theta), color="0.7")
-    ax.scatter(e_s, e_l, c=range(n), cmap="viridis", zorder=3)
+    ax.scatter(e_s, e_l, c=range(len(e_s)), cmap="viridis", zorder=3)
     centre = np.array([0.5 * stiffness, 0.0])
     for w, s, lo in zip(omegas, e_s, e_l, strict=True):
         out = np.array([s, lo]) - centre  # outside the semicircle: off the curve and points
@@ -162,6 +156,16 @@ def traversal_figure(omegas, e_s, e_l, points, stiffness):
     ax.set_ylabel("loss modulus E″ (stiffness units)")
     ax.set_title("Nyquist plot of the Maxwell body", fontsize=figs.TITLE)
     ax.set_aspect("equal")
+
+
+def traversal_figure(omegas, e_s, e_l, points, stiffness):
+    import matplotlib.pyplot as plt
+
+    n = len(points)
+    fig = plt.figure(figsize=(max(2.0 * n, figs.MIN_SHORT), max(7.0, figs.MIN_SHORT)),
+                     constrained_layout=True)
+    grid = fig.add_gridspec(2, n)
+    _draw_nyquist(fig.add_subplot(grid[0, : n // 2]), omegas, e_s, e_l, stiffness)
     ax = fig.add_subplot(grid[0, n // 2:])
     xs, ys = [p.x for p in points], [p.y for p in points]
     gx, gy = np.meshgrid(np.linspace(min(xs) - 0.2, max(xs) + 0.2, 100),
