@@ -63,6 +63,15 @@ def hide_unused(axes, used: int) -> None:
         ax.set_visible(False)
 
 
+def laid_out(fig):
+    """Lay the figure out as it will be saved (no pixels are written) and return the
+    renderer, so that sizes of texts and legends can be measured on whatever canvas the
+    figure has."""
+    fig.draw_without_rendering()
+    get = getattr(fig.canvas, "get_renderer", None)
+    return get() if get is not None else fig._get_renderer()
+
+
 def legend_outside(ax, **kwargs):
     """The legend to the right of the panel, where it covers nothing."""
     kwargs.setdefault("fontsize", SMALL)
@@ -92,11 +101,7 @@ def headroom_legend(ax, loc: str = "upper left", **kwargs):
     so the legend sits over empty space and every curve stays visible below it."""
     kwargs.setdefault("fontsize", SMALL)
     legend = ax.legend(loc=loc, **kwargs)
-    fig = ax.figure
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-
-    canvas = fig.canvas if isinstance(fig.canvas, FigureCanvasAgg) else FigureCanvasAgg(fig)
-    renderer = canvas.get_renderer()
+    renderer = laid_out(ax.figure)
     box = legend.get_window_extent(renderer)
     frac = min(0.6, (box.height + 6) / max(ax.get_window_extent(renderer).height, 1.0))
     y0, y1 = ax.get_ylim()
@@ -150,12 +155,7 @@ def annotate_clear(ax, xs: ArrayLike, ys: ArrayLike, texts: list[str],
                    fontsize: float = SMALL) -> list:
     """Label the points (xs, ys) with ``texts``, each on the side (of six around its point)
     whose box covers the fewest drawn points and no earlier label. Call it after the lines."""
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-
-    fig = ax.figure
-    canvas = fig.canvas if isinstance(fig.canvas, FigureCanvasAgg) else FigureCanvasAgg(fig)
-    canvas.draw()
-    renderer = canvas.get_renderer()
+    renderer = laid_out(ax.figure)
     drawn = _display_points(ax)
     placed, boxes = [], []
     for x, y, text in zip(np.ravel(xs), np.ravel(ys), texts, strict=True):

@@ -149,11 +149,7 @@ def _cell_size(x_axis: Axis, y_axis: Axis) -> float:
 def _fit_cell_labels(fig) -> None:
     """Cell labels wider or taller than their cell would spill into the neighbours: a
     panel whose labels do not all fit shows none (the colour bar still reads the value)."""
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
-
-    canvas = fig.canvas if isinstance(fig.canvas, FigureCanvasAgg) else FigureCanvasAgg(fig)
-    canvas.draw()
-    renderer = canvas.get_renderer()
+    renderer = figs.laid_out(fig)
     for ax in fig.axes:
         cells = [t for t in ax.texts if t.get_gid() == "cell"]
         if not cells:
