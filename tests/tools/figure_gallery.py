@@ -5,7 +5,7 @@
 Each case runs a shipped scenario small (or calls the figure function on a recording or on
 synthetic sweep rows), keeps the figures the run saves, writes them as the runner does and
 prints, per figure, its pixel size and the checklist items it fails. Used to review figure
-changes by eye and by rule; the tests apply the same checks (tests/figure_checks.py).
+changes by eye and by rule; the tests apply the same checks (tests/helpers/figure_checks.py).
 """
 
 from __future__ import annotations
@@ -116,7 +116,7 @@ def _sweep(scenario_name: str, record: str, over=(), one: bool = False) -> dict:
 
 
 def check(fig) -> list[str]:
-    import helpers.figure_checks as figure_checks as fc
+    import helpers.figure_checks as fc
 
     failures = []
     for item in ("titled", "axes_have_units", "nothing_clipped", "fonts_readable", "size",
@@ -132,7 +132,7 @@ def main(argv: list[str]) -> int:
     import matplotlib
 
     matplotlib.use("Agg")
-    import helpers.figure_checks as figure_checks as fc
+    import helpers.figure_checks as fc
 
     dest = Path(argv[0])
     names = argv[1:] or [*RUNS, *OTHER]
