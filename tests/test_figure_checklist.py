@@ -2,7 +2,7 @@
 
 Each shipped figure is drawn by the run that makes it (at a small size) or by its figure
 function on a recording or on sweep rows, and must pass every mechanical item of the
-checklist (tests/figure_checks.py). The checks themselves are tested on figures built to
+checklist (tests/helpers/figure_checks.py). The checks themselves are tested on figures built to
 break one item each, so a check that passes everything would fail here.
 """
 
