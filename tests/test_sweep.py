@@ -154,6 +154,8 @@ def test_a_point_is_the_run_with_its_overrides_and_the_csv_holds_it(tmp_path: Pa
     outside = timing["cluster_start_s"] + timing["cluster_close_s"] + timing["points_s"]
     assert outside < timing["wall_s"], "one worker: the parts fit in the wall time"
     assert (tmp_path / "sw" / "figures" / "sweep_net_work.png").is_file()
+    assert result["figures"] == manifest["figures"] and "figures/sweep_net_work.png" in (
+        result["figures"])
 
 
 def test_one_worker_two_workers_and_an_external_cluster_agree(tmp_path: Path):

@@ -89,6 +89,8 @@ def main(args: argparse.Namespace) -> int:
     if not args.quiet:
         print(f"sweep: {counts['done']} done, {counts['failed']} failed -> {out}",
               file=sys.stderr)
+        for rel in result["figures"]:  # as `run` lists its figures
+            print(f"figure: {out / rel}")
     print(out)  # the last line on stdout, also with --quiet (as `run` does)
     return 1 if counts["failed"] else 0
 

@@ -62,7 +62,8 @@ def run_sweep(plan: SweepPlan, out: str | Path, *, workers: int | None = None,
     """Run every missing point and write ``sweep.json``, ``sweep.csv`` and the figures.
 
     Returns the manifest's summary: ``status`` ("complete", "failed points" or
-    "interrupted"), ``counts``, ``signal``. Raises ``SweepInterrupted`` after writing.
+    "interrupted"), ``folder``, ``counts`` and ``figures`` (paths relative to the folder).
+    Raises ``SweepInterrupted`` after writing.
     """
     out = Path(out)
     records = prepare_out(plan, out, resume)
@@ -86,7 +87,8 @@ def run_sweep(plan: SweepPlan, out: str | Path, *, workers: int | None = None,
         raise SweepInterrupted(interrupted)
     return {"status": extra["status"], "folder": str(out),
             "counts": {s: sum(r["status"] == s for r in records.values())
-                       for s in ("done", "failed")}}
+                       for s in ("done", "failed")},
+            "figures": list(extra.get("figures", []))}
 
 
 def _finish(plan: SweepPlan, out: Path, manifest: ManifestWriter, interrupted: bool,
