@@ -20,6 +20,7 @@ SPEC_MODULES = (
     "hybridloop.scenario.specs.recorded_flowchart",
     "hybridloop.scenario.specs.continuation",
     "hybridloop.scenario.specs.meanfield",
+    "hybridloop.scenario.specs.characterize",
 )
 
 _loaded = False

@@ -1,0 +1,75 @@
+"""Figures of the `characterize` analysis: force against stimulus with its Hill equation, and
+the frequency response as Bode (moduli against ω) and Nyquist (loss against storage) plots.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+
+from .axes import subplots
+
+FONT = 9  # points: every text of these figures stays readable at 130 dpi
+
+
+def force_stimulus_figure(title: str, levels: np.ndarray, force: np.ndarray,
+                          sem: np.ndarray | None, fit: Callable[[np.ndarray], np.ndarray] | None,
+                          units: dict[str, str], reference: float | None = None):
+    """Isometric force against the stimulus level (log axis where every level is > 0)."""
+    fig, axes = subplots(1, 1, size=4.0)
+    ax = axes[0, 0]
+    ax.errorbar(levels, force, yerr=sem, fmt="o", color="k", ms=4, capsize=2,
+                label="steady isometric force")
+    log = bool(np.all(levels > 0)) and levels.max() / levels.min() > 20
+    if fit is not None:
+        lo = levels[levels > 0].min() if log else 0.0
+        grid = np.geomspace(lo, levels.max(), 200) if log else np.linspace(lo, levels.max(), 200)
+        ax.plot(grid, fit(grid), color="C0", label="Hill equation fit")
+    if reference is not None:
+        ax.axhline(reference, color="C3", ls=":", label=f"ε = 1 closed form {reference:.5f}")
+    if log:
+        ax.set_xscale("log")
+    ax.set_xlabel(f"stimulus level ({units['stimulus']})", fontsize=FONT)
+    ax.set_ylabel(f"force ({units['force']})", fontsize=FONT)
+    ax.set_title(title, fontsize=FONT + 1)
+    ax.tick_params(labelsize=FONT)
+    ax.legend(fontsize=FONT - 1, loc="best")
+    ax.margins(0.05)
+    return fig
+
+
+def frequency_response_figure(title: str, omega: np.ndarray, storage: np.ndarray,
+                              loss: np.ndarray, storage_sem: np.ndarray | None,
+                              loss_sem: np.ndarray | None, units: dict[str, str],
+                              marks: dict[str, float] | None = None):
+    """Bode plot (E′ and E″ against ω, log ω) beside the Nyquist plot (E″ against E′)."""
+    fig, axes = subplots(1, 2, size=4.0)
+    bode, nyq = axes[0]
+    modulus = f"modulus ({units['force']}/{units['length']})"
+    bode.errorbar(omega, storage, yerr=storage_sem, fmt="o-", ms=3, capsize=2, color="C0",
+                  label="storage E′")
+    bode.errorbar(omega, loss, yerr=loss_sem, fmt="s-", ms=3, capsize=2, color="C1",
+                  label="loss E″")
+    for name, w in (marks or {}).items():
+        bode.axvline(w, color="0.5", ls=":", lw=1)
+        bode.annotate(name, (w, 1.0), xycoords=("data", "axes fraction"), fontsize=FONT - 1,
+                      ha="left", va="top", rotation=90, color="0.3")
+    bode.set_xscale("log")
+    bode.set_xlabel(f"ω ({units['omega']})", fontsize=FONT)
+    bode.set_ylabel(modulus, fontsize=FONT)
+    bode.legend(fontsize=FONT - 1, loc="best")
+    bode.set_title("Bode", fontsize=FONT + 1)
+    nyq.plot(storage, loss, "o-", ms=3, color="k")
+    nyq.annotate(f"ω = {omega[0]:g}", (storage[0], loss[0]), fontsize=FONT - 1,
+                 textcoords="offset points", xytext=(4, 4))
+    nyq.annotate(f"ω = {omega[-1]:g}", (storage[-1], loss[-1]), fontsize=FONT - 1,
+                 textcoords="offset points", xytext=(4, -10))
+    nyq.set_xlabel(f"storage E′ ({units['force']}/{units['length']})", fontsize=FONT)
+    nyq.set_ylabel(f"loss E″ ({units['force']}/{units['length']})", fontsize=FONT)
+    nyq.set_title("Nyquist", fontsize=FONT + 1)
+    nyq.margins(0.1)
+    for ax in (bode, nyq):
+        ax.tick_params(labelsize=FONT)
+    fig.suptitle(title, fontsize=FONT + 1)
+    return fig

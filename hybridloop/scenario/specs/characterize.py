@@ -1,0 +1,105 @@
+"""Schema of ``[analysis] type = "characterize"``: a model characterised as labs do
+(force–stimulus with its Hill-equation fit, frequency response by storage and loss moduli).
+
+The length section's ``offset`` is the operating length and the constant stimulus's
+``value`` the level of the protocols held at one stimulus (the frequency response).
+Only schema lives here.
+"""
+
+from __future__ import annotations
+
+from ...core.errors import ScenarioError
+from ..schema import POSITIVE as _POS
+from ..schema import Field, Variant
+
+# protocol → the model types it is accepted on
+PROTOCOLS = {
+    "force-stimulus": ("crossbridge", "crossbridge-meanfield", "hill", "maxwell", "sls"),
+    "frequency-response": ("crossbridge", "crossbridge-meanfield", "hill", "maxwell", "sls"),
+}
+
+_DEFAULT_OMEGAS = [round(0.1 * 10 ** (k / 4.5), 6) for k in range(10)]  # 0.1 … 10, 10 points
+
+FORCE_STIMULUS = {
+    "levels": Field("float_list", [0.007, 0.01, 0.02, 0.05, 0.1, 0.15, 0.3, 0.6, 1.0],
+                    "stimulus levels of the isometric runs (ε for the lattices, the state "
+                    "mix s for Hill and the linear models), in increasing order", "",
+                    lo=0.0),
+}
+
+FREQUENCY_RESPONSE = {
+    "omegas": Field("float_list", _DEFAULT_OMEGAS, "angular frequencies of the sinusoids "
+                    "(at least 8, distinct)", "rad per model time", **_POS),
+    "amplitude": Field("float", 0.01, "length amplitude ΔL of the small sinusoids",
+                       "model length", **_POS),
+    "cycles": Field("int", 2, "steady cycles decomposed after the settling time", lo=1),
+}
+
+FIELDS = {
+    "protocols": Field("str_list", ["force-stimulus", "frequency-response"],
+                       "protocols to run, any of " + ", ".join(f'"{p}"' for p in PROTOCOLS)),
+    "settle": Field("float", 20.0, "time each run is given to reach its steady state before "
+                    "it is measured", "model time", lo=0.0),
+    "average": Field("float", 10.0, "time the isometric force is averaged over after "
+                     "`settle`", "model time", **_POS),
+    "force_stimulus": Field("table", doc="the force–stimulus protocol", fields=FORCE_STIMULUS),
+    "frequency_response": Field("table", doc="the frequency-response protocol",
+                                fields=FREQUENCY_RESPONSE),
+}
+
+
+def check(analysis: dict, scenario: dict) -> None:
+    """Known protocols, each on a model it makes sense for; a constant stimulus."""
+    model = scenario["model"]["type"]
+    protocols = analysis["protocols"]
+    for i, name in enumerate(protocols):
+        if name not in PROTOCOLS:
+            raise ScenarioError(f"expected one of {', '.join(map(repr, PROTOCOLS))}, got "
+                                f"{name!r} at index {i}", key="analysis.protocols")
+        if model not in PROTOCOLS[name]:
+            raise ScenarioError(f"protocol {name!r} runs on the models "
+                                f"{', '.join(PROTOCOLS[name])}, not on {model!r}",
+                                key="analysis.protocols")
+        if protocols.count(name) > 1:
+            raise ScenarioError(f"protocol {name!r} is listed twice", key="analysis.protocols")
+    if scenario["stimulus"]["type"] != "constant":
+        raise ScenarioError("characterize holds the stimulus at one level: set [stimulus] "
+                            f"type = \"constant\" (got {scenario['stimulus']['type']!r})",
+                            key="stimulus.type")
+    levels = analysis["force_stimulus"]["levels"]
+    if any(b <= a for a, b in zip(levels, levels[1:], strict=False)):
+        raise ScenarioError(f"expected increasing, distinct levels, got {levels}",
+                            key="analysis.force_stimulus.levels")
+    if model in ("hill", "maxwell", "sls") and max(levels) > 1.0:
+        raise ScenarioError(f"model {model!r} mixes its states as B + s(A − B): expected "
+                            f"levels in [0, 1], got {max(levels):g}",
+                            key="analysis.force_stimulus.levels")
+    if model == "hill" and scenario["model"]["dynamics"] == "twitch":
+        raise ScenarioError("characterize holds a constant stimulus: the Hill model's "
+                            "dynamics must be \"instant\" or \"first-order\", not \"twitch\"",
+                            key="model.dynamics")
+    fr = analysis["frequency_response"]
+    omegas = fr["omegas"]
+    if "frequency-response" in protocols:
+        if len(omegas) < 8 or len(set(omegas)) != len(omegas):
+            raise ScenarioError(f"expected at least 8 distinct frequencies, got {omegas}",
+                                key="analysis.frequency_response.omegas")
+        if model == "hill" and fr["amplitude"] >= scenario["length"]["offset"]:
+            raise ScenarioError("the Hill model needs a positive length: expected "
+                                f"amplitude < length.offset = {scenario['length']['offset']:g}"
+                                f", got {fr['amplitude']:g}",
+                                key="analysis.frequency_response.amplitude")
+
+
+ANALYSIS = Variant(
+    "characterize", FIELDS,
+    "a model characterised as labs do: isometric force against stimulus with its Hill "
+    "equation, and storage and loss moduli of small sinusoids across frequency; tables, "
+    "fitted summaries and figures",
+    factory="hybridloop.workflows.characterize:characterize",
+    needs=("model", "length", "stimulus"),
+    check="hybridloop.scenario.specs.characterize:check",
+)
+
+
+VARIANTS = {"analysis": (ANALYSIS,)}

@@ -1,0 +1,166 @@
+"""The `characterize` analysis: a model's force–stimulus curve and frequency response, run as
+tasks on the run's executor, written as tables, fitted summaries and figures.
+
+Each point of a protocol (a stimulus level, a frequency, a replica) is one task of the
+scenario's resolved text, so ``hybridloop run --workers`` spreads them and every executor
+gives the same run. The Monte Carlo runs ``run.replicas`` seeds per point (its error bars);
+the other models are deterministic and run once.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..figures.characterize import force_stimulus_figure, frequency_response_figure
+from ..fitting.characterize import fit_hill_equation, isometric_force, sinusoid_response
+from ..scenario.load import Scenario
+from .flowchart_tasks import scenario_model
+from .runner import RunContext
+
+# ε = 1 isometric tension of the paper's lattice (models.meanfield.rhs.huxley_closed_form)
+_LATTICES = ("crossbridge", "crossbridge-meanfield")
+_UNITS = {
+    "lattice": {"stimulus": "ε", "force": "k·d per crossbridge", "length": "d",
+                "omega": "rad per 1/k_a"},
+    "hill": {"stimulus": "state mix s", "force": "F_max", "length": "optimal length",
+             "omega": "rad/s"},
+    "linear": {"stimulus": "state mix s", "force": "model force", "length": "model length",
+               "omega": "rad per model time"},
+}
+
+
+def units_of(model_type: str) -> dict[str, str]:
+    """Axis units of a model type's characterisation."""
+    if model_type in _LATTICES:
+        return _UNITS["lattice"]
+    return _UNITS["hill" if model_type == "hill" else "linear"]
+
+
+def characterize(scenario: Scenario, ctx: RunContext) -> None:
+    """Workflow of ``[analysis] type = "characterize"``."""
+    spec = scenario["analysis"]
+    text, source = scenario.to_toml(), str(scenario.source) if scenario.source else None
+    seeds = _seeds(scenario)
+    pending = {}
+    if "force-stimulus" in spec["protocols"]:
+        pending["force-stimulus"] = [
+            [ctx.executor.submit(force_stimulus_task, text, source, level, seed)
+             for seed in seeds] for level in spec["force_stimulus"]["levels"]]
+    if "frequency-response" in spec["protocols"]:
+        pending["frequency-response"] = [
+            [ctx.executor.submit(frequency_task, text, source, omega, seed) for seed in seeds]
+            for omega in spec["frequency_response"]["omegas"]]
+    ctx.metrics["replicas"] = len(seeds)
+    if "force-stimulus" in pending:
+        ctx.progress.note(f"force-stimulus: {len(spec['force_stimulus']['levels'])} levels")
+        forces = np.array([ctx.executor.gather(row) for row in pending["force-stimulus"]])
+        _write_force_stimulus(scenario, ctx, np.array(spec["force_stimulus"]["levels"]),
+                              forces)
+    if "frequency-response" in pending:
+        ctx.progress.note(f"frequency-response: {len(spec['frequency_response']['omegas'])} "
+                          "frequencies")
+        moduli = np.array([ctx.executor.gather(row) for row in pending["frequency-response"]])
+        _write_frequency_response(scenario, ctx, np.array(spec["frequency_response"]["omegas"]),
+                                  moduli)
+
+
+def _seeds(scenario: Scenario) -> list[int]:
+    from ..core.random import replica_seed
+
+    count = scenario["run"]["replicas"] if scenario["model"]["type"] == "crossbridge" else 1
+    return [replica_seed(scenario.seed, k) for k in range(count)]
+
+
+# ------------------------------------------------------------------ tasks
+
+
+def force_stimulus_task(text: str, source: str | None, level: float, seed: int) -> float:
+    """The steady isometric force at one stimulus level (one replica)."""
+    scenario, model = scenario_model(text, source)
+    spec = scenario["analysis"]
+    return isometric_force(model, level, scenario["length"]["offset"], settle=spec["settle"],
+                           average=spec["average"], dt=scenario["run"]["dt"], seed=seed)
+
+
+def frequency_task(text: str, source: str | None, omega: float,
+                   seed: int) -> tuple[float, float]:
+    """(storage, loss) of the small sinusoid at ``omega`` (one replica)."""
+    scenario, model = scenario_model(text, source)
+    spec, run = scenario["analysis"], scenario["run"]
+    fr = spec["frequency_response"]
+    r = sinusoid_response(model, scenario["stimulus"]["value"], scenario["length"]["offset"],
+                          fr["amplitude"], omega, settle=spec["settle"], cycles=fr["cycles"],
+                          samples_per_cycle=run["samples_per_cycle"], dt=run["dt"], seed=seed)
+    return r.storage, r.loss
+
+
+# ------------------------------------------------------------------ write and plot
+
+
+def _mean_sem(values: np.ndarray) -> tuple[np.ndarray, np.ndarray | None]:
+    """Mean over replicas (the last axis) and its standard error (None for one replica)."""
+    n = values.shape[-1]
+    mean = values.mean(axis=-1)
+    return mean, (values.std(axis=-1, ddof=1) / math.sqrt(n) if n > 1 else None)
+
+
+def _fmt(x: float) -> str:
+    return repr(float(x))
+
+
+def _write_force_stimulus(scenario: Scenario, ctx: RunContext, levels: np.ndarray,
+                          forces: np.ndarray) -> None:
+    force, sem = _mean_sem(forces)
+    header = ["stimulus", "force"] + (["force_sem"] if sem is not None else [])
+    rows = [[_fmt(s), _fmt(f)] + ([_fmt(e)] if sem is not None else [])
+            for s, f, e in zip(levels, force, sem if sem is not None else force, strict=True)]
+    ctx.write_table("tables/force_stimulus.csv", header, rows)
+    fit = fit_hill_equation(levels, force)
+    ctx.metrics["force_stimulus"] = {
+        "force_max_measured": float(force.max()),
+        "hill_f_max": fit.f_max if fit else None,
+        "hill_half": fit.half if fit else None,
+        "hill_coefficient": fit.coefficient if fit else None,
+    }
+    model_type = scenario["model"]["type"]
+    reference = None
+    if model_type in _LATTICES and levels.max() >= 1.0:
+        from ..models.meanfield.rhs import MeanfieldParams, huxley_closed_form
+
+        m = scenario["model"]
+        reference = huxley_closed_form(MeanfieldParams(D=m["D"], E=m["E"], K=m["K"]))["tension"]
+        ctx.metrics["force_stimulus"]["closed_form_eps1"] = reference
+    ctx.save_figure("force_stimulus", force_stimulus_figure(
+        scenario.name, levels, force, sem, fit, units_of(model_type), reference))
+
+
+def _write_frequency_response(scenario: Scenario, ctx: RunContext, omegas: np.ndarray,
+                              moduli: np.ndarray) -> None:
+    storage, storage_sem = _mean_sem(moduli[:, :, 0])
+    loss, loss_sem = _mean_sem(moduli[:, :, 1])
+    with_sem = storage_sem is not None
+    header = ["omega", "storage", "loss"] + (["storage_sem", "loss_sem"] if with_sem else [])
+    rows = []
+    for i, w in enumerate(omegas):
+        row = [_fmt(w), _fmt(storage[i]), _fmt(loss[i])]
+        if with_sem:
+            row += [_fmt(storage_sem[i]), _fmt(loss_sem[i])]
+        rows.append(row)
+    ctx.write_table("tables/frequency_response.csv", header, rows)
+    peak = int(np.argmax(loss))
+    ctx.metrics["frequency_response"] = {
+        "stimulus": scenario["stimulus"]["value"],
+        "amplitude": scenario["analysis"]["frequency_response"]["amplitude"],
+        "omega_loss_peak": float(omegas[peak]),
+        "loss_peak": float(loss[peak]),
+    }
+    marks = {}
+    length = scenario["length"]
+    if length["type"] == "sine":  # the work loop's cycle: where its basis loops sit
+        marks["work-loop ω"] = float(length["omega"])
+        ctx.metrics["frequency_response"]["work_loop_omega"] = float(length["omega"])
+    ctx.save_figure("frequency_response", frequency_response_figure(
+        scenario.name, omegas, storage, loss, storage_sem, loss_sem,
+        units_of(scenario["model"]["type"]), marks))
