@@ -1,6 +1,7 @@
 """The `characterize` analysis: force–stimulus against the ε = 1 closed form, frequency
 response against the Maxwell body's and the standard linear solid's closed-form moduli,
-the Hill-equation fit, and the protocols refused on models they do not make sense for."""
+force–velocity against the ε = 1 Huxley ODE and the Hill model's own F_V, the fits, and
+the protocols refused where they do not make sense."""
 
 import csv
 import json
@@ -13,7 +14,17 @@ from helpers.figure_checks import assert_nothing_clipped
 
 from hybridloop.core.errors import ScenarioError
 from hybridloop.figures.characterize import force_stimulus_figure, frequency_response_figure
-from hybridloop.fitting.characterize import HillEquation, fit_hill_equation, sinusoid_response
+from hybridloop.fitting.characterize import (
+    HillEquation,
+    HillHyperbola,
+    fit_hill_equation,
+    fit_hill_hyperbola,
+    ramp_force,
+    sinusoid_response,
+)
+from hybridloop.models.hill import HillModel, HillState, hill_force
+from hybridloop.models.meanfield.model import MeanfieldModel
+from hybridloop.models.meanfield.rhs import MeanfieldParams
 from hybridloop.models.viscoelastic import MaxwellArm, ViscoelasticModel, ViscoelasticState
 from hybridloop.scenario.load import load_scenario
 from hybridloop.workflows.runner import run_scenario
@@ -157,3 +168,62 @@ def test_figures_show_every_point_unclipped_with_units():
     assert min(t.get_fontsize() for t in fig.findobj(lambda a: hasattr(a, "get_fontsize"))
                if getattr(t, "get_text", lambda: "x")()) >= 8
     assert math.isclose(max(nyquist.get_lines()[0].get_ydata()), max(loss))
+
+
+def huxley_force_velocity(v, D=100.0, E=1.0, K=0.2):
+    """Steady tension at ε = 1 while shortening at v > 0: an independent-site (Huxley) model.
+
+    At ε = 1 a detached site attaches at rate 1 (model time 1/k_a) with a strain drawn from
+    φ = N(0, 1/D), an attached motor detaches at g(x) = e^(−E(x+1))/K and pulls with x + 1,
+    and shortening moves every attached strain at dx/dt = −v. The steady density n(x) of
+    attached motors per site obeys −v n′ = (1 − ρ) φ − g n with n(+∞) = 0; with
+    n = (1 − ρ) u, u′ = (g u − φ)/v integrated from +∞ downward, ρ = I/(1 + I) with
+    I = ∫u, and the tension is (1 − ρ) ∫(x + 1) u.
+    """
+    from scipy.integrate import solve_ivp
+
+    sig = D ** -0.5
+
+    def rhs(x, z):
+        phi = math.exp(-0.5 * x * x * D) / (math.sqrt(2 * math.pi) * sig)
+        u = z[0]
+        return [(math.exp(-E * (x + 1)) / K * u - phi) / v, -u, -(x + 1) * u]
+
+    sol = solve_ivp(rhs, [12 * sig, -12 * sig - 40 * v], [0.0, 0.0, 0.0], method="Radau",
+                    rtol=1e-11, atol=1e-14)
+    integral, moment = sol.y[1, -1], sol.y[2, -1]
+    rho = integral / (1 + integral)
+    return (1 - rho) * moment
+
+
+def test_huxley_reference_tends_to_the_isometric_closed_form():
+    assert huxley_force_velocity(1e-3) == pytest.approx(0.35686, rel=2e-3)
+
+
+def test_meanfield_force_velocity_at_eps1_solves_the_huxley_ode():
+    model = MeanfieldModel(MeanfieldParams(), engine="numpy")
+    for v in (0.1, 0.5, 2.0):
+        force = ramp_force(model, 1.0, 0.0, v, settle=0.0, ramp=6.0, average=0.0, dt=0.1)
+        assert force == pytest.approx(huxley_force_velocity(v), rel=1e-3)  # the issue asks 1 %
+
+
+def test_hill_force_velocity_is_its_own_force_velocity_function():
+    model = HillModel(HillState(1.0, 0.02), HillState(0.5, 0.04))
+    velocities = np.array([0.0, 0.25, 0.5, 1.0, 2.0, 4.0])
+    forces = [ramp_force(model, 1.0, 1.0, v, settle=0.05, ramp=0.05, average=0.0,
+                         dt=0.0005) for v in velocities]
+    np.testing.assert_allclose(forces, hill_force(1.0, 1.0, -velocities), rtol=1e-9)
+
+
+def test_hill_hyperbola_fit_recovers_the_hyperbola_it_was_drawn_from():
+    truth = HillHyperbola(0.8, 0.2, 1.5)
+    v = np.linspace(0.0, 5.0, 7)
+    fit = fit_hill_hyperbola(v, truth(v))
+    assert (fit.f0, fit.a, fit.b) == pytest.approx((0.8, 0.2, 1.5), rel=1e-6)
+    assert fit.v_max == pytest.approx(6.0, rel=1e-6)
+
+
+def test_force_velocity_on_the_taichi_mean_field_is_refused_in_one_line(tmp_path):
+    with pytest.raises(ScenarioError, match="model.engine = \"numpy\"") as err:
+        _scenario(tmp_path, MEANFIELD, ['analysis.protocols=["force-velocity"]'])
+    assert "model.engine" in str(err.value) and "\n" not in str(err.value)

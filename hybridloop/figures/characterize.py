@@ -1,5 +1,5 @@
-"""Figures of the `characterize` analysis: force against stimulus with its Hill equation, and
-the frequency response as Bode (moduli against ω) and Nyquist (loss against storage) plots.
+"""Figures of the `characterize` analysis: force against stimulus with its Hill equation, the
+frequency response as Bode and Nyquist plots, force and power against shortening velocity.
 """
 
 from __future__ import annotations
@@ -72,4 +72,31 @@ def frequency_response_figure(title: str, omega: np.ndarray, storage: np.ndarray
     for ax in (bode, nyq):
         ax.tick_params(labelsize=FONT)
     fig.suptitle(title, fontsize=FONT + 1)
+    return fig
+
+
+def force_velocity_figure(title: str, velocity: np.ndarray, force: np.ndarray,
+                          sem: np.ndarray | None, fit: Callable[[np.ndarray], np.ndarray] | None,
+                          units: dict[str, str]):
+    """Force (left axis) and power F·v (right axis) against the shortening velocity."""
+    fig, axes = subplots(1, 1, size=4.2)
+    ax = axes[0, 0]
+    ax.errorbar(velocity, force, yerr=sem, fmt="o", color="k", ms=4, capsize=2,
+                label="steady force")
+    vel_unit = f"{units['length']} per {units.get('time', 'model time')}"
+    if fit is not None:
+        grid = np.linspace(velocity.min(), velocity.max(), 200)
+        ax.plot(grid, fit(grid), color="C0", label="Hill hyperbola fit")
+    ax.set_xlabel(f"shortening velocity ({vel_unit})", fontsize=FONT)
+    ax.set_ylabel(f"force ({units['force']})", fontsize=FONT)
+    pax = ax.twinx()
+    pax.plot(velocity, force * velocity, "s--", color="C1", ms=3, label="power F·v")
+    pax.set_ylabel(f"power ({units['force']} · {vel_unit})", fontsize=FONT, color="C1")
+    for a in (ax, pax):
+        a.tick_params(labelsize=FONT)
+        a.margins(0.05)
+    handles = ax.get_legend_handles_labels()
+    extra = pax.get_legend_handles_labels()
+    ax.legend(handles[0] + extra[0], handles[1] + extra[1], fontsize=FONT - 1, loc="upper right")
+    ax.set_title(title, fontsize=FONT + 1)
     return fig

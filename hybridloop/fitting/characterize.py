@@ -1,5 +1,5 @@
-"""Characterisation protocols of a model, as labs run them: isometric force against stimulus
-with its Hill-equation fit, and storage and loss moduli of small sinusoids across frequency.
+"""Characterisation protocols of a model, as labs run them: isometric force against stimulus,
+small sinusoids (storage and loss moduli), constant-velocity shortening; their fits.
 
 Every protocol drives a ``Model`` through its public contract (``simulate`` under a length
 and a constant stimulus), so it runs on any model that maps a protocol to a trace. The
@@ -15,9 +15,11 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ..core.errors import HybridloopError
-from ..core.protocol import ConstantStimulus, IsometricLength, SineLength
+from ..core.phase import steps_for
+from ..core.protocol import ConstantStimulus, IsometricLength, Length, SampledLength, SineLength
 from ..loops.fourier import fourier_moduli
-from ..models.base import Model
+from ..models.base import Model, SwitchedModel
+from ..models.meanfield.model import MeanfieldModel
 
 
 def isometric_force(model: Model, level: float, offset: float, *, settle: float,
@@ -106,5 +108,93 @@ def fit_hill_equation(levels: ArrayLike, forces: ArrayLike) -> HillEquation | No
     result = HillEquation(float(fit.x[0]), math.exp(fit.x[1]), math.exp(fit.x[2]))
     if not fit.success or not all(map(math.isfinite, (result.f_max, result.half,
                                                       result.coefficient))):
+        return None
+    return result
+
+
+def shortening_ramp(offset: float, velocity: float, settle: float, ramp: float,
+                    after: float) -> SampledLength:
+    """Held at offset + v·ramp until ``settle``, then shortening at ``v`` (> 0), through
+    ``offset`` at ``settle + ramp`` and on for ``after``."""
+    start = offset + velocity * ramp
+    times, values = (settle, settle + ramp + after), (start, offset - velocity * after)
+    if settle > 0:
+        times, values = (0.0, *times), (start, *values)
+    return SampledLength(times, values)
+
+
+def ramp_force(model: Model, level: float, offset: float, velocity: float, *, settle: float,
+               ramp: float, average: float, dt: float, seed: int = 0) -> float:
+    """Steady force while shortening at ``velocity`` through ``offset``: the mean force
+    over the ``average`` window centred on the time the length passes ``offset``."""
+    if velocity < 0 or ramp <= 0 or average < 0 or average > ramp or dt <= 0:
+        raise ValueError(f"velocity >= 0, 0 <= average <= ramp and dt > 0 are needed, got "
+                         f"velocity = {velocity}, ramp = {ramp}, average = {average}, dt = {dt}")
+    after = max(average / 2, 2 * dt)  # samples on both sides of the crossing
+    length = shortening_ramp(offset, velocity, settle, ramp, after)
+    t_cross = settle + ramp
+    t_stop = t_cross + after
+    t, force = _run(model, length, ConstantStimulus(level), t_stop, dt, seed)
+    if average == 0:
+        return float(np.interp(t_cross, t, force))
+    tol = 1e-9 * t_stop
+    keep = (t >= t_cross - average / 2 - tol) & (t <= t_cross + average / 2 + tol)
+    return float(np.mean(force[keep]))
+
+
+def _run(model: Model, length: Length, stimulus: ConstantStimulus, t_stop: float, dt: float,
+         seed: int) -> tuple[np.ndarray, np.ndarray]:
+    """(t, force) every dt: a switched model's own system on the reference integrator (its
+    Taichi batch takes only sinusoids), any other model's ``simulate``."""
+    if isinstance(model, SwitchedModel) and not isinstance(model, MeanfieldModel):
+        from ..switched.integrate import integrate
+
+        system = model.system(length, stimulus)
+        n = steps_for(t_stop, dt)
+        samples = np.linspace(0.0, t_stop, n + 1)[:-1]
+        sol = integrate(system, model.initial_state(system), 0.0, t_stop, dt=t_stop / n,
+                        samples=samples)
+        return sol.t, sol.force
+    trace = model.simulate(length, stimulus, t_stop=t_stop, dt=dt, seed=seed)
+    return trace.t, trace.force
+
+
+@dataclass(frozen=True)
+class HillHyperbola:
+    """(F + a)(v + b) = (F0 + a) b, v > 0 shortening: F(v) = (F0 b − a v)/(v + b)."""
+
+    f0: float
+    a: float
+    b: float
+
+    @property
+    def v_max(self) -> float:
+        """The velocity of zero force, F0·b/a."""
+        return self.f0 * self.b / self.a
+
+    def __call__(self, v: ArrayLike) -> np.ndarray:
+        v = np.asarray(v, dtype=float)
+        return (self.f0 * self.b - self.a * v) / (v + self.b)
+
+
+def fit_hill_hyperbola(velocities: ArrayLike, forces: ArrayLike) -> HillHyperbola | None:
+    """Least-squares Hill hyperbola through (v, F); None when it is not determined (fewer
+    than 3 velocities, or the points are no hyperbola with a, b > 0)."""
+    from scipy.optimize import least_squares
+
+    v = np.asarray(velocities, dtype=float)
+    f = np.asarray(forces, dtype=float)
+    if v.size < 3 or not np.max(f) > 0:
+        return None
+    f0 = float(f[np.argmin(v)])
+    scale = float(np.max(v)) or 1.0
+
+    def residual(p: np.ndarray) -> np.ndarray:
+        return HillHyperbola(p[0], math.exp(p[1]), math.exp(p[2]))(v) - f
+
+    fit = least_squares(residual, [f0, math.log(0.25 * abs(f0) or 1.0), math.log(scale)],
+                        x_scale=[abs(f0) or 1.0, 1.0, 1.0], max_nfev=4000)
+    result = HillHyperbola(float(fit.x[0]), math.exp(fit.x[1]), math.exp(fit.x[2]))
+    if not fit.success or not all(map(math.isfinite, (result.f0, result.a, result.b))):
         return None
     return result

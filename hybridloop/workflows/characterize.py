@@ -13,21 +13,31 @@ import math
 
 import numpy as np
 
-from ..figures.characterize import force_stimulus_figure, frequency_response_figure
-from ..fitting.characterize import fit_hill_equation, isometric_force, sinusoid_response
+from ..figures.characterize import (
+    force_stimulus_figure,
+    force_velocity_figure,
+    frequency_response_figure,
+)
+from ..fitting.characterize import (
+    fit_hill_equation,
+    fit_hill_hyperbola,
+    isometric_force,
+    ramp_force,
+    sinusoid_response,
+)
 from ..scenario.load import Scenario
 from .flowchart_tasks import scenario_model
 from .runner import RunContext
 
-# ε = 1 isometric tension of the paper's lattice (models.meanfield.rhs.huxley_closed_form)
+# the models whose stimulus is the coupling strength ε (their ε = 1 closed form applies)
 _LATTICES = ("crossbridge", "crossbridge-meanfield")
 _UNITS = {
     "lattice": {"stimulus": "ε", "force": "k·d per crossbridge", "length": "d",
-                "omega": "rad per 1/k_a"},
+                "omega": "rad per 1/k_a", "time": "1/k_a"},
     "hill": {"stimulus": "state mix s", "force": "F_max", "length": "optimal length",
-             "omega": "rad/s"},
+             "omega": "rad/s", "time": "s"},
     "linear": {"stimulus": "state mix s", "force": "model force", "length": "model length",
-               "omega": "rad per model time"},
+               "omega": "rad per model time", "time": "model time"},
 }
 
 
@@ -52,6 +62,10 @@ def characterize(scenario: Scenario, ctx: RunContext) -> None:
         pending["frequency-response"] = [
             [ctx.executor.submit(frequency_task, text, source, omega, seed) for seed in seeds]
             for omega in spec["frequency_response"]["omegas"]]
+    if "force-velocity" in spec["protocols"]:
+        pending["force-velocity"] = [
+            [ctx.executor.submit(force_velocity_task, text, source, v, seed) for seed in seeds]
+            for v in spec["force_velocity"]["velocities"]]
     ctx.metrics["replicas"] = len(seeds)
     if "force-stimulus" in pending:
         ctx.progress.note(f"force-stimulus: {len(spec['force_stimulus']['levels'])} levels")
@@ -64,6 +78,11 @@ def characterize(scenario: Scenario, ctx: RunContext) -> None:
         moduli = np.array([ctx.executor.gather(row) for row in pending["frequency-response"]])
         _write_frequency_response(scenario, ctx, np.array(spec["frequency_response"]["omegas"]),
                                   moduli)
+    if "force-velocity" in pending:
+        ctx.progress.note(f"force-velocity: {len(spec['force_velocity']['velocities'])} ramps")
+        forces = np.array([ctx.executor.gather(row) for row in pending["force-velocity"]])
+        _write_force_velocity(scenario, ctx, np.array(spec["force_velocity"]["velocities"]),
+                              forces)
 
 
 def _seeds(scenario: Scenario) -> list[int]:
@@ -94,6 +113,16 @@ def frequency_task(text: str, source: str | None, omega: float,
                           fr["amplitude"], omega, settle=spec["settle"], cycles=fr["cycles"],
                           samples_per_cycle=run["samples_per_cycle"], dt=run["dt"], seed=seed)
     return r.storage, r.loss
+
+
+def force_velocity_task(text: str, source: str | None, velocity: float, seed: int) -> float:
+    """The force of the ramp at ``velocity`` as it passes the operating length."""
+    scenario, model = scenario_model(text, source)
+    spec = scenario["analysis"]
+    fv = spec["force_velocity"]
+    return ramp_force(model, scenario["stimulus"]["value"], scenario["length"]["offset"],
+                      velocity, settle=spec["settle"], ramp=fv["ramp"], average=fv["average"],
+                      dt=scenario["run"]["dt"], seed=seed)
 
 
 # ------------------------------------------------------------------ write and plot
@@ -164,3 +193,26 @@ def _write_frequency_response(scenario: Scenario, ctx: RunContext, omegas: np.nd
     ctx.save_figure("frequency_response", frequency_response_figure(
         scenario.name, omegas, storage, loss, storage_sem, loss_sem,
         units_of(scenario["model"]["type"]), marks))
+
+
+def _write_force_velocity(scenario: Scenario, ctx: RunContext, velocities: np.ndarray,
+                          forces: np.ndarray) -> None:
+    force, sem = _mean_sem(forces)
+    power = force * velocities
+    header = ["velocity", "force", "power"] + (["force_sem"] if sem is not None else [])
+    rows = []
+    for i, v in enumerate(velocities):
+        rows.append([_fmt(v), _fmt(force[i]), _fmt(power[i])]
+                    + ([_fmt(sem[i])] if sem is not None else []))
+    ctx.write_table("tables/force_velocity.csv", header, rows)
+    fit = fit_hill_hyperbola(velocities, force)
+    ctx.metrics["force_velocity"] = {
+        "stimulus": scenario["stimulus"]["value"],
+        "power_max_measured": float(power.max()),
+        "hill_f0": fit.f0 if fit else None,
+        "hill_a_over_f0": fit.a / fit.f0 if fit and fit.f0 else None,
+        "hill_b": fit.b if fit else None,
+        "hill_v_max": fit.v_max if fit else None,
+    }
+    ctx.save_figure("force_velocity", force_velocity_figure(
+        scenario.name, velocities, force, sem, fit, units_of(scenario["model"]["type"])))

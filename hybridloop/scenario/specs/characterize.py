@@ -1,5 +1,5 @@
 """Schema of ``[analysis] type = "characterize"``: a model characterised as labs do
-(force–stimulus with its Hill-equation fit, frequency response by storage and loss moduli).
+(force–stimulus, frequency response, force–velocity, with their fitted summaries).
 
 The length section's ``offset`` is the operating length and the constant stimulus's
 ``value`` the level of the protocols held at one stimulus (the frequency response).
@@ -16,6 +16,7 @@ from ..schema import Field, Variant
 PROTOCOLS = {
     "force-stimulus": ("crossbridge", "crossbridge-meanfield", "hill", "maxwell", "sls"),
     "frequency-response": ("crossbridge", "crossbridge-meanfield", "hill", "maxwell", "sls"),
+    "force-velocity": ("crossbridge", "crossbridge-meanfield", "hill", "maxwell", "sls"),
 }
 
 _DEFAULT_OMEGAS = [round(0.1 * 10 ** (k / 4.5), 6) for k in range(10)]  # 0.1 … 10, 10 points
@@ -35,6 +36,17 @@ FREQUENCY_RESPONSE = {
     "cycles": Field("int", 2, "steady cycles decomposed after the settling time", lo=1),
 }
 
+FORCE_VELOCITY = {
+    "velocities": Field("float_list", [0.0, 0.1, 0.2, 0.5, 1.0, 2.0, 4.0], "shortening "
+                        "velocities of the ramps (> 0 shortening), in increasing order",
+                        "model length per model time", lo=0.0),
+    "ramp": Field("float", 6.0, "duration of each ramp up to the operating length, where its "
+                  "force is read", "model time", **_POS),
+    "average": Field("float", 0.0, "window centred on the operating length over which the "
+                     "ramp's force is averaged (0: the force at that instant)", "model time",
+                     lo=0.0),
+}
+
 FIELDS = {
     "protocols": Field("str_list", ["force-stimulus", "frequency-response"],
                        "protocols to run, any of " + ", ".join(f'"{p}"' for p in PROTOCOLS)),
@@ -45,6 +57,10 @@ FIELDS = {
     "force_stimulus": Field("table", doc="the force–stimulus protocol", fields=FORCE_STIMULUS),
     "frequency_response": Field("table", doc="the frequency-response protocol",
                                 fields=FREQUENCY_RESPONSE),
+    "force_velocity": Field("table", doc="the force-velocity protocol: from the isometric "
+                            "state at the ramp's start (held for `settle`), shortening at "
+                            "constant velocity through `length.offset`",
+                            fields=FORCE_VELOCITY),
 }
 
 
@@ -78,6 +94,8 @@ def check(analysis: dict, scenario: dict) -> None:
         raise ScenarioError("characterize holds a constant stimulus: the Hill model's "
                             "dynamics must be \"instant\" or \"first-order\", not \"twitch\"",
                             key="model.dynamics")
+    if "force-velocity" in protocols:
+        _check_force_velocity(analysis, scenario)
     fr = analysis["frequency_response"]
     omegas = fr["omegas"]
     if "frequency-response" in protocols:
@@ -91,10 +109,26 @@ def check(analysis: dict, scenario: dict) -> None:
                                 key="analysis.frequency_response.amplitude")
 
 
+def _check_force_velocity(analysis: dict, scenario: dict) -> None:
+    fv, model = analysis["force_velocity"], scenario["model"]
+    velocities = fv["velocities"]
+    if any(b <= a for a, b in zip(velocities, velocities[1:], strict=False)):
+        raise ScenarioError(f"expected increasing, distinct velocities, got {velocities}",
+                            key="analysis.force_velocity.velocities")
+    if fv["average"] > fv["ramp"]:
+        raise ScenarioError(f"the averaging window ({fv['average']:g}) must lie within the "
+                            f"ramp ({fv['ramp']:g})", key="analysis.force_velocity.average")
+    if model["type"] == "crossbridge-meanfield" and model["engine"] != "numpy":
+        raise ScenarioError("the force-velocity ramps are a sampled length, which the Taichi "
+                            "mean-field kernel does not take: set model.engine = \"numpy\"",
+                            key="model.engine")
+
+
 ANALYSIS = Variant(
     "characterize", FIELDS,
     "a model characterised as labs do: isometric force against stimulus with its Hill "
-    "equation, and storage and loss moduli of small sinusoids across frequency; tables, "
+    "equation, storage and loss moduli of small sinusoids across frequency, and the "
+    "force-velocity curve of constant-velocity shortening with its Hill hyperbola; tables, "
     "fitted summaries and figures",
     factory="hybridloop.workflows.characterize:characterize",
     needs=("model", "length", "stimulus"),
