@@ -131,7 +131,7 @@ def test_hill_equation_fit_recovers_the_curve_it_was_drawn_from():
 
 
 @pytest.mark.parametrize(("overrides", "key", "words"), [
-    (['analysis.protocols=["ktr"]'], "analysis.protocols", "got 'ktr'"),
+    (['analysis.protocols=["T3"]'], "analysis.protocols", "got 'T3'"),
     (['analysis.protocols=["force-stimulus", "force-stimulus"]'], "analysis.protocols",
      "listed twice"),
     (["analysis.frequency_response.omegas=[1.0, 2.0]"], "analysis.frequency_response.omegas",
@@ -224,6 +224,44 @@ def test_hill_hyperbola_fit_recovers_the_hyperbola_it_was_drawn_from():
 
 
 def test_force_velocity_on_the_taichi_mean_field_is_refused_in_one_line(tmp_path):
-    with pytest.raises(ScenarioError, match="model.engine = \"numpy\"") as err:
+    with pytest.raises(ScenarioError, match="set model.engine = \"numpy\"") as err:
         _scenario(tmp_path, MEANFIELD, ['analysis.protocols=["force-velocity"]'])
     assert "model.engine" in str(err.value) and "\n" not in str(err.value)
+
+
+MAXWELL_STEPS = """
+name = "characterize_maxwell_steps"
+[model]
+type = "maxwell"
+A = { force = 1.0, stiffness = 2.0, viscosity = 0.5 }
+[length]
+type = "isometric"
+[stimulus]
+type = "constant"
+value = 1.0
+[run]
+dt = 0.001
+[analysis]
+type = "characterize"
+protocols = ["length-steps", "ktr"]
+settle = 2.0
+length_steps = { steps = [-0.5, -0.1, 0.25], duration = 0.05, recovery = 0.3 }
+ktr = { release = 0.3, duration = 0.01, hold = 0.2, redevelop = 3.0 }
+"""
+
+
+def test_maxwell_length_steps_and_ktr_equal_their_closed_forms(tmp_path):
+    """A step ΔL in δ from rest stretches the spring to x = (ΔL/δ) τ (1 − e^(−δ/τ)), which
+    then relaxes as e^(−t/τ): T1 = F0 + k x, T2 = F0 + k x e^(−r/τ); after the restretch the
+    force relaxes with the single rate 1/τ, so ktr = k/c."""
+    out = run_scenario(_scenario(tmp_path, MAXWELL_STEPS), tmp_path / "run")
+    header, table = _table(out, "length_steps.csv")
+    assert header == ["step", "T1", "T2"]
+    k, tau, d, r = 2.0, 0.25, 0.05, 0.3
+    x = table[:, 0] / d * tau * (1 - math.exp(-d / tau))
+    np.testing.assert_allclose(table[:, 1], 1 + k * x, rtol=1e-9)
+    np.testing.assert_allclose(table[:, 2], 1 + k * x * math.exp(-r / tau), rtol=1e-9)
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["metrics"]["ktr"]["ktr"] == pytest.approx(1 / tau, rel=1e-8)
+    assert [run["csv"] for run in summary["runs"]] == ["traces/ktr.csv"]
+    assert {"length_steps.png", "ktr.png"} <= {p.name for p in (out / "figures").iterdir()}

@@ -1,5 +1,6 @@
 """Figures of the `characterize` analysis: force against stimulus with its Hill equation, the
-frequency response as Bode and Nyquist plots, force and power against shortening velocity.
+frequency response as Bode and Nyquist plots, force and power against shortening velocity,
+T1 and T2 against the step size, and the release–restretch trace with its exponential.
 """
 
 from __future__ import annotations
@@ -99,4 +100,48 @@ def force_velocity_figure(title: str, velocity: np.ndarray, force: np.ndarray,
     extra = pax.get_legend_handles_labels()
     ax.legend(handles[0] + extra[0], handles[1] + extra[1], fontsize=FONT - 1, loc="upper right")
     ax.set_title(title, fontsize=FONT + 1)
+    return fig
+
+
+def length_steps_figure(title: str, steps: np.ndarray, t1: np.ndarray, t2: np.ndarray,
+                        t1_sem: np.ndarray | None, t2_sem: np.ndarray | None,
+                        units: dict[str, str]):
+    """T1 (end of the step) and T2 (after the quick recovery) against the step size."""
+    fig, axes = subplots(1, 1, size=4.0)
+    ax = axes[0, 0]
+    ax.errorbar(steps, t1, yerr=t1_sem, fmt="o-", ms=4, capsize=2, color="C0", label="T1")
+    ax.errorbar(steps, t2, yerr=t2_sem, fmt="s-", ms=4, capsize=2, color="C1", label="T2")
+    ax.axvline(0.0, color="0.6", lw=0.8)
+    ax.set_xlabel(f"length step ({units['length']}; < 0 release)", fontsize=FONT)
+    ax.set_ylabel(f"force ({units['force']})", fontsize=FONT)
+    ax.set_title(title, fontsize=FONT + 1)
+    ax.tick_params(labelsize=FONT)
+    ax.legend(fontsize=FONT - 1, loc="best")
+    ax.margins(0.05)
+    return fig
+
+
+def ktr_figure(title: str, runs, units: dict[str, str]):
+    """Force and length of each release–restretch replica, the fitted exponential over the
+    redevelopment."""
+    fig, axes = subplots(2, 1, size=3.0, sharex=True)
+    fax, lax = axes[0, 0], axes[1, 0]
+    time_unit = units.get("time", "model time")
+    for k, r in enumerate(runs):
+        fax.plot(r.t, r.force, color="0.4", lw=0.8, label="force" if k == 0 else None)
+        lax.plot(r.t, r.length, color="k", lw=0.8)
+        if r.ktr is not None:
+            tau = r.t[r.t >= r.restretched] - r.restretched
+            fax.plot(tau + r.restretched, r.f_ss - r.amplitude * np.exp(-r.ktr * tau),
+                     color="C3", ls="--", lw=1.2,
+                     label=f"single exponential, ktr = {r.ktr:.3g} per {time_unit}"
+                     if k == 0 else None)
+    fax.set_ylabel(f"force ({units['force']})", fontsize=FONT)
+    lax.set_ylabel(f"length ({units['length']})", fontsize=FONT)
+    lax.set_xlabel(f"time ({time_unit})", fontsize=FONT)
+    fax.set_title(title, fontsize=FONT + 1)
+    fax.legend(fontsize=FONT - 1, loc="best")
+    for ax in (fax, lax):
+        ax.tick_params(labelsize=FONT)
+        ax.margins(0.05)
     return fig

@@ -198,3 +198,88 @@ def fit_hill_hyperbola(velocities: ArrayLike, forces: ArrayLike) -> HillHyperbol
     if not fit.success or not all(map(math.isfinite, (result.f0, result.a, result.b))):
         return None
     return result
+
+
+def _held(times: tuple[float, ...], values: tuple[float, ...]) -> SampledLength:
+    """A piecewise-linear length through (times, values), the first point dropped when the
+    second is at the same time (no hold before the first change)."""
+    if times[1] <= times[0]:
+        times, values = times[1:], values[1:]
+    return SampledLength(tuple(times), tuple(values))
+
+
+def step_response(model: Model, level: float, offset: float, step: float, *, settle: float,
+                  duration: float, recovery: float, dt: float,
+                  seed: int = 0) -> tuple[float, float]:
+    """(T1, T2) of a quick length step from isometric: the force at the end of the step
+    (``duration`` long, after ``settle``) and ``recovery`` later, the length held."""
+    if duration <= 0 or recovery <= 0 or dt <= 0:
+        raise ValueError(f"duration, recovery and dt must be > 0, got {duration}, {recovery}, "
+                         f"{dt}")
+    t1 = settle + duration
+    t2 = t1 + recovery
+    t_stop = t2 + 2 * dt
+    length = _held((0.0, settle, t1, t_stop), (offset, offset, offset + step, offset + step))
+    t, force = _run(model, length, ConstantStimulus(level), t_stop, dt, seed)
+    return float(np.interp(t1, t, force)), float(np.interp(t2, t, force))
+
+
+@dataclass(frozen=True)
+class Redevelopment:
+    """A release–restretch run and the single exponential F = f_ss − amplitude·e^(−ktr·τ)
+    fitted to the force from the end of the restretch (τ = 0 there) on."""
+
+    t: np.ndarray
+    length: np.ndarray
+    force: np.ndarray
+    restretched: float
+    ktr: float | None
+    f_ss: float | None
+    amplitude: float | None
+
+
+def release_restretch(model: Model, level: float, offset: float, release: float, *,
+                      settle: float, duration: float, hold: float, redevelop: float,
+                      dt: float, seed: int = 0) -> Redevelopment:
+    """Shorten by ``release`` (> 0) in ``duration``, hold ``hold``, restretch to ``offset``
+    in ``duration`` and let the force redevelop for ``redevelop``; fit its rate ktr."""
+    if release <= 0 or duration <= 0 or hold < 0 or redevelop <= 0 or dt <= 0:
+        raise ValueError(f"release, duration, redevelop and dt must be > 0 and hold >= 0, got "
+                         f"{release}, {duration}, {hold}, {redevelop}, {dt}")
+    t_a = settle + duration
+    t_b = t_a + hold
+    t_c = t_b + duration
+    t_stop = t_c + redevelop
+    short = offset - release
+    times = (0.0, settle, t_a, t_b, t_c, t_stop)
+    values = (offset, offset, short, short, offset, offset)
+    if hold == 0:
+        times, values = times[:3] + times[4:], values[:3] + values[4:]
+    length = _held(times, values)
+    t, force = _run(model, length, ConstantStimulus(level), t_stop, dt, seed)
+    after = t >= t_c - 1e-9 * t_stop
+    fit = fit_redevelopment(t[after] - t_c, force[after])
+    return Redevelopment(t, np.asarray(length(t)), force, t_c, *(fit or (None, None, None)))
+
+
+def fit_redevelopment(tau: ArrayLike, force: ArrayLike) -> tuple[float, float, float] | None:
+    """(ktr, f_ss, amplitude) of F = f_ss − amplitude·e^(−ktr·τ) by least squares (amplitude
+    < 0 where the force relaxes from above); None when no plateau is approached within the
+    record (ktr·span < 0.5) or the fit fails."""
+    from scipy.optimize import least_squares
+
+    tau, f = np.asarray(tau, dtype=float), np.asarray(force, dtype=float)
+    if tau.size < 4 or not tau[-1] > 0:
+        return None
+    span = tau[-1]
+
+    def residual(p: np.ndarray) -> np.ndarray:
+        return p[0] - p[1] * np.exp(-math.exp(p[2]) * tau) - f
+
+    rise = float(f[-1] - f[0])
+    fit = least_squares(residual, [float(f[-1]), rise, math.log(3.0 / span)],
+                        x_scale=[abs(f[-1]) or 1.0, abs(rise) or 1.0, 1.0], max_nfev=4000)
+    ktr = math.exp(fit.x[2])
+    if not fit.success or not math.isfinite(ktr) or ktr * span < 0.5:
+        return None
+    return ktr, float(fit.x[0]), float(fit.x[1])

@@ -13,17 +13,23 @@ import math
 
 import numpy as np
 
+from ..core.trace import Trace
 from ..figures.characterize import (
     force_stimulus_figure,
     force_velocity_figure,
     frequency_response_figure,
+    ktr_figure,
+    length_steps_figure,
 )
 from ..fitting.characterize import (
+    Redevelopment,
     fit_hill_equation,
     fit_hill_hyperbola,
     isometric_force,
     ramp_force,
+    release_restretch,
     sinusoid_response,
+    step_response,
 )
 from ..scenario.load import Scenario
 from .flowchart_tasks import scenario_model
@@ -66,6 +72,12 @@ def characterize(scenario: Scenario, ctx: RunContext) -> None:
         pending["force-velocity"] = [
             [ctx.executor.submit(force_velocity_task, text, source, v, seed) for seed in seeds]
             for v in spec["force_velocity"]["velocities"]]
+    if "length-steps" in spec["protocols"]:
+        pending["length-steps"] = [
+            [ctx.executor.submit(length_step_task, text, source, step, seed) for seed in seeds]
+            for step in spec["length_steps"]["steps"]]
+    if "ktr" in spec["protocols"]:
+        pending["ktr"] = [ctx.executor.submit(ktr_task, text, source, seed) for seed in seeds]
     ctx.metrics["replicas"] = len(seeds)
     if "force-stimulus" in pending:
         ctx.progress.note(f"force-stimulus: {len(spec['force_stimulus']['levels'])} levels")
@@ -83,6 +95,13 @@ def characterize(scenario: Scenario, ctx: RunContext) -> None:
         forces = np.array([ctx.executor.gather(row) for row in pending["force-velocity"]])
         _write_force_velocity(scenario, ctx, np.array(spec["force_velocity"]["velocities"]),
                               forces)
+    if "length-steps" in pending:
+        ctx.progress.note(f"length-steps: {len(spec['length_steps']['steps'])} steps")
+        t12 = np.array([ctx.executor.gather(row) for row in pending["length-steps"]])
+        _write_length_steps(scenario, ctx, np.array(spec["length_steps"]["steps"]), t12)
+    if "ktr" in pending:
+        ctx.progress.note("ktr: release-restretch")
+        _write_ktr(scenario, ctx, ctx.executor.gather(pending["ktr"]))
 
 
 def _seeds(scenario: Scenario) -> list[int]:
@@ -123,6 +142,28 @@ def force_velocity_task(text: str, source: str | None, velocity: float, seed: in
     return ramp_force(model, scenario["stimulus"]["value"], scenario["length"]["offset"],
                       velocity, settle=spec["settle"], ramp=fv["ramp"], average=fv["average"],
                       dt=scenario["run"]["dt"], seed=seed)
+
+
+def length_step_task(text: str, source: str | None, step: float,
+                     seed: int) -> tuple[float, float]:
+    """(T1, T2) of the quick step of size ``step`` from isometric."""
+    scenario, model = scenario_model(text, source)
+    spec = scenario["analysis"]
+    ls = spec["length_steps"]
+    return step_response(model, scenario["stimulus"]["value"], scenario["length"]["offset"],
+                         step, settle=spec["settle"], duration=ls["duration"],
+                         recovery=ls["recovery"], dt=scenario["run"]["dt"], seed=seed)
+
+
+def ktr_task(text: str, source: str | None, seed: int) -> Redevelopment:
+    """The release-restretch run and its fitted redevelopment (one replica)."""
+    scenario, model = scenario_model(text, source)
+    spec = scenario["analysis"]
+    k = spec["ktr"]
+    return release_restretch(model, scenario["stimulus"]["value"],
+                             scenario["length"]["offset"], k["release"],
+                             settle=spec["settle"], duration=k["duration"], hold=k["hold"],
+                             redevelop=k["redevelop"], dt=scenario["run"]["dt"], seed=seed)
 
 
 # ------------------------------------------------------------------ write and plot
@@ -216,3 +257,43 @@ def _write_force_velocity(scenario: Scenario, ctx: RunContext, velocities: np.nd
     }
     ctx.save_figure("force_velocity", force_velocity_figure(
         scenario.name, velocities, force, sem, fit, units_of(scenario["model"]["type"])))
+
+
+def _write_length_steps(scenario: Scenario, ctx: RunContext, steps: np.ndarray,
+                        t12: np.ndarray) -> None:
+    """``t12``: steps × replicas × (T1, T2)."""
+    t1, t1_sem = _mean_sem(t12[:, :, 0])
+    t2, t2_sem = _mean_sem(t12[:, :, 1])
+    with_sem = t1_sem is not None
+    header = ["step", "T1", "T2"] + (["T1_sem", "T2_sem"] if with_sem else [])
+    rows = []
+    for i, s in enumerate(steps):
+        rows.append([_fmt(s), _fmt(t1[i]), _fmt(t2[i])]
+                    + ([_fmt(t1_sem[i]), _fmt(t2_sem[i])] if with_sem else []))
+    ctx.write_table("tables/length_steps.csv", header, rows)
+    slope = np.polyfit(steps, t1, 1)
+    ctx.metrics["length_steps"] = {
+        "stimulus": scenario["stimulus"]["value"],
+        "T1_slope": float(slope[0]),
+        "T1_intercept": float(slope[1]),
+    }
+    ctx.save_figure("length_steps", length_steps_figure(
+        scenario.name, steps, t1, t2, t1_sem, t2_sem, units_of(scenario["model"]["type"])))
+
+
+def _write_ktr(scenario: Scenario, ctx: RunContext, runs: list[Redevelopment]) -> None:
+    rates = [r.ktr for r in runs]
+    first = runs[0]
+    stim = np.full(first.t.shape, scenario["stimulus"]["value"])
+    for k, r in enumerate(runs):
+        ctx.write_trace(f"ktr_replica{k}" if len(runs) > 1 else "ktr",
+                        Trace(r.t, r.length, stim, r.force), ktr=r.ktr)
+    fitted = [x for x in rates if x is not None]
+    ctx.metrics["ktr"] = {
+        "stimulus": scenario["stimulus"]["value"],
+        "ktr": float(np.mean(fitted)) if len(fitted) == len(rates) else None,
+        "ktr_sem": (float(np.std(fitted, ddof=1) / math.sqrt(len(fitted)))
+                    if len(fitted) == len(rates) > 1 else None),
+        "restretched_at": first.restretched,
+    }
+    ctx.save_figure("ktr", ktr_figure(scenario.name, runs, units_of(scenario["model"]["type"])))

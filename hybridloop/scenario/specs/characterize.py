@@ -1,5 +1,5 @@
 """Schema of ``[analysis] type = "characterize"``: a model characterised as labs do
-(force–stimulus, frequency response, force–velocity, with their fitted summaries).
+(force–stimulus, frequency response, force–velocity, length steps, ktr, with their fits).
 
 The length section's ``offset`` is the operating length and the constant stimulus's
 ``value`` the level of the protocols held at one stimulus (the frequency response).
@@ -17,7 +17,10 @@ PROTOCOLS = {
     "force-stimulus": ("crossbridge", "crossbridge-meanfield", "hill", "maxwell", "sls"),
     "frequency-response": ("crossbridge", "crossbridge-meanfield", "hill", "maxwell", "sls"),
     "force-velocity": ("crossbridge", "crossbridge-meanfield", "hill", "maxwell", "sls"),
+    "length-steps": ("crossbridge", "crossbridge-meanfield", "hill", "maxwell", "sls"),
+    "ktr": ("crossbridge", "crossbridge-meanfield", "hill", "maxwell", "sls"),
 }
+_SAMPLED = ("force-velocity", "length-steps", "ktr")  # protocols of a sampled length
 
 _DEFAULT_OMEGAS = [round(0.1 * 10 ** (k / 4.5), 6) for k in range(10)]  # 0.1 … 10, 10 points
 
@@ -47,6 +50,25 @@ FORCE_VELOCITY = {
                      lo=0.0),
 }
 
+LENGTH_STEPS = {
+    "steps": Field("float_list", [-0.5, -0.25, -0.1, 0.1, 0.25], "step sizes (< 0 releases, "
+                   "> 0 stretches), in increasing order", "model length"),
+    "duration": Field("float", 0.1, "time each step takes (T1 is read at its end)",
+                      "model time", **_POS),
+    "recovery": Field("float", 1.0, "time after the step at which T2 is read (the quick "
+                      "recovery)", "model time", **_POS),
+}
+
+KTR = {
+    "release": Field("float", 2.0, "length of the quick release (the restretch returns to "
+                     "length.offset)", "model length", **_POS),
+    "duration": Field("float", 0.5, "time the release and the restretch each take",
+                      "model time", **_POS),
+    "hold": Field("float", 2.0, "time held at the released length", "model time", lo=0.0),
+    "redevelop": Field("float", 15.0, "time after the restretch over which the single "
+                       "exponential is fitted", "model time", **_POS),
+}
+
 FIELDS = {
     "protocols": Field("str_list", ["force-stimulus", "frequency-response"],
                        "protocols to run, any of " + ", ".join(f'"{p}"' for p in PROTOCOLS)),
@@ -61,6 +83,10 @@ FIELDS = {
                             "state at the ramp's start (held for `settle`), shortening at "
                             "constant velocity through `length.offset`",
                             fields=FORCE_VELOCITY),
+    "length_steps": Field("table", doc="the quick length steps from isometric (T1, T2)",
+                          fields=LENGTH_STEPS),
+    "ktr": Field("table", doc="the release–restretch protocol and its redevelopment rate",
+                 fields=KTR),
 }
 
 
@@ -96,6 +122,23 @@ def check(analysis: dict, scenario: dict) -> None:
                             key="model.dynamics")
     if "force-velocity" in protocols:
         _check_force_velocity(analysis, scenario)
+    sampled = [p for p in protocols if p in _SAMPLED]
+    if sampled and model == "crossbridge-meanfield" and scenario["model"]["engine"] != "numpy":
+        raise ScenarioError(f"protocol {sampled[0]!r} imposes a sampled length, which the "
+                            "Taichi mean-field kernel does not take: set model.engine = "
+                            "\"numpy\"", key="model.engine")
+    steps = analysis["length_steps"]["steps"]
+    if any(b <= a for a, b in zip(steps, steps[1:], strict=False)) or 0.0 in steps:
+        raise ScenarioError(f"expected increasing, distinct, non-zero steps, got {steps}",
+                            key="analysis.length_steps.steps")
+    if model == "hill":
+        changes = ([min(steps)] if "length-steps" in protocols else []) + (
+            [-analysis["ktr"]["release"]] if "ktr" in protocols else [])
+        shortest = scenario["length"]["offset"] + min(changes, default=0.0)
+        if shortest <= 0:
+            raise ScenarioError(f"the Hill model needs a positive length: the shortest length "
+                                f"of the steps or the release is {shortest:g}",
+                                key="analysis.protocols")
     fr = analysis["frequency_response"]
     omegas = fr["omegas"]
     if "frequency-response" in protocols:
@@ -110,7 +153,7 @@ def check(analysis: dict, scenario: dict) -> None:
 
 
 def _check_force_velocity(analysis: dict, scenario: dict) -> None:
-    fv, model = analysis["force_velocity"], scenario["model"]
+    fv = analysis["force_velocity"]
     velocities = fv["velocities"]
     if any(b <= a for a, b in zip(velocities, velocities[1:], strict=False)):
         raise ScenarioError(f"expected increasing, distinct velocities, got {velocities}",
@@ -118,17 +161,14 @@ def _check_force_velocity(analysis: dict, scenario: dict) -> None:
     if fv["average"] > fv["ramp"]:
         raise ScenarioError(f"the averaging window ({fv['average']:g}) must lie within the "
                             f"ramp ({fv['ramp']:g})", key="analysis.force_velocity.average")
-    if model["type"] == "crossbridge-meanfield" and model["engine"] != "numpy":
-        raise ScenarioError("the force-velocity ramps are a sampled length, which the Taichi "
-                            "mean-field kernel does not take: set model.engine = \"numpy\"",
-                            key="model.engine")
 
 
 ANALYSIS = Variant(
     "characterize", FIELDS,
     "a model characterised as labs do: isometric force against stimulus with its Hill "
     "equation, storage and loss moduli of small sinusoids across frequency, and the "
-    "force-velocity curve of constant-velocity shortening with its Hill hyperbola; tables, "
+    "force-velocity curve of constant-velocity shortening with its Hill hyperbola, quick "
+    "length steps (T1, T2) and release-restretch (ktr); tables, "
     "fitted summaries and figures",
     factory="hybridloop.workflows.characterize:characterize",
     needs=("model", "length", "stimulus"),
