@@ -265,3 +265,24 @@ def test_maxwell_length_steps_and_ktr_equal_their_closed_forms(tmp_path):
     assert summary["metrics"]["ktr"]["ktr"] == pytest.approx(1 / tau, rel=1e-8)
     assert [run["csv"] for run in summary["runs"]] == ["traces/ktr.csv"]
     assert {"length_steps.png", "ktr.png"} <= {p.name for p in (out / "figures").iterdir()}
+
+
+@pytest.mark.slow
+def test_monte_carlo_force_velocity_at_eps1_solves_the_huxley_ode_up_to_its_dt_bias():
+    """The Monte Carlo is first order in dt: its Richardson extrapolation 2F(dt/2) − F(dt)
+    lies within 4 standard errors of the Huxley reference (N = 20,000, 4 replicas)."""
+    from hybridloop.models.crossbridge import CrossbridgeModel, CrossbridgeParams
+
+    def mean_sem(dt):
+        model = CrossbridgeModel(CrossbridgeParams(n=20000, initial="equilibrated",
+                                                   equilibrate=20.0))
+        forces = [ramp_force(model, 1.0, 0.0, 0.5, settle=0.0, ramp=6.0, average=4.0, dt=dt,
+                             seed=seed) for seed in range(4)]
+        return np.mean(forces), np.std(forces, ddof=1) / 2
+
+    coarse, fine = mean_sem(0.02), mean_sem(0.01)
+    extrapolated = 2 * fine[0] - coarse[0]
+    se = math.hypot(2 * fine[1], coarse[1])
+    reference = huxley_force_velocity(0.5)
+    assert abs(extrapolated - reference) < 4 * se
+    assert abs(fine[0] - reference) > 4 * fine[1]  # the dt bias is real: it had to be removed
