@@ -124,7 +124,8 @@ def length_steps_figure(title: str, steps: np.ndarray, t1: np.ndarray, t2: np.nd
 def ktr_figure(title: str, runs, units: dict[str, str]):
     """Force and length of each release–restretch replica, the fitted exponential over the
     redevelopment."""
-    fig, axes = subplots(2, 1, size=3.0, sharex=True)
+    fig, axes = subplots(2, 1, size=3.0, sharex=True, height_ratios=(2, 1))
+    fig.set_size_inches(5.6, 4.6)
     fax, lax = axes[0, 0], axes[1, 0]
     time_unit = units.get("time", "model time")
     for k, r in enumerate(runs):
@@ -140,7 +141,7 @@ def ktr_figure(title: str, runs, units: dict[str, str]):
     lax.set_ylabel(f"length ({units['length']})", fontsize=FONT)
     lax.set_xlabel(f"time ({time_unit})", fontsize=FONT)
     fax.set_title(title, fontsize=FONT + 1)
-    fax.legend(fontsize=FONT - 1, loc="best")
+    fax.legend(fontsize=FONT - 1, loc="upper right")
     for ax in (fax, lax):
         ax.tick_params(labelsize=FONT)
         ax.margins(0.05)
