@@ -286,3 +286,20 @@ def test_monte_carlo_force_velocity_at_eps1_solves_the_huxley_ode_up_to_its_dt_b
     reference = huxley_force_velocity(0.5)
     assert abs(extrapolated - reference) < 4 * se
     assert abs(fine[0] - reference) > 4 * fine[1]  # the dt bias is real: it had to be removed
+
+
+@pytest.mark.slow
+def test_two_local_workers_give_the_serial_run(tmp_path):
+    """Every point is a task of the scenario's text: on 2 Dask workers the tables are the
+    serial run's, byte for byte."""
+    from hybridloop.cli.main import cli
+
+    path = tmp_path / "s.toml"
+    path.write_text(MAXWELL.replace('protocols = ["frequency-response"]',
+                                    'protocols = ["force-stimulus", "frequency-response"]'))
+    assert cli(["run", str(path), "--out", str(tmp_path / "serial"), "--quiet"]) == 0
+    assert cli(["run", str(path), "--out", str(tmp_path / "dask"), "--quiet", "--workers", "2",
+                "--threads", "1"]) == 0
+    for name in ("force_stimulus.csv", "frequency_response.csv"):
+        serial = (tmp_path / "serial" / "tables" / name).read_bytes()
+        assert serial == (tmp_path / "dask" / "tables" / name).read_bytes()
