@@ -20,6 +20,7 @@ from hybridloop.fitting.characterize import (
     fit_hill_equation,
     fit_hill_hyperbola,
     ramp_force,
+    release_restretch,
     sinusoid_response,
 )
 from hybridloop.models.hill import HillModel, HillState, hill_force
@@ -303,3 +304,30 @@ def test_two_local_workers_give_the_serial_run(tmp_path):
     for name in ("force_stimulus.csv", "frequency_response.csv"):
         serial = (tmp_path / "serial" / "tables" / name).read_bytes()
         assert serial == (tmp_path / "dask" / "tables" / name).read_bytes()
+
+
+@pytest.mark.slow
+def test_monte_carlo_and_mean_field_agree_on_force_velocity_and_ktr_at_the_paper_eps():
+    """At ε = 0.15 (state A) the Monte Carlo's Richardson extrapolation in dt (N = 20,000,
+    4 replicas) lies within 4 standard errors of the mean field's ramp force and ktr."""
+    from hybridloop.models.crossbridge import CrossbridgeModel, CrossbridgeParams
+
+    ramp = dict(settle=0.0, ramp=8.0, average=4.0)
+    ktr = dict(settle=0.0, duration=0.5, hold=2.0, redevelop=15.0)
+
+    def replicas(dt):
+        model = CrossbridgeModel(CrossbridgeParams(n=20000, initial="equilibrated",
+                                                   equilibrate=40.0))
+        f = [ramp_force(model, 0.15, 0.0, 0.4, dt=dt, seed=s, **ramp) for s in range(4)]
+        k = [release_restretch(model, 0.15, 0.0, 2.0, dt=dt, seed=s, **ktr).ktr
+             for s in range(4)]
+        return np.array([f, k])
+
+    coarse, fine = replicas(0.02), replicas(0.01)
+    extrapolated = 2 * fine.mean(axis=1) - coarse.mean(axis=1)
+    se = np.hypot(2 * fine.std(axis=1, ddof=1), coarse.std(axis=1, ddof=1)) / 2
+    mean_field = MeanfieldModel(MeanfieldParams(), engine="numpy")
+    reference = np.array([
+        ramp_force(mean_field, 0.15, 0.0, 0.4, dt=0.1, **ramp),
+        release_restretch(mean_field, 0.15, 0.0, 2.0, dt=0.1, **ktr).ktr])
+    assert np.all(np.abs(extrapolated - reference) < 4 * se), (extrapolated, reference, se)
