@@ -19,6 +19,7 @@ from hybridloop.fitting.characterize import (
     HillHyperbola,
     fit_hill_equation,
     fit_hill_hyperbola,
+    fit_redevelopment,
     ramp_force,
     release_restretch,
     sinusoid_response,
@@ -331,3 +332,9 @@ def test_monte_carlo_and_mean_field_agree_on_force_velocity_and_ktr_at_the_paper
         ramp_force(mean_field, 0.15, 0.0, 0.4, dt=0.1, **ramp),
         release_restretch(mean_field, 0.15, 0.0, 2.0, dt=0.1, **ktr).ktr])
     assert np.all(np.abs(extrapolated - reference) < 4 * se), (extrapolated, reference, se)
+
+
+def test_a_force_that_returns_within_a_sample_has_no_ktr():
+    tau = np.linspace(0.0, 1.0, 101)
+    assert fit_redevelopment(tau, np.where(tau > 0, 1.0, 0.2)) is None
+    assert fit_redevelopment(tau, 1.0 - 0.8 * np.exp(-3.0 * tau))[0] == pytest.approx(3.0)

@@ -265,7 +265,8 @@ def release_restretch(model: Model, level: float, offset: float, release: float,
 def fit_redevelopment(tau: ArrayLike, force: ArrayLike) -> tuple[float, float, float] | None:
     """(ktr, f_ss, amplitude) of F = f_ss − amplitude·e^(−ktr·τ) by least squares (amplitude
     < 0 where the force relaxes from above); None when no plateau is approached within the
-    record (ktr·span < 0.5) or the fit fails."""
+    record (ktr·span < 0.5), the force returns within a sample (ktr·step > 1: an algebraic
+    force, as the Hill model's with instant activation) or the fit fails."""
     from scipy.optimize import least_squares
 
     tau, f = np.asarray(tau, dtype=float), np.asarray(force, dtype=float)
@@ -280,6 +281,7 @@ def fit_redevelopment(tau: ArrayLike, force: ArrayLike) -> tuple[float, float, f
     fit = least_squares(residual, [float(f[-1]), rise, math.log(3.0 / span)],
                         x_scale=[abs(f[-1]) or 1.0, abs(rise) or 1.0, 1.0], max_nfev=4000)
     ktr = math.exp(fit.x[2])
-    if not fit.success or not math.isfinite(ktr) or ktr * span < 0.5:
+    step = float(np.min(np.diff(tau)))
+    if not fit.success or not math.isfinite(ktr) or ktr * span < 0.5 or ktr * step > 1.0:
         return None
     return ktr, float(fit.x[0]), float(fit.x[1])
