@@ -338,3 +338,30 @@ def test_a_force_that_returns_within_a_sample_has_no_ktr():
     tau = np.linspace(0.0, 1.0, 101)
     assert fit_redevelopment(tau, np.where(tau > 0, 1.0, 0.2)) is None
     assert fit_redevelopment(tau, 1.0 - 0.8 * np.exp(-3.0 * tau))[0] == pytest.approx(3.0)
+
+
+def test_force_velocity_length_steps_and_ktr_figures_are_unclipped_with_units():
+    from hybridloop.figures.characterize import (
+        force_velocity_figure,
+        ktr_figure,
+        length_steps_figure,
+    )
+    from hybridloop.fitting.characterize import Redevelopment
+
+    units = {"force": "k·d", "length": "d", "time": "1/k_a", "omega": "rad", "stimulus": "ε"}
+    v = np.linspace(0.0, 2.0, 6)
+    curve = HillHyperbola(0.35, 0.05, 1.0)
+    figs = [force_velocity_figure("t", v, curve(v), None, curve, units),
+            length_steps_figure("t", np.array([-0.5, 0.5]), np.array([0.2, 0.5]),
+                                np.array([0.3, 0.4]), None, None, units)]
+    t = np.linspace(0.0, 10.0, 201)
+    force = np.where(t < 5, 0.35, 0.35 - 0.2 * np.exp(-(t - 5)))
+    figs.append(ktr_figure("t", [Redevelopment(t, np.where(t < 5, -1.0, 0.0), force, 5.0, 1.0,
+                                               0.35, 0.2)], units))
+    for fig in figs:
+        assert_nothing_clipped(fig)
+        for ax in fig.axes:
+            if ax.get_ylabel():
+                assert "(" in ax.get_ylabel() and ")" in ax.get_ylabel()
+    assert "(d per 1/k_a)" in figs[0].axes[0].get_xlabel()
+    assert "(1/k_a)" in figs[2].axes[1].get_xlabel()
