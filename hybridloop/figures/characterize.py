@@ -1,6 +1,5 @@
-"""Figures of the `characterize` analysis: force against stimulus with its Hill equation, the
-frequency response as Bode and Nyquist plots, force and power against shortening velocity,
-T1 and T2 against the step size, and the release–restretch trace with its exponential.
+"""Figures of the `characterize` analysis: force–stimulus, force– and power–velocity, T1/T2,
+the ktr trace, and the frequency response (Bode and Nyquist).
 """
 
 from __future__ import annotations

@@ -1,5 +1,5 @@
-"""Characterisation protocols of a model, as labs run them: isometric force against stimulus,
-small sinusoids (storage and loss moduli), constant-velocity shortening; their fits.
+"""Characterisation protocols of a model, as labs run them (force–stimulus, sinusoids,
+shortening ramps, length steps, release–restretch) and their fits.
 
 Every protocol drives a ``Model`` through its public contract (``simulate`` under a length
 and a constant stimulus), so it runs on any model that maps a protocol to a trace. The

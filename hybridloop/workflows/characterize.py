@@ -1,5 +1,5 @@
-"""The `characterize` analysis: a model's force–stimulus curve and frequency response, run as
-tasks on the run's executor, written as tables, fitted summaries and figures.
+"""The `characterize` analysis: a model's standard protocols as tasks on the run's executor,
+written as tables, fitted summaries and figures.
 
 Each point of a protocol (a stimulus level, a frequency, a replica) is one task of the
 scenario's resolved text, so ``hybridloop run --workers`` spreads them and every executor
