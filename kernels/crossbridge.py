@@ -223,64 +223,103 @@ class CrossbridgeKernel:
         C = ti.static(self.config.C)
         m = ti.static(self.config.chain_length)
         shift = ti.static(1 if self.config.gaps else 0)
-        none = ti.static(self.config.C + 1)
-        low_bit = ti.static(32 - self.config.C)  # windows hold C flags in their top bits
         mask = ti.static(((1 << self.config.C) - 1) << (32 - self.config.C))
+        # A set bit just past the capped distance: clz(window | cap) + 1 - shift is then the
+        # capped distance min(i, C) of either convention without a compare (lattice: an
+        # attached site C away and none within C both give C; gaps: none within C gives C).
+        cap = ti.static(1 << (32 - self.config.C - shift))
+        k_off = ti.static(2 - 2 * shift - self.config.C)
         neg_E = ti.static(-self.config.E)
         sd = ti.static(1.0 / self.config.D**0.5)
         par = s % 2
         key = self.key[None]
         length = self.length[row]
         rate = self.rate[row]
-        # Bit windows of old flags, nearest site in the top bit: bit 31-k of `left` is
-        # site i-1-k and bit 31-k of `right` is site i+1+k (k < C), so the distance to the
-        # nearest attached site is clz + 1 (clz(0) = 32: none within C).
+        # Bit windows of old flags: bit 31 of `cur` is site i itself and bit 30-k is site
+        # i+1+k (k < C), so `cur << 1` is the right-hand window; bit 31-k of `left` is site
+        # i-1-k. One flag load per site: the one entering `cur` on the far right.
         left = ti.u32(0)
-        right = ti.u32(0)
+        cur = ti.u32(0)
         for k in ti.static(range(C)):
             left |= ti.cast(self.s_flags[d, par, i0 - 1 - k], ti.u32) << ti.u32(31 - k)
-            right |= ti.cast(self.s_flags[d, par, i0 + 1 + k], ti.u32) << ti.u32(31 - k)
+        for k in ti.static(range(C + 1)):
+            cur |= ti.cast(self.s_flags[d, par, i0 + k], ti.u32) << ti.u32(31 - k)
         count = 0
         sa_sum = 0.0
         q = q0
+        chain_hi = chain_lo + m
         pair = q >> 1
         z = counter_hash(key, step, STREAM_DECIDE, pair)
-        for i in range(i0, i1):
-            old = ti.cast(self.s_flags[d, par, i], ti.i32)
-            li = ti.min(ti.min(ti.cast(ti.math.clz(left), ti.i32) + 1, none) - shift, C)
-            rj = ti.min(ti.min(ti.cast(ti.math.clz(right), ti.i32) + 1, none) - shift, C)
-            p_on = self.p_att[row, ti.max(0, li + rj - C)]
-            a = self.s_anchor[d, i]
-            h = rate * self.s_boltz[d, i]  # dt·g(x) with x = a + L at the end of the step
-            # one 64-bit hash serves the sites 2k (high half) and 2k+1 (low half)
-            if q >> 1 != pair:
-                pair = q >> 1
-                z = counter_hash(key, step, STREAM_DECIDE, pair)
-            half = z >> ti.u64(32) if q & 1 == 0 else z & ti.u64(0xFFFFFFFF)
-            u = ti.cast(half, ti.f64) * TWO_M32
-            flip = u < (h if old == 1 else p_on)
-            # detach exactly with probability 1 - exp(-h), which lies in (h - h²/2, h)
-            if flip and old == 1 and u >= h - 0.5 * h * h:
-                flip = u < 1.0 - ti.exp(-h)
-            new = old ^ ti.cast(flip, ti.i32)
-            if flip and old == 0:  # attach with strain x ~ N(0, 1/D)
-                w = counter_hash(key, step, STREAM_STRAIN, q)
-                u1 = (ti.cast(w & ti.u64(0xFFFFFFFF), ti.f64) + 1.0) * TWO_M32
-                u2 = ti.cast(w >> ti.u64(32), ti.f64) * TWO_M32
-                x = sd * ti.sqrt(-2.0 * ti.log(u1)) * ti.cos(6.283185307179586 * u2)
-                a = x - length
-                self.s_anchor[d, i] = a
-                self.s_boltz[d, i] = ti.exp(neg_E * a)
-            self.s_flags[d, 1 - par, i] = ti.cast(new, ti.u8)
-            if i >= own0 and i < own1:
-                count += new
-                sa_sum += a if new == 1 else 0.0
-            # slide both windows to site i + 1
-            far = ti.cast(self.s_flags[d, par, i + 1 + C], ti.u32)
-            right = (right << ti.u32(1)) | (far << ti.u32(low_bit))
-            left = ((left >> ti.u32(1)) | (ti.cast(old, ti.u32) << ti.u32(31))) & ti.u32(mask)
-            q += 1
-            if q == chain_lo + m:
-                q = chain_lo
+        # three stretches: the left ghost sites, the domain's own (summed), the right ghosts
+        for part in ti.static(range(3)):
+            lo_i, hi_i = i0, own0
+            if ti.static(part == 1):
+                lo_i, hi_i = own0, own1
+            if ti.static(part == 2):
+                lo_i, hi_i = own1, i1
+            for i in range(lo_i, hi_i):
+                old = ti.cast(cur >> ti.u32(31), ti.i32)
+                # k = max(0, min(i, C) + min(j, C) - C) of the attachment table
+                clz2 = (ti.math.clz(left | ti.u32(cap))
+                        + ti.math.clz((cur << ti.u32(1)) | ti.u32(cap)))
+                expo = ti.max(0, ti.cast(clz2, ti.i32) + k_off)
+                p_on = self.p_att[row, expo]
+                a = self.s_anchor[d, i]
+                h = rate * self.s_boltz[d, i]  # dt·g(x) with x = a + L at the step's end
+                # one 64-bit hash serves the sites 2k (high half) and 2k+1 (low half)
+                if q >> 1 != pair:
+                    pair = q >> 1
+                    z = counter_hash(key, step, STREAM_DECIDE, pair)
+                half = z >> ti.u64(32) if q & 1 == 0 else z & ti.u64(0xFFFFFFFF)
+                # half < 2^32: the signed conversion is exact and one instruction
+                u = ti.cast(ti.cast(half, ti.i64), ti.f64) * TWO_M32
+                flip = u < (h if old == 1 else p_on)
+                # detach exactly with probability 1 - exp(-h), which lies in (h - h²/2, h)
+                if flip and old == 1 and u >= h - 0.5 * h * h:
+                    flip = u < 1.0 - ti.exp(-h)
+                new = old ^ ti.cast(flip, ti.i32)
+                if flip and old == 0:  # attach with strain x ~ N(0, 1/D)
+                    w = counter_hash(key, step, STREAM_STRAIN, q)
+                    u1 = (ti.cast(ti.cast(w & ti.u64(0xFFFFFFFF), ti.i64), ti.f64) + 1.0) \
+                        * TWO_M32
+                    u2 = ti.cast(ti.cast(w >> ti.u64(32), ti.i64), ti.f64) * TWO_M32
+                    x = sd * ti.sqrt(-2.0 * ti.log(u1)) * ti.cos(6.283185307179586 * u2)
+                    a = x - length
+                    self.s_anchor[d, i] = a
+                    self.s_boltz[d, i] = ti.exp(neg_E * a)
+                self.s_flags[d, 1 - par, i] = ti.cast(new, ti.u8)
+                if ti.static(part == 1):
+                    count += new
+                    sa_sum += a if new == 1 else 0.0
+                # slide the windows to site i + 1
+                far = ti.cast(self.s_flags[d, par, i + 1 + C], ti.u32)
+                cur = (cur << ti.u32(1)) | (far << ti.u32(31 - C))
+                left = ((left >> ti.u32(1)) | (ti.cast(old, ti.u32) << ti.u32(31))) \
+                    & ti.u32(mask)
+                q += 1
+                if q == chain_hi:
+                    q = chain_lo
         self.partial[s, d, 0] = ti.cast(count, ti.f64)
         self.partial[s, d, 1] = sa_sum
+
+
+@ti.data_oriented
+class ScalingProbe:
+    """A trivial kernel with ``advance``'s task layout: one task per domain, each a chain of
+    ``rounds`` hashes in registers, no memory traffic. Its speed-up from 1 to T threads is
+    what the machine gives T busy threads (hypervisor steal, shared cores), so a kernel that
+    scales less than the probe is limited by itself, not by the machine."""
+
+    def __init__(self, tasks: int):
+        self.tasks = tasks
+        self.out = ti.field(ti.u64, shape=tasks)
+
+    @ti.kernel
+    def run(self, rounds: ti.i32):
+        for item in range(self.tasks * CHUNK):
+            if item % CHUNK == 0:
+                t = item // CHUNK
+                z = ti.cast(t, ti.u64)
+                for _ in range(rounds):
+                    z = mix64(z + ti.u64(GOLDEN))
+                self.out[t] = z
