@@ -102,9 +102,11 @@ def test_kernel_equals_numpy_twin(distance, chain):
     twin = numpy_run.start(length, stim, dt=0.05, seed=5)
     a = taichi.advance(length, stim, 12.0)
     b = twin.advance(length, stim, 12.0)
-    fa, _ = taichi.state()
-    fb, _ = twin.state()
+    fa, anchor_a = taichi.state()
+    fb, anchor_b = twin.state()
     assert np.array_equal(fa, fb)
+    # anchors of the attached motors: equal up to libm's last-ulp differences (|a| < 3)
+    np.testing.assert_allclose(anchor_a[fa == 1], anchor_b[fb == 1], rtol=0, atol=2e-15)
     np.testing.assert_allclose(a.force, b.force, rtol=1e-12, atol=1e-14)
     np.testing.assert_array_equal(a.extra["attached"], b.extra["attached"])
     assert 0.05 < a.extra["attached"][-1] < 0.6  # a non-trivial state was compared

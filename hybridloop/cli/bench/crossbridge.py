@@ -4,6 +4,13 @@ Both engines advance the same ensemble (same state, same random streams) under a
 at constant ε = 0.15 after a common warm-up, so they do the same work; the throughput is
 motor-steps per second of wall time (best of ``--repeat`` timed batches for Taichi, whose
 first call also compiles or loads the kernel from Taichi's offline cache).
+
+After each timed batch it times a trivial Taichi kernel with the step's task layout (one
+task per domain, a chain of hashes in registers: ``kernels.crossbridge.ScalingProbe``), so
+both see the same load of the machine. ``--scaling``
+runs the whole bench in two fresh processes, on 1 thread and on ``--threads`` (default: every
+core), and reports the step's speed-up beside the probe's: a step that scales as well as the
+probe is as fast as this machine lets T threads be; one that scales less is limited by itself.
 """
 
 from __future__ import annotations
@@ -36,6 +43,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="Taichi arch (cpu, cuda, ...)")
     parser.add_argument("--dt", type=types.positive_float, default=0.02,
                         help="time step (default 0.02)")
+    parser.add_argument("--probe-rounds", type=types.positive_int, default=1_000_000,
+                        help="hashes per task of the trivial scaling probe, timed after "
+                             "each Taichi batch (default 1000000)")
+    parser.add_argument("--scaling", action="store_true",
+                        help="run on 1 thread and on --threads (default all cores), each in "
+                             "a fresh process; report both speed-ups, the step's and the "
+                             "trivial probe's")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
 
 
@@ -66,8 +80,29 @@ def _timed(engine, params, dt: float, first: int, steps: int) -> float:
     return time.perf_counter() - start
 
 
+def _probe(tasks: int):
+    """The trivial probe kernel, compiled (its first call)."""
+    import taichi as ti
+
+    from ...kernels.crossbridge import ScalingProbe
+
+    probe = ScalingProbe(tasks)
+    probe.run(1)
+    ti.sync()
+    return probe
+
+
+def _probe_seconds(probe, rounds: int) -> float:
+    import taichi as ti
+
+    start = time.perf_counter()
+    probe.run(rounds)
+    ti.sync()
+    return time.perf_counter() - start
+
+
 def measure(n: int, steps: int, numpy_steps: int, repeat: int, threads: int | None,
-            arch: str | None, dt: float) -> dict:
+            arch: str | None, dt: float, probe_rounds: int = 1_000_000) -> dict:
     from ...core.random import seed_key
     from ...models.crossbridge import CrossbridgeParams, make_engine
     from ...models.crossbridge_numpy import NumpyEngine
@@ -79,7 +114,12 @@ def measure(n: int, steps: int, numpy_steps: int, repeat: int, threads: int | No
     compile_s = _timed(taichi, params, dt, 0, 1)
     _timed(taichi, params, dt, 1, 400)  # warm-up: an activated lattice
     first = 401
-    best = min(_timed(taichi, params, dt, first + r * steps, steps) for r in range(repeat))
+    # the probe runs right after each timed batch, so both see the same load of the machine
+    probe = _probe(params.kernel_config().domains)
+    best, probe_best = float("inf"), float("inf")
+    for r in range(repeat):
+        best = min(best, _timed(taichi, params, dt, first + r * steps, steps))
+        probe_best = min(probe_best, _probe_seconds(probe, probe_rounds))
     numpy_engine = NumpyEngine(params.kernel_config())
     numpy_engine.key = taichi.key
     numpy_engine.load(*taichi.state())
@@ -94,6 +134,7 @@ def measure(n: int, steps: int, numpy_steps: int, repeat: int, threads: int | No
         "taichi_motor_steps_per_s": taichi_rate,
         "numpy_motor_steps_per_s": numpy_rate,
         "ratio": taichi_rate / numpy_rate,
+        "probe_hashes_per_s": probe.tasks * probe_rounds / probe_best,
         "n": n,
         "steps": steps,
         "numpy_steps": numpy_steps,
@@ -113,8 +154,10 @@ def main(args: argparse.Namespace) -> int:
     if args.n < 24 or args.steps < 1 or args.numpy_steps < 1 or args.repeat < 1:
         raise HybridloopError("bench crossbridge: --n >= 24, --steps, --numpy-steps and "
                               "--repeat >= 1")
+    if args.scaling:
+        return _scaling_main(args)
     result = measure(args.n, args.steps, args.numpy_steps, args.repeat, args.threads,
-                     args.arch, args.dt)
+                     args.arch, args.dt, args.probe_rounds)
     if args.json:
         print(json.dumps(result))
         return 0
@@ -127,4 +170,65 @@ def main(args: argparse.Namespace) -> int:
     print(f"  ratio  : {result['ratio']:8.1f}×   attached fraction "
           f"{result['attached_fraction']:.3f}   peak RSS {result['peak_rss_mb']:.0f} MB   "
           f"load average {result['load_average_1min']:.2f}")
+    print(f"  probe  : {result['probe_hashes_per_s'] / 1e6:8.1f} M hashes/s (trivial kernel, "
+          f"same task layout)")
+    return 0
+
+
+def _child(args: argparse.Namespace, threads: int) -> dict:
+    """One bench in a fresh process: Taichi's thread count is fixed when it starts."""
+    import subprocess
+    import sys
+
+    from ...core.errors import HybridloopError
+
+    command = [sys.executable, "-m", "hybridloop", "bench", "crossbridge", "--json",
+               "--n", str(args.n), "--steps", str(args.steps),
+               "--numpy-steps", str(args.numpy_steps), "--repeat", str(args.repeat),
+               "--dt", repr(args.dt), "--probe-rounds", str(args.probe_rounds),
+               "--threads", str(threads)]
+    if args.arch:
+        command += ["--arch", args.arch]
+    done = subprocess.run(command, capture_output=True, text=True)
+    if done.returncode:
+        tail = (done.stderr.strip().splitlines() or ["(no output)"])[-1]
+        raise HybridloopError(f"bench crossbridge --scaling: the {threads}-thread run failed: "
+                              f"{tail}")
+    return json.loads(done.stdout.strip().splitlines()[-1])
+
+
+def scaling(one: dict, many: dict) -> dict:
+    """Speed-ups from the 1-thread run to the T-thread run: the step's, the probe's, and the
+    step's per-thread ratio to its NumPy twin in the T-thread run."""
+    step = many["taichi_motor_steps_per_s"] / one["taichi_motor_steps_per_s"]
+    probe = many["probe_hashes_per_s"] / one["probe_hashes_per_s"]
+    return {
+        "threads": many["threads"],
+        "scaling": step,
+        "probe_scaling": probe,
+        "scaling_vs_probe": step / probe,
+        "ratio_1_thread": one["ratio"],
+        "ratio_per_thread": many["ratio"] / many["threads"],
+        "one_thread": one,
+        "many_threads": many,
+    }
+
+
+def _scaling_main(args: argparse.Namespace) -> int:
+    threads = args.threads or os.cpu_count() or 1
+    result = scaling(_child(args, 1), _child(args, threads))
+    if args.json:
+        print(json.dumps(result))
+        return 0
+    one, many = result["one_thread"], result["many_threads"]
+    print(f"crossbridge step, N = {one['n']:,}, dt = {one['dt']:g}: 1 thread vs {threads}")
+    for label, r in (("1 thread", one), (f"{threads} threads", many)):
+        print(f"  {label:10s}: step {r['taichi_motor_steps_per_s'] / 1e6:7.1f} M motor-steps/s, "
+              f"numpy {r['numpy_motor_steps_per_s'] / 1e6:5.1f} M, probe "
+              f"{r['probe_hashes_per_s'] / 1e6:7.1f} M hashes/s, load average "
+              f"{r['load_average_1min']:.2f}")
+    print(f"  speed-up  : step {result['scaling']:.2f}×, trivial probe "
+          f"{result['probe_scaling']:.2f}× (step / probe {result['scaling_vs_probe']:.2f})")
+    print(f"  vs numpy  : {result['ratio_1_thread']:.1f}× on 1 thread, "
+          f"{result['ratio_per_thread']:.1f}× per thread on {threads}")
     return 0
