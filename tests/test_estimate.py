@@ -127,8 +127,14 @@ def test_a_sweep_estimate_gives_the_total_and_the_time_per_point(capsys):
     out = json.loads(capsys.readouterr().out)
     assert out["sweep"]["points"] == 48
     assert out["sweep"]["seconds_total"] == pytest.approx(48 * out["sweep"]["seconds_per_point"])
-    # every point simulates the same steps (only the pulse phases move): per point = the base
-    assert out["sweep"]["seconds_per_point"] == pytest.approx(out["seconds"], rel=1e-9)
+    # every point simulates the same steps (only the pulse phases move): each point costs the
+    # base run less the kernel load, which one worker pays once for all 48
+    from hybridloop.scenario.cost_models import process_seconds
+
+    once = process_seconds(load_scenario(sweep).data)
+    assert once > 0  # a Taichi engine
+    assert out["sweep"]["seconds_total"] == pytest.approx(48 * out["seconds"] - 47 * once,
+                                                          rel=1e-9)
     assert cli(["validate", "--estimate", str(sweep)]) == 0
     line = capsys.readouterr().out
     assert "sweep of 48 points" in line and "in all" in line and "per point" in line

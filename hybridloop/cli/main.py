@@ -191,7 +191,9 @@ def _validate(args: argparse.Namespace) -> int:
 
 def _print_estimate(file: str, scenario, est, as_json: bool) -> None:
     """One line (or JSON object) per file; a sweep's says the total over its points and the
-    time per point, since each point is a run of its own."""
+    time per point. A sweep's points run in worker processes that keep Taichi's kernels and
+    the mean field's tables loaded, so that part of a run's fixed time is counted once
+    (``cost_models.process_seconds``); start-up, figures and files are each point's."""
     import json
 
     points = _sweep_estimates(scenario) if "sweep" in scenario.data else None
@@ -199,22 +201,33 @@ def _print_estimate(file: str, scenario, est, as_json: bool) -> None:
         out = {"file": file, **est.to_json()}
         if points:
             seconds = [p.seconds for p in points]
-            out["sweep"] = {"points": len(points), "seconds_total": sum(seconds),
-                            "seconds_per_point": sum(seconds) / len(points),
+            total = _sweep_seconds(scenario, points)
+            out["sweep"] = {"points": len(points), "seconds_total": total,
+                            "seconds_per_point": total / len(points),
                             "seconds_per_point_max": max(seconds),
                             "memory_bytes_per_point_max": max(p.memory_bytes for p in points)}
         print(json.dumps(out))
     elif points:
         from ..scenario.estimate import _duration
 
-        total = sum(p.seconds for p in points)
+        total = _sweep_seconds(scenario, points)
         print(f"{file}: sweep of {len(points)} points, about {_duration(total)} in all (the "
-              "points one after another on this machine class; more cores share it), "
+              "points one after another in one worker on this machine class, its kernel load "
+              "once; more cores share it), "
               f"{_duration(total / len(points))} per point on average; one point: "
               f"{est.describe()} (at the reference throughput; see docs/reliability.md)")
     else:
         print(f"{file}: {est.describe()} (at the reference throughput; see "
               "docs/reliability.md)")
+
+
+def _sweep_seconds(scenario, points: list) -> float:
+    """The points' time one after another in one worker: every point's own run, and the
+    once-per-process part of a run's fixed time (``process_seconds``) once."""
+    from ..scenario.cost_models import process_seconds
+
+    once = process_seconds(scenario.data)
+    return sum(p.seconds for p in points) - (len(points) - 1) * once
 
 
 def _sweep_estimates(scenario) -> list:

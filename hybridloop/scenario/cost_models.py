@@ -42,8 +42,16 @@ MEANFIELD_VECTORS = 32  # state-length vectors held per column (an upper bound, 
 
 def fixed_seconds(data: dict) -> float:
     """The run's time outside the simulation (see ``START_UP``)."""
+    return START_UP + process_seconds(data)
+
+
+def process_seconds(data: dict) -> float:
+    """The part of ``fixed_seconds`` a process pays once, whatever the runs it makes: Taichi's
+    kernel load and the mean field's tables. A sweep's worker keeps them for all its points
+    (measured on paper/fig6_validity_map_meanfield: about 35 CPU-s per worker and 3.0 CPU-s
+    per point, docs/sweeps.md)."""
     model = data.get("model") or {}
-    seconds = START_UP + (TAICHI_LOAD if model.get("engine") == "taichi" else 0.0)
+    seconds = TAICHI_LOAD if model.get("engine") == "taichi" else 0.0
     if model and _cost(model) == "mean-field":
         seconds += MEANFIELD_SETUP
     return seconds
