@@ -343,17 +343,23 @@ def _cycle(rec, index: int, start: int, stop: int, power_workloopr: float, perio
 
 
 # -- phase averages ------------------------------------------------------------------------
-def phase_average(rec, bounds: list[tuple[int, int]], omega: float, psi: float,
-                  values: np.ndarray, n_phase: int) -> np.ndarray:
-    """Mean over the cycles ``bounds`` of ``values`` at phases ``2πk/n`` (phase of sample
-    i: ``omega·t_i + psi``; periodic linear interpolation within each cycle)."""
+def phase_rows(rec, bounds: list[tuple[int, int]], omega: float, psi: float,
+               values: np.ndarray, n_phase: int) -> np.ndarray:
+    """``values`` of each cycle of ``bounds`` at phases ``2πk/n`` (cycles × phases; phase
+    of sample i: ``omega·t_i + psi``; periodic linear interpolation within each cycle)."""
     grid = phase_grid(n_phase)
     rows = []
     for s, e in bounds:
         ph = np.mod(omega * rec.time[s:e] + psi, TWO_PI)
         order = np.argsort(ph)
         rows.append(np.interp(grid, ph[order], values[s:e][order], period=TWO_PI))
-    return np.mean(rows, axis=0)
+    return np.array(rows)
+
+
+def phase_average(rec, bounds: list[tuple[int, int]], omega: float, psi: float,
+                  values: np.ndarray, n_phase: int) -> np.ndarray:
+    """Mean over the cycles ``bounds`` of ``values`` at phases ``2πk/n`` (``phase_rows``)."""
+    return np.mean(phase_rows(rec, bounds, omega, psi, values, n_phase), axis=0)
 
 
 # -- per-sample tables ---------------------------------------------------------------------

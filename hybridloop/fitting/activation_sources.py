@@ -101,7 +101,12 @@ def isometric_response(rec, stimulus_phase: float, omega: float, n_phase: int
                        ) -> np.ndarray:
     """Phase-averaged force of an isometric recording whose first train is placed at
     ``stimulus_phase`` (rad), over its whole cycles."""
-    from ..data.cycles import phase_average, phase_zero_bounds
+    return np.mean(isometric_cycles(rec, stimulus_phase, omega, n_phase), axis=0)
+
+
+def isometric_cycles(rec, stimulus_phase: float, omega: float, n_phase: int) -> np.ndarray:
+    """The whole cycles (cycles × phases) whose mean is ``isometric_response``."""
+    from ..data.cycles import phase_rows, phase_zero_bounds
     from ..data.stimulus import trains
 
     found = trains(rec)
@@ -109,8 +114,7 @@ def isometric_response(rec, stimulus_phase: float, omega: float, n_phase: int
         raise DataFileError("the isometric recording has no stimulus (a column stimulus "
                             "with pulses > 0.5 is needed to align it)", file=rec.file)
     psi = stimulus_phase - omega * found[0].start
-    return phase_average(rec, phase_zero_bounds(rec, omega, psi), omega, psi, rec.force,
-                         n_phase)
+    return phase_rows(rec, phase_zero_bounds(rec, omega, psi), omega, psi, rec.force, n_phase)
 
 
 def normalised(curves: list[np.ndarray]) -> tuple[np.ndarray, ...]:

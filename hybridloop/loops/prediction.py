@@ -160,9 +160,34 @@ class Comparison:
     rms_relative_replicas: float
 
 
-def _stats(values: list[float]) -> tuple[float, float | None]:
+def _stats(values: ArrayLike) -> tuple[float, float | None]:
     v = np.asarray(values, dtype=float)
     return float(v.mean()), (float(v.std(ddof=1) / math.sqrt(v.size)) if v.size > 1 else None)
+
+
+METRICS = ("r", "work", "work_reference", "work_ratio", "rms_relative")
+
+
+def row_values(length: ArrayLike, work_loop: ArrayLike, curves: dict[str, np.ndarray],
+               scale: float = 1.0) -> dict[str, dict[str, np.ndarray]]:
+    """Row by row, each candidate of ``curves`` present against the same row of the work
+    loop ``work_loop`` on ``length``: ``METRICS`` (Pearson r, net work times ``scale``, the
+    work loop's net work, their ratio, the RMS error relative to the work loop's range)."""
+    ref = _rows(work_loop)
+    w_ref = np.array([scale * net_work(length, f) for f in ref])
+    out = {}
+    for kind in CANDIDATES:
+        if kind not in curves:
+            continue
+        cand = _rows(curves[kind])
+        w = np.array([scale * net_work(length, f) for f in cand])
+        out[kind] = {
+            "r": np.array([pearson_r(ref[i], cand[i]) for i in range(cand.shape[0])]),
+            "work": w, "work_reference": w_ref,
+            "work_ratio": np.array([p / q for p, q in zip(w, w_ref, strict=True)]),
+            "rms_relative": np.array([relative_rms_error(ref[i], cand[i])
+                                      for i in range(cand.shape[0])])}
+    return out
 
 
 def compare(length: ArrayLike, work_loop: ArrayLike, curves: dict[str, np.ndarray],
@@ -170,22 +195,14 @@ def compare(length: ArrayLike, work_loop: ArrayLike, curves: dict[str, np.ndarra
     """Each candidate of ``curves`` present (in ``CANDIDATES``' order) against the work
     loop's force ``work_loop`` (rows × phases, the rows of the candidates) on ``length``;
     ``scale`` converts net work to the reported unit (e.g. the recording's SI factors)."""
-    ref = _rows(work_loop)
-    ref_mean = ref.mean(axis=0)
-    w_ref = [scale * net_work(length, f) for f in ref]
+    ref_mean = _rows(work_loop).mean(axis=0)
     w_ref_mean = scale * net_work(length, ref_mean)
     out = {}
-    for kind in CANDIDATES:
-        if kind not in curves:
-            continue
-        cand = _rows(curves[kind])
-        mean = cand.mean(axis=0)
-        w = [scale * net_work(length, f) for f in cand]
+    for kind, v in row_values(length, work_loop, curves, scale).items():
+        mean = _rows(curves[kind]).mean(axis=0)
         w_mean = scale * net_work(length, mean)
-        r = _stats([pearson_r(ref[i], cand[i]) for i in range(cand.shape[0])])
-        work, work_ref = _stats(w), _stats(w_ref)
-        ratio = _stats([p / q for p, q in zip(w, w_ref, strict=True)])
-        rms = _stats([relative_rms_error(ref[i], cand[i]) for i in range(cand.shape[0])])
+        r, work, work_ref = _stats(v["r"]), _stats(v["work"]), _stats(v["work_reference"])
+        ratio, rms = _stats(v["work_ratio"]), _stats(v["rms_relative"])
         out[kind] = Comparison(
             r=pearson_r(ref_mean, mean), r_replicas=r[0], r_sem=r[1],
             work=w_mean, work_replicas=work[0], work_sem=work[1],

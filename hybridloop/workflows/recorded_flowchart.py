@@ -17,6 +17,14 @@ cycles on the grid φ_k = 2πk/n, phase from the least-squares sine fit of its l
   the window, F_B outside) and ``basis_A_alone``; each is compared with the work loop by
   Pearson r, net work (J and recording units), the work ratio and the RMS error relative
   to the work loop's force range.
+
+Error bars: with ``analysis.bootstrap`` = B > 0, the kept cycles of every record (basis A
+and B, the isometric response, each work loop) are resampled as whole cycles B times
+(``data.bootstrap``, seeded by the scenario's ``seed``) and the whole chart is recomputed
+on each draw (the window, the length and the isometric levels stay those of all cycles).
+Every
+comparison gets the standard deviation over the draws (``*_sem``, the Monte Carlo flow
+chart's names) and the central 95 % of them (``*_interval``).
 """
 
 from __future__ import annotations
@@ -31,13 +39,14 @@ from ..core.errors import DataFileError
 from ..core.phase import TWO_PI, phase_grid
 from ..core.trace import Loop, Trace
 from ..core.work import net_work
-from ..data.cycles import phase_average
+from ..data.bootstrap import Spread, draws, spread
+from ..data.cycles import phase_rows
 from ..data.recording import Recording
 from ..data.stimulus import trains_in
 from ..data.units import energy_unit
 from ..figures.recorded_flowchart import recorded_flowchart_figure
-from ..fitting.activation_sources import isometric_response, kept_cycles
-from ..loops.prediction import compare, predict
+from ..fitting.activation_sources import isometric_cycles, kept_cycles
+from ..loops.prediction import compare, predict, row_values
 from ..scenario.load import Scenario
 from .runner import RunContext
 
@@ -46,12 +55,14 @@ from .runner import RunContext
 class AveragedRecord:
     """A sinusoidal record reduced to the mean of its kept cycles on the phase grid
     (``loop``: one cycle, ``core.trace.Loop``), with the length amplitude and the phase
-    offset ψ (φ = ωt + ψ) of the sine fit over those cycles."""
+    offset ψ (φ = ωt + ψ) of the sine fit over those cycles, and the force of each kept
+    cycle (``cycles``: cycles × phases, whose mean is the loop's force)."""
 
     rec: Recording
     loop: Loop
     amplitude: float
     psi: float
+    cycles: np.ndarray
 
     @property
     def name(self) -> str:
@@ -94,14 +105,19 @@ def recorded_flowchart(scenario: Scenario, ctx: RunContext) -> None:
     levels = _levels(read, spec)
     mx, nf = basis_a.rec.si_factors()
     unit, joule = energy_unit(basis_a.rec.units["length"], basis_a.rec.units["force"])
+    boot = Bootstrap(spec["bootstrap"], scenario["seed"])
     results, rows, every = {}, [], []
     for i, work in enumerate(works):
-        curves = _curves(work, basis_a, basis_b, iso[i if len(iso) > 1 else 0], omega, n,
-                         levels, spec)
+        curves, iso_cycles = _curves(work, basis_a, basis_b, iso[i if len(iso) > 1 else 0],
+                                     omega, n, levels, spec)
+        spreads = boot.spreads(i, work, (basis_a, basis_b), iso_cycles, curves, levels,
+                               mx * nf)
         every.append(curves)
-        results[work.name] = _compare(ctx, work, curves, mx * nf, joule, rows)
+        results[work.name] = _compare(ctx, work, curves, mx * nf, joule, rows, spreads)
         _write_trace(ctx, work, curves, omega, mx * nf)
     ctx.metrics.update({"frequency_hz": omega / TWO_PI, "work_unit": "J",
+                        "bootstrap": {"draws": boot.count, "seed": boot.seed,
+                                      "level": 0.95, "resampled": "whole kept cycles"},
                         "work_recording_unit": unit, "joule_per_recording_unit": joule,
                         "loops": results,
                         "units": {k: basis_a.rec.units[k] for k in ("length", "force")}})
@@ -135,9 +151,10 @@ def _averaged(rec, definition: str, keep, n: int, omega: float | None = None
     bounds, psi = kept_cycles(rec, definition, keep)
     _, amplitude, _ = rec.sine_fit(bounds[0][0], bounds[-1][1])
     w = TWO_PI * rec.frequency()
-    loop = Loop(phase_grid(n), phase_average(rec, bounds, w, psi, rec.length, n),
-                phase_average(rec, bounds, w, psi, rec.force, n))
-    return AveragedRecord(rec, loop, amplitude, psi)
+    cycles = phase_rows(rec, bounds, w, psi, rec.force, n)
+    loop = Loop(phase_grid(n), np.mean(phase_rows(rec, bounds, w, psi, rec.length, n), axis=0),
+                np.mean(cycles, axis=0))
+    return AveragedRecord(rec, loop, amplitude, psi, cycles)
 
 
 def _same_amplitude(records: list[AveragedRecord]) -> None:
@@ -174,11 +191,13 @@ def stimulus_window(work: AveragedRecord, omega: float) -> StimulusWindow:
 
 def _curves(work: AveragedRecord, a_loop: AveragedRecord, b_loop: AveragedRecord, iso,
             omega: float, n: int, levels: tuple[float, float] | None, spec: dict
-            ) -> dict[str, np.ndarray]:
+            ) -> tuple[dict[str, np.ndarray], np.ndarray]:
     """The candidates of ``loops.prediction`` for one work loop (one row each), with the
-    isometric force, the basis loops and the stimulus window beside them."""
+    isometric force, the basis loops and the stimulus window beside them; and the
+    isometric response's cycles."""
     window = stimulus_window(work, omega)
-    f_iso = isometric_response(iso, window.phase, omega, n)
+    iso_cycles = isometric_cycles(iso, window.phase, omega, n)
+    f_iso = np.mean(iso_cycles, axis=0)
     p = predict(a_loop.force, b_loop.force, f_iso, work.amplitude, (window.on, window.off),
                 where=iso.file, levels=levels,
                 levels_from=f"{spec['isometric_A']} and {spec['isometric_B']}")
@@ -189,21 +208,68 @@ def _curves(work: AveragedRecord, a_loop: AveragedRecord, b_loop: AveragedRecord
     if levels is not None:
         out["activation_levels"] = p["activation_levels"][0]
         out["predicted_levels"] = p["predicted_levels"][0]
-    return out
+    return out, iso_cycles
+
+
+class Bootstrap(NamedTuple):
+    """``count`` draws of every record's kept cycles (0: no error bars), seeded by ``seed``."""
+
+    count: int
+    seed: int
+
+    def spreads(self, index: int, work: AveragedRecord,
+                basis: tuple[AveragedRecord, AveragedRecord], iso_cycles: np.ndarray,
+                curves: dict, levels: tuple[float, float] | None, si: float
+                ) -> dict[str, dict[str, Spread]]:
+        """Per candidate, the ``Spread`` of each of ``loops.prediction.METRICS`` over the
+        draws for work loop ``index`` (streams: 0, 1 the basis loops, then two per work
+        loop: its isometric response and itself); empty when ``count`` is 0."""
+        if self.count == 0:
+            return {}
+        a, b = (draws(r.cycles, self.count, self.seed, s) for s, r in enumerate(basis))
+        iso = draws(iso_cycles, self.count, self.seed, 2 + 2 * index)
+        loop = draws(work.cycles, self.count, self.seed, 3 + 2 * index)
+        window = curves["window"]
+        p = predict(a, b, iso, work.amplitude, (window[1], window[2]),
+                    where=f"{work.rec.file}: a bootstrap draw of its isometric response",
+                    levels=levels, levels_from="the isometric levels")
+        values = row_values(work.length, loop, p, scale=si)
+        return {kind: {m: spread(v) for m, v in metrics.items()}
+                for kind, metrics in values.items()}
+
+
+def _sem(spreads: dict, metric: str, factor: float = 1.0) -> float | None:
+    return spreads[metric].sem * factor if spreads else None
+
+
+def _interval(spreads: dict, metric: str) -> list[float] | None:
+    return [spreads[metric].low, spreads[metric].high] if spreads else None
 
 
 def _compare(ctx: RunContext, work: AveragedRecord, curves: dict, si: float, joule: float,
-             rows: list) -> dict:
+             rows: list, spreads: dict[str, dict[str, Spread]]) -> dict:
     compared = compare(work.length, work.force, curves, scale=si)
     w_ref = next(iter(compared.values())).work_reference
+    first = next(iter(spreads.values()), {})
     out = {"work_loop_net_work": w_ref, "work_loop_net_work_recording_units": w_ref / joule,
+           "work_loop_net_work_sem": _sem(first, "work_reference"),
+           "work_loop_net_work_interval": _interval(first, "work_reference"),
            "stimulus_phase_deg": float(np.degrees(curves["window"][0]))}
     for kind, c in compared.items():
-        row = {"r": c.r, "work_ratio": c.work_ratio, "rms_relative": c.rms_relative,
-               "net_work": c.work, "net_work_recording_units": c.work / joule}
+        sp = spreads.get(kind, {})
+        row = {"r": c.r, "r_sem": _sem(sp, "r"), "r_interval": _interval(sp, "r"),
+               "work_ratio": c.work_ratio, "work_ratio_sem": _sem(sp, "work_ratio"),
+               "work_ratio_interval": _interval(sp, "work_ratio"),
+               "rms_relative": c.rms_relative, "rms_relative_sem": _sem(sp, "rms_relative"),
+               "net_work": c.work, "net_work_sem": _sem(sp, "work"),
+               "net_work_interval": _interval(sp, "work"),
+               "net_work_recording_units": c.work / joule,
+               "net_work_recording_units_sem": _sem(sp, "work", 1.0 / joule)}
         ctx.compare(f"{work.name} {kind} vs work loop", row["r"], w_ref, c.work,
-                    candidate=kind, work_ratio=row["work_ratio"],
-                    rms_relative=row["rms_relative"])
+                    candidate=kind, pearson_r_sem=row["r_sem"],
+                    net_work_reference_sem=out["work_loop_net_work_sem"],
+                    net_work_predicted_sem=row["net_work_sem"], work_ratio=row["work_ratio"],
+                    work_ratio_sem=row["work_ratio_sem"], rms_relative=row["rms_relative"])
         out[kind] = row
         rows.append({"loop": work.name, "candidate": kind, **row})
     return out
@@ -222,12 +288,23 @@ def _write_trace(ctx: RunContext, work: AveragedRecord, curves: dict, omega: flo
 
 
 def _write_table(ctx: RunContext, rows: list[dict]) -> None:
-    """``tables/recorded_flowchart.csv``: one row per work loop and candidate."""
+    """``tables/recorded_flowchart.csv``: one row per work loop and candidate, each value
+    with its bootstrap standard error (empty without a bootstrap)."""
+    def fmt(value: float | None, spec: str) -> str:
+        return "" if value is None else format(value, spec)
+
+    def bounds(r: dict) -> list[str]:
+        interval = r["net_work_interval"] or (None, None)
+        return [fmt(v, ".6e") for v in interval]
+
     ctx.write_table("tables/recorded_flowchart.csv",
-                    ["loop", "candidate", "pearson_r", "work_ratio", "rms_relative",
-                     "net_work_J", "net_work_recording_units"],
-                    ([r["loop"], r["candidate"], f"{r['r']:.6f}", f"{r['work_ratio']:.6f}",
-                      f"{r['rms_relative']:.6f}", f"{r['net_work']:.6e}",
-                      f"{r['net_work_recording_units']:.6e}"] for r in rows))
-
-
+                    ["loop", "candidate", "pearson_r", "pearson_r_sem", "work_ratio",
+                     "work_ratio_sem", "rms_relative", "rms_relative_sem", "net_work_J",
+                     "net_work_J_sem", "net_work_J_low", "net_work_J_high",
+                     "net_work_recording_units", "net_work_recording_units_sem"],
+                    ([r["loop"], r["candidate"], f"{r['r']:.6f}", fmt(r["r_sem"], ".6f"),
+                      f"{r['work_ratio']:.6f}", fmt(r["work_ratio_sem"], ".6f"),
+                      f"{r['rms_relative']:.6f}", fmt(r["rms_relative_sem"], ".6f"),
+                      f"{r['net_work']:.6e}", fmt(r["net_work_sem"], ".6e"), *bounds(r),
+                      f"{r['net_work_recording_units']:.6e}",
+                      fmt(r["net_work_recording_units_sem"], ".6e")] for r in rows))

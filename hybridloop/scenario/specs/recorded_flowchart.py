@@ -34,6 +34,9 @@ FIELDS = {
     "frequency": Field("float", 0.0, "cycle frequency; 0 takes it from the file's protocol "
                        "or the length", "Hz", lo=0.0),
     "gear_ratio": Field("float", 1.0, "lever gear ratio: length / G, force × G", "", **_POS),
+    "bootstrap": Field("int", 200, "bootstrap draws of every record's kept cycles (whole "
+                       "cycles with replacement, seeded by the top-level seed) for the "
+                       "error bars of every comparison; 0 skips them", lo=0),
 }
 
 
