@@ -19,6 +19,8 @@ from hybridloop.loops.prediction import (
     level_activation,
     predict,
     range_activation,
+    smoothed_response,
+    truncation_order,
 )
 
 N = 128
@@ -121,3 +123,55 @@ def test_compare_against_closed_forms():
     one = compare(length, work[0], {"predicted": 0.5 * work[0]})["predicted"]
     assert one.r_sem is None and one.work_sem is None and one.work_ratio_sem is None
     assert one.work_ratio == pytest.approx(0.5, rel=1e-12)
+
+
+# -- the smoothed range ---------------------------------------------------------------------
+def _pulse_response(phi: np.ndarray) -> np.ndarray:
+    """A smooth periodic response with every harmonic (decaying geometrically)."""
+    return np.exp(2.0 * np.cos(phi - 1.0))
+
+
+def test_truncation_order_finds_the_order_of_a_trigonometric_polynomial_in_noise():
+    """Harmonics 1..3 of amplitude ~1 and noise 0.01 per sample on 256 phases: the order is
+    3 unless a noise harmonic passes the threshold (about 5 % of seeds)."""
+    phi = phase_grid(256)
+    clean = 1.0 + np.sin(phi) + 0.5 * np.cos(2 * phi) + 0.8 * np.sin(3 * phi + 0.3)
+    rng = np.random.default_rng(0)
+    rows = clean + 0.01 * rng.standard_normal((200, 256))
+    order = truncation_order(rows)
+    assert np.all(order >= 3)
+    assert np.mean(order == 3) >= 0.85
+
+
+def test_a_response_without_noise_keeps_its_range():
+    """Noiseless: the truncation drops only what is below roundoff, so the smoothed and the
+    min/max predictions agree."""
+    f_a, f_b = ellipse(1.0, 1.0, 0.5, 0.3), ellipse(1.0, 0.1, 0.2, 0.1)
+    iso = 0.1 + 0.9 * np.sin(PHI / 2) ** 2
+    out = predict(f_a, f_b, iso, 1.0, WINDOW, where="w")
+    np.testing.assert_allclose(out["activation"], out["activation_minmax"], atol=1e-9)
+    np.testing.assert_allclose(out["predicted"], out["predicted_minmax"], atol=1e-9)
+    paper = predict(f_a, f_b, iso, 1.0, WINDOW, where="w", range_estimate="min-max")
+    assert "predicted_minmax" not in paper and "activation_order" not in paper
+    np.testing.assert_array_equal(paper["activation"], range_activation(iso, "w"))
+    with pytest.raises(ValueError, match="range_estimate must be one of"):
+        predict(f_a, f_b, iso, 1.0, WINDOW, where="w", range_estimate="max")
+
+
+def test_the_smoothed_range_is_not_bent_by_noise():
+    """200 noisy phase averages (noise 3 % of the range per phase) of a response with every
+    harmonic: the min/max of the raw rows overstates the range (the extremes of noise), the
+    smoothed range is within a fifth of that error, and its bias is below 1 %."""
+    phi = phase_grid(256)
+    clean = _pulse_response(phi)
+    true_range = clean.max() - clean.min()
+    rng = np.random.default_rng(1)
+    rows = clean + 0.03 * true_range * rng.standard_normal((200, 256))
+    raw = rows.max(axis=1) - rows.min(axis=1)
+    smooth, order = smoothed_response(rows)
+    fitted = smooth.max(axis=1) - smooth.min(axis=1)
+    raw_error = np.mean(raw / true_range - 1)
+    assert raw_error > 0.05  # the noise's extremes widen the raw range
+    assert abs(np.mean(fitted / true_range - 1)) < 0.2 * raw_error
+    assert abs(np.mean(fitted / true_range - 1)) < 0.01
+    assert np.all((order >= 3) & (order < 30))

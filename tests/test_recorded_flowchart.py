@@ -53,7 +53,8 @@ def runs(tmp_path_factory):
 def test_recorded_flowchart_reproduces_the_flowchart_comparisons(runs):
     mc = runs["flowchart"]["metrics"]["frequencies"][0]
     rec = runs["recorded"]["metrics"]["loops"]["work_loop.csv"]
-    for kind in ("predicted", "spliced", "predicted_levels", "basis_A_alone"):
+    for kind in ("predicted", "predicted_minmax", "spliced", "predicted_levels",
+                 "basis_A_alone"):
         assert rec[kind]["r"] == pytest.approx(mc[kind]["r"], abs=1e-3), kind
         assert rec[kind]["work_ratio"] == pytest.approx(mc[kind]["work_ratio"], rel=0.01), kind
         assert rec[kind]["rms_relative"] == pytest.approx(mc[kind]["rms_relative"], rel=0.01)
@@ -66,12 +67,24 @@ def test_recorded_flowchart_reproduces_the_flowchart_comparisons(runs):
     assert rec["stimulus_phase_deg"] == pytest.approx(45.0, abs=360 / 128)
     assert (runs["recorded_folder"] / "figures" / "recorded_flowchart.png").exists()
     with open(runs["recorded_folder"] / "tables" / "recorded_flowchart.csv") as fh:
-        assert len(list(csv.DictReader(fh))) == 4
+        table = list(csv.DictReader(fh))
+    assert [r["candidate"] for r in table] == ["predicted", "predicted_minmax",
+                                               "predicted_levels", "spliced", "basis_A_alone"]
+    # the export repeats one phase-averaged cycle: the bootstrap over identical cycles
+    # leaves only the interpolation's spread, far below the work itself
+    assert runs["recorded"]["metrics"]["bootstrap"]["draws"] == 200
+    for kind in ("predicted", "spliced"):
+        assert 0 <= rec[kind]["net_work_sem"] < 1e-6 * abs(rec[kind]["net_work"])
+        low, high = rec[kind]["net_work_interval"]
+        assert low <= high and float(table[0]["net_work_J_sem"]) >= 0
+    named = [c for c in runs["recorded"]["comparisons"] if c["candidate"] == "spliced"][0]
+    assert named["net_work_predicted_sem"] == rec["spliced"]["net_work_sem"]
 
 
 def test_isometric_file_activation_equals_the_flowchart_a(runs):
     """data.activation.source = "isometric-file" on the written work loop and isometric
-    response gives the flow chart's a(φ) (traces/T20_loops.csv, column stimulus)."""
+    response gives the flow chart's min/max a(φ) (traces/T20_loops.csv, column
+    activation_minmax: the source normalises by the raw range, as the paper does)."""
     from hybridloop.workflows.leave_one_out import build_loopset
 
     files = runs["files"]
@@ -84,7 +97,7 @@ def test_isometric_file_activation_equals_the_flowchart_a(runs):
     with open(runs["folder"] / "traces" / "T20_loops.csv") as fh:
         rows = [r for r in csv.reader(fh) if r and not r[0].startswith("#")]
     head = rows[0]
-    a_mc = np.array([float(r[head.index("stimulus")]) for r in rows[1:]])
+    a_mc = np.array([float(r[head.index("activation_minmax")]) for r in rows[1:]])
     assert data.method == "isometric-file"
     np.testing.assert_allclose(data.measured[0], a_mc, atol=2e-6)  # the trace prints 7 digits
 

@@ -7,7 +7,11 @@ replica) and on recordings (``workflows.recorded_flowchart``: one row).
 Candidates, in the order they are reported (``CANDIDATES``):
 
 * ``predicted``: F = a·F_A + (1 − a)·F_B, with a(φ) the isometric response normalised by
-  its own range, (F − min)/(max − min): the paper's "between zero and one";
+  its own range, (F − min)/(max − min): the paper's "between zero and one". The range is
+  that of the response smoothed by a Fourier truncation (``range = "smoothed"``, the
+  default: ``smoothed_response``), or of the raw phase average (``range = "min-max"``,
+  the paper's construction);
+* ``predicted_minmax``: with the smoothed range, the paper's min/max prediction beside it;
 * ``predicted_levels``: the same with a normalised by the isometric force levels at
   constant high and low stimulus, a = (F − F_B,iso)/(F_A,iso − F_B,iso): also measurable,
   and it does not force a full swing when the state cannot follow the pulses;
@@ -38,8 +42,9 @@ from .basis import HarmonicBasis, SampledBasis
 from .fourier import fourier_moduli
 from .splice import interpolated_splice, splice
 
-CANDIDATES = ("predicted", "predicted_levels", "spliced", "basis_A_alone",
-              "predicted_small", "spliced_small")
+CANDIDATES = ("predicted", "predicted_minmax", "predicted_levels", "spliced",
+              "basis_A_alone", "predicted_small", "spliced_small")
+RANGES = ("smoothed", "min-max")
 
 
 def _rows(values: ArrayLike) -> np.ndarray:
@@ -69,6 +74,52 @@ def range_activation(isometric: ArrayLike, where: str) -> np.ndarray:
     return (f - lo) / (hi - lo)
 
 
+GAP = 3  # insignificant harmonics in a row that end the series
+
+
+def truncation_order(isometric: ArrayLike) -> np.ndarray:
+    """The Fourier order K of each row (phases 2πk/n, n ≥ 8): the last harmonic whose
+    power exceeds what noise gives before ``GAP`` that do not.
+
+    The noise power per harmonic, σ², is estimated from the upper half of the spectrum
+    (harmonics n/4 ≤ k < n/2) as its median power ÷ ln 2 (white noise: the power of a
+    harmonic is σ² times an Exp(1) variable, whose median is ln 2). A harmonic is
+    significant when its power exceeds σ²·ln(10·n): pure noise passes at one of the n/2
+    harmonics with probability about 5 %. Scanning up from k = 1, the series ends at the
+    first run of ``GAP`` insignificant harmonics; K is the last significant one before it
+    (at least 1), and every harmonic up to K is kept."""
+    f = _rows(isometric)
+    n = f.shape[1]
+    power = np.abs(np.fft.rfft(f, axis=-1)[:, 1:(n + 1) // 2]) ** 2  # harmonics 1..<n/2
+    noise = np.median(power[:, max(n // 4, 1) - 1:], axis=-1, keepdims=True) / math.log(2)
+    significant = power > noise * math.log(10 * n)
+    orders = np.ones(f.shape[0], dtype=int)
+    for r, row in enumerate(significant):
+        last = 0
+        for k, sig in enumerate(row, start=1):
+            if sig:
+                last = k
+            elif k - last >= GAP:
+                break
+        orders[r] = max(last, 1)
+    return orders
+
+
+def smoothed_response(isometric: ArrayLike) -> tuple[np.ndarray, np.ndarray]:
+    """Each row truncated to its ``truncation_order`` K (harmonics 0..K kept) on the same
+    grid, and the orders; a row that keeps every harmonic below n/2 is returned as is."""
+    f = _rows(isometric)
+    n = f.shape[1]
+    order = truncation_order(f)
+    out = f.copy()
+    for r, k in enumerate(order):
+        if k < (n + 1) // 2 - 1:
+            c = np.fft.rfft(f[r])
+            c[k + 1:] = 0.0
+            out[r] = np.fft.irfft(c, n)
+    return out, order
+
+
 def level_activation(isometric: ArrayLike, level_a: ArrayLike, level_b: ArrayLike,
                      where: str) -> np.ndarray:
     """a(φ) = (F − F_B,iso)/(F_A,iso − F_B,iso) per row, the levels one per row or one for
@@ -95,7 +146,8 @@ class SmallAmplitude:
 def predict(basis_a: ArrayLike, basis_b: ArrayLike, isometric: ArrayLike, amplitude: float,
             window: tuple[float, float], *, where: str,
             levels: tuple[ArrayLike, ArrayLike] | None = None, levels_from: str | None = None,
-            small: SmallAmplitude | None = None) -> dict[str, np.ndarray]:
+            small: SmallAmplitude | None = None, range_estimate: str = "smoothed"
+            ) -> dict[str, np.ndarray]:
     """Every candidate, row by row (replicas × phases on the grid 2πk/n): each row uses only
     its own basis loops and isometric response.
 
@@ -104,13 +156,25 @@ def predict(basis_a: ArrayLike, basis_b: ArrayLike, isometric: ArrayLike, amplit
     (φ_on, φ_off) of the splice (radians); ``levels``: (F_A,iso, F_B,iso), per row or one
     for all, for ``predicted_levels``; ``small``: the small-amplitude basis loops.
     ``where`` names the isometric response and ``levels_from`` the levels (default:
-    ``where``) in the errors of an activation that cannot be normalised.
-    Returns the activations (``activation``, ``activation_levels``) and the candidates."""
+    ``where``) in the errors of an activation that cannot be normalised;
+    ``range_estimate`` (``RANGES``) the range that normalises ``predicted``'s a(φ).
+    Returns the activations (``activation``, and ``activation_minmax`` with its Fourier
+    orders ``activation_order`` when smoothed; ``activation_levels``) and the candidates."""
+    if range_estimate not in RANGES:
+        raise ValueError(f"range_estimate must be one of {RANGES}, got {range_estimate!r}")
     f_a, f_b, iso = _rows(basis_a), _rows(basis_b), _rows(isometric)
     n = iso.shape[1]
     phase = tuple(phase_grid(n))
-    a = range_activation(iso, where)
-    out: dict[str, list | np.ndarray] = {"activation": a}
+    a_minmax = range_activation(iso, where)
+    out: dict[str, list | np.ndarray] = {}
+    if range_estimate == "smoothed":
+        smooth, order = smoothed_response(iso)
+        a = range_activation(smooth, f"{where} (smoothed to {order.min()} harmonics)")
+        out.update({"activation": a, "activation_minmax": a_minmax, "activation_order": order,
+                    "predicted_minmax": []})
+    else:
+        a = a_minmax
+        out["activation"] = a
     if levels is not None:
         out["activation_levels"] = level_activation(iso, *levels, levels_from or where)
     out.update({"spliced": [], "predicted": []})
@@ -124,6 +188,8 @@ def predict(basis_a: ArrayLike, basis_b: ArrayLike, isometric: ArrayLike, amplit
         bb = SampledBasis(phase, tuple(f_b[r]), amplitude)
         out["spliced"].append(splice(ba, bb, *window, n).force)
         out["predicted"].append(interpolated_splice(ba, bb, a[r]).force)
+        if range_estimate == "smoothed":
+            out["predicted_minmax"].append(interpolated_splice(ba, bb, a_minmax[r]).force)
         if levels is not None:
             out["predicted_levels"].append(
                 interpolated_splice(ba, bb, out["activation_levels"][r]).force)

@@ -110,9 +110,12 @@ def _frequency(ctx: RunContext, setup: Setup, spec: dict, levels: dict, period: 
     levels = {eps: np.concatenate([levels[(seed, eps)] for seed in setup.seeds])
               for eps in (setup.high, setup.low)}
     curves = _predictions(setup, spec, period, measured, levels)
+    order = curves.pop("activation_order", None)
     summary = {"period": period, "omega": omega,
                "transient_cycles": {k: m.transient for k, m in measured.items()},
                "steady_reached": {k: m.reached for k, m in measured.items()}}
+    if order is not None:  # per replica: the Fourier order of the smoothed response
+        summary["activation_fourier_order"] = [int(k) for k in order]
     summary.update(_compare(ctx, period, measured["work_loop"], curves))
     _write_loops(ctx, period, setup, measured, curves)
     from .flowchart_export import export_recordings  # analysis.export.recordings
@@ -134,7 +137,7 @@ def _predictions(setup: Setup, spec: dict, period: float, m: dict[str, Measured]
                    where=f"T = {period:g}: the isometric protocol",
                    levels=(levels[setup.high], levels[setup.low]),
                    levels_from="the states equilibrated at stimulus.high and .low",
-                   small=small)
+                   small=small, range_estimate=spec["activation_range"])
 
 
 def _compare(ctx: RunContext, period: float, work: Measured, curves: dict) -> dict:

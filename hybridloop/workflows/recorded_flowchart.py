@@ -200,11 +200,16 @@ def _curves(work: AveragedRecord, a_loop: AveragedRecord, b_loop: AveragedRecord
     f_iso = np.mean(iso_cycles, axis=0)
     p = predict(a_loop.force, b_loop.force, f_iso, work.amplitude, (window.on, window.off),
                 where=iso.file, levels=levels,
-                levels_from=f"{spec['isometric_A']} and {spec['isometric_B']}")
+                levels_from=f"{spec['isometric_A']} and {spec['isometric_B']}",
+                range_estimate=spec["activation_range"])
     out = {"activation": p["activation"][0], "isometric_force": f_iso,
            "spliced": p["spliced"][0], "predicted": p["predicted"][0],
            "basis_A_alone": p["basis_A_alone"][0], "basis_A": a_loop.force,
            "basis_B": b_loop.force, "window": np.array(window)}
+    if "predicted_minmax" in p:
+        out.update({"activation_minmax": p["activation_minmax"][0],
+                    "predicted_minmax": p["predicted_minmax"][0],
+                    "activation_order": p["activation_order"]})
     if levels is not None:
         out["activation_levels"] = p["activation_levels"][0]
         out["predicted_levels"] = p["predicted_levels"][0]
@@ -232,7 +237,8 @@ class Bootstrap(NamedTuple):
         window = curves["window"]
         p = predict(a, b, iso, work.amplitude, (window[1], window[2]),
                     where=f"{work.rec.file}: a bootstrap draw of its isometric response",
-                    levels=levels, levels_from="the isometric levels")
+                    levels=levels, levels_from="the isometric levels",
+                    range_estimate="smoothed" if "activation_order" in curves else "min-max")
         values = row_values(work.length, loop, p, scale=si)
         return {kind: {m: spread(v) for m, v in metrics.items()}
                 for kind, metrics in values.items()}
@@ -255,6 +261,8 @@ def _compare(ctx: RunContext, work: AveragedRecord, curves: dict, si: float, jou
            "work_loop_net_work_sem": _sem(first, "work_reference"),
            "work_loop_net_work_interval": _interval(first, "work_reference"),
            "stimulus_phase_deg": float(np.degrees(curves["window"][0]))}
+    if "activation_order" in curves:
+        out["activation_fourier_order"] = int(curves["activation_order"][0])
     for kind, c in compared.items():
         sp = spreads.get(kind, {})
         row = {"r": c.r, "r_sem": _sem(sp, "r"), "r_interval": _interval(sp, "r"),
@@ -278,7 +286,8 @@ def _compare(ctx: RunContext, work: AveragedRecord, curves: dict, si: float, jou
 def _write_trace(ctx: RunContext, work: AveragedRecord, curves: dict, omega: float,
                  si: float) -> None:
     n = work.force.size
-    extra = {k: v for k, v in curves.items() if k != "window" and v.size == n}
+    extra = {k: v for k, v in curves.items()
+             if k not in ("window", "activation_order") and v.size == n}
     trace = Trace(phase_grid(n) / omega, work.length, curves["activation"],
                   work.force, extra=extra)
     ctx.write_trace(f"{Path(work.name).stem}_loops", trace,

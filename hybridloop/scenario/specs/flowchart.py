@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from ...core.errors import ScenarioError
 from ...data.units import choices
+from ...loops.prediction import RANGES
 from ..schema import Field, Variant
 from .switched import need_capability
 
@@ -42,6 +43,10 @@ FIELDS = {
                              "supplement), reduced to moduli and scaled to the large "
                              "amplitude; 0 skips them", "d", lo=0.0),
     "harmonics": Field("int", 1, "harmonics kept in the small-amplitude moduli", lo=1, hi=8),
+    "activation_range": Field("str", "smoothed", "range that normalises a(φ) of "
+                              "predicted: of the isometric response smoothed by a Fourier "
+                              "truncation (predicted_minmax beside it), or \"min-max\" of "
+                              "the raw phase average (the paper's)", choices=RANGES),
     "trace_samples": Field("int", 512, "samples per cycle kept in the written traces", lo=16),
     "export": Field("table", doc="write the protocols as recordings (CSV time, length, "
                     "force, stimulus) for recorded-flowchart", fields=EXPORT_FIELDS),
