@@ -129,7 +129,8 @@ def _chart(recs, count: int, seed: int = 0):
     wl = rf._averaged(work, "sine", None, N_PHASE, omega)
     levels = (0.7, 0.2)
     curves, iso_cycles = rf._curves(wl, ba, bb, iso, omega, N_PHASE, levels,
-                                    {"isometric_A": "a", "isometric_B": "b"})
+                                    {"isometric_A": "a", "isometric_B": "b",
+                                     "activation_range": "smoothed"})
     spreads = rf.Bootstrap(count, seed).spreads(0, wl, (ba, bb), iso_cycles, curves, levels,
                                                 1.0)
     return compare(wl.length, wl.force, curves), spreads

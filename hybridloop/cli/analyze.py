@@ -21,6 +21,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import statistics
 import sys
 import warnings
 from dataclasses import dataclass
@@ -279,8 +280,21 @@ def _phase(rec, args) -> float | None:
     return phase_percent(rec, from_peak=args.phase_from_peak)
 
 
+def _spread(values: list[float]) -> tuple[float | None, float | None]:
+    """Cycle-to-cycle standard deviation (ddof = 1) and standard error of the mean; None
+    for one cycle."""
+    if len(values) < 2:
+        return None, None
+    sd = statistics.stdev(values)
+    return sd, sd / math.sqrt(len(values))
+
+
 def _entry(rec, analysis, args) -> dict:
-    return {"file": rec.file, **analysis.to_dict(), "cycle_definition": args.cycles,
+    work = _spread([c.work for c in analysis])
+    power = _spread([c.net_power(analysis.power) for c in analysis])
+    return {"file": rec.file, **analysis.to_dict(), "work_sd": work[0], "work_sem": work[1],
+            "net_power_sd": power[0], "net_power_sem": power[1],
+            "cycle_definition": args.cycles,
             "gear_ratio": args.gear_ratio, "phase_percent": _phase(rec, args),
             "phase_from_peak": args.phase_from_peak,
             "units": {"work": "J", "net_power": "W", "stimulus_phase": "degrees",
@@ -400,8 +414,11 @@ def _print_table(entries: list[dict]) -> None:
             phase = "-" if c["stimulus_phase_deg"] is None else f"{c['stimulus_phase_deg']:.1f}"
             print(f"{name:32s} {c['index']:5d} {c['work']:13.9f} {c['net_power']:14.6f} "
                   f"{phase:>15s}")
+        spread = ("" if e["work_sd"] is None else
+                  f"; cycle to cycle SD {e['work_sd']:.3e} J, {e['net_power_sd']:.3e} W over "
+                  f"{len(e['cycles'])} cycles")
         print(f"{name:32s} {'mean':>5s} {e['mean_work']:13.9f} {e['mean_net_power']:14.6f}"
-              f"  ({e['power_definition']} power)")
+              f"  ({e['power_definition']} power{spread})")
         for c in e["excluded_cycles"]:
             print(f"{name:32s} {c['index']:5d} {c['work']:13.9f} {c['net_power']:14.6f}  "
                   f"not whole ({c['samples']} samples): not in the mean")
