@@ -142,7 +142,7 @@ def test_recorded_flowchart_intervals_cover_the_noiseless_comparisons():
     chart's net work about 95 % of the time (expected ~0.91 with 10 cycles)."""
     truth = {k: c.work for k, c in _chart(_records(0, 0.0), 0)[0].items()}
     m = 60
-    kinds = ("predicted_levels", "spliced", "basis_A_alone")
+    kinds = ("predicted", "predicted_levels", "spliced", "basis_A_alone")
     covered = dict.fromkeys(kinds, 0)
     for rep in range(m):
         _, spreads = _chart(_records(rep + 1, 0.03), 200, seed=rep)
