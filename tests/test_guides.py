@@ -107,7 +107,7 @@ def test_own_recordings_walk_through(clone, capsys):
     chart = json.loads((clone / "runs" / "own_recordings_flowchart" / "summary.json"
                         ).read_text())["metrics"]["loops"]["03_onset120.csv"]
     assert round(chart["predicted"]["r"], 3) == 0.999
-    assert round(chart["predicted"]["work_ratio"], 2) == 0.99  # smoothed range
+    assert round(chart["predicted"]["work_ratio"], 2) == 1.0  # smoothed range: 0.998
     assert round(chart["predicted_minmax"]["work_ratio"], 2) == 0.96
     assert round(chart["spliced"]["r"], 2) == -0.45
 

@@ -81,18 +81,21 @@ def truncation_order(isometric: ArrayLike) -> np.ndarray:
     """The Fourier order K of each row (phases 2πk/n, n ≥ 8): the last harmonic whose
     power exceeds what noise gives before ``GAP`` that do not.
 
-    The noise power per harmonic, σ², is estimated from the upper half of the spectrum
-    (harmonics n/4 ≤ k < n/2) as its median power ÷ ln 2 (white noise: the power of a
-    harmonic is σ² times an Exp(1) variable, whose median is ln 2). A harmonic is
-    significant when its power exceeds σ²·ln(10·n): pure noise passes at one of the n/2
-    harmonics with probability about 5 %. Scanning up from k = 1, the series ends at the
-    first run of ``GAP`` insignificant harmonics; K is the last significant one before it
-    (at least 1), and every harmonic up to K is kept."""
+    The noise σ per sample is estimated from the row's third differences (periodic), which
+    cancel a curve that is smooth on the grid and leave noise: σ = MAD/0.6745/√20 (the
+    third difference of white noise has variance 20σ²; the median ignores the few samples
+    of a sharp rise). White noise gives every harmonic of the unnormalised DFT a power of
+    n·σ² times an Exp(1) variable, so a harmonic is significant when its power exceeds
+    n·σ²·ln(10·n): pure noise passes at one of the n/2 harmonics with probability about
+    5 %. Scanning up from k = 1, the series ends at the first run of ``GAP`` insignificant
+    harmonics; K is the last significant one before it (at least 1), and every harmonic up
+    to K is kept. A noiseless response keeps every harmonic above roundoff."""
     f = _rows(isometric)
     n = f.shape[1]
     power = np.abs(np.fft.rfft(f, axis=-1)[:, 1:(n + 1) // 2]) ** 2  # harmonics 1..<n/2
-    noise = np.median(power[:, max(n // 4, 1) - 1:], axis=-1, keepdims=True) / math.log(2)
-    significant = power > noise * math.log(10 * n)
+    third = np.roll(f, -2, axis=-1) - 3 * np.roll(f, -1, axis=-1) + 3 * f - np.roll(f, 1, axis=-1)
+    sigma = np.median(np.abs(third), axis=-1, keepdims=True) / 0.6745 / math.sqrt(20.0)
+    significant = power > n * sigma**2 * math.log(10 * n)
     orders = np.ones(f.shape[0], dtype=int)
     for r, row in enumerate(significant):
         last = 0
