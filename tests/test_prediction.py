@@ -82,7 +82,8 @@ def test_predict_gives_eq_10_the_splice_and_basis_a_per_row():
     np.testing.assert_allclose(out["activation_levels"], a_lev, atol=1e-12)
     np.testing.assert_allclose(out["predicted_levels"], a_lev * f_a + (1 - a_lev) * f_b,
                                atol=1e-12)
-    assert set(CANDIDATES) - set(out) == {"predicted_small", "spliced_small"}
+    # the default range is the paper's min/max, so no predicted_minmax beside it
+    assert set(CANDIDATES) - set(out) == {"predicted_small", "spliced_small", "predicted_minmax"}
     without = predict(f_a[0], f_b[0], iso[0], 1.0, WINDOW, where="w")
     assert "predicted_levels" not in without and "activation_levels" not in without
     np.testing.assert_array_equal(without["predicted"][0], out["predicted"][0])
@@ -148,10 +149,10 @@ def test_a_response_without_noise_keeps_its_range():
     min/max predictions agree."""
     f_a, f_b = ellipse(1.0, 1.0, 0.5, 0.3), ellipse(1.0, 0.1, 0.2, 0.1)
     iso = 0.1 + 0.9 * np.sin(PHI / 2) ** 2
-    out = predict(f_a, f_b, iso, 1.0, WINDOW, where="w")
+    out = predict(f_a, f_b, iso, 1.0, WINDOW, where="w", range_estimate="smoothed")
     np.testing.assert_allclose(out["activation"], out["activation_minmax"], atol=1e-9)
     np.testing.assert_allclose(out["predicted"], out["predicted_minmax"], atol=1e-9)
-    paper = predict(f_a, f_b, iso, 1.0, WINDOW, where="w", range_estimate="min-max")
+    paper = predict(f_a, f_b, iso, 1.0, WINDOW, where="w")  # the default: the paper's
     assert "predicted_minmax" not in paper and "activation_order" not in paper
     np.testing.assert_array_equal(paper["activation"], range_activation(iso, "w"))
     with pytest.raises(ValueError, match="range_estimate must be one of"):

@@ -34,7 +34,7 @@ def _raw():
                      "off": 180.0},
         "run": {"dt": 0.05, "samples_per_cycle": 128},
         "analysis": {"type": "flowchart", "periods": [20.0], "small_amplitude": 0.0,
-                     "max_cycles": 4, "steady_cycles": 1,
+                     "max_cycles": 4, "steady_cycles": 1, "activation_range": "smoothed",
                      "export": {"recordings": True, **SCALES}},
     }
 

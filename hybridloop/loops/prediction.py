@@ -8,9 +8,9 @@ Candidates, in the order they are reported (``CANDIDATES``):
 
 * ``predicted``: F = a·F_A + (1 − a)·F_B, with a(φ) the isometric response normalised by
   its own range, (F − min)/(max − min): the paper's "between zero and one". The range is
-  that of the response smoothed by a Fourier truncation (``range = "smoothed"``, the
-  default: ``smoothed_response``), or of the raw phase average (``range = "min-max"``,
-  the paper's construction);
+  that of the raw phase average (``range = "min-max"``, the paper's construction and the
+  default), or of the response smoothed by a Fourier truncation (``range = "smoothed"``:
+  ``smoothed_response``), which noise does not widen;
 * ``predicted_minmax``: with the smoothed range, the paper's min/max prediction beside it;
 * ``predicted_levels``: the same with a normalised by the isometric force levels at
   constant high and low stimulus, a = (F − F_B,iso)/(F_A,iso − F_B,iso): also measurable,
@@ -149,7 +149,7 @@ class SmallAmplitude:
 def predict(basis_a: ArrayLike, basis_b: ArrayLike, isometric: ArrayLike, amplitude: float,
             window: tuple[float, float], *, where: str,
             levels: tuple[ArrayLike, ArrayLike] | None = None, levels_from: str | None = None,
-            small: SmallAmplitude | None = None, range_estimate: str = "smoothed"
+            small: SmallAmplitude | None = None, range_estimate: str = "min-max"
             ) -> dict[str, np.ndarray]:
     """Every candidate, row by row (replicas × phases on the grid 2πk/n): each row uses only
     its own basis loops and isometric response.

@@ -69,4 +69,6 @@ def _scenario(ctx, export: dict, period: float, n: int) -> str:
         'isometric_A = "isometric_A.csv"', 'isometric_B = "isometric_B.csv"',
         f'time_unit = "{export["time_unit"]}"', f'length_unit = "{export["length_unit"]}"',
         f'force_unit = "{export["force_unit"]}"', 'cycles = "sine"',
+        # normalise a(φ) as the simulated chart did, so the two compare like for like
+        f'activation_range = "{ctx.scenario["analysis"]["activation_range"]}"',
         "", "[run]", f"samples_per_cycle = {n}", ""])

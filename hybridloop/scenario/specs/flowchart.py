@@ -43,10 +43,11 @@ FIELDS = {
                              "supplement), reduced to moduli and scaled to the large "
                              "amplitude; 0 skips them", "d", lo=0.0),
     "harmonics": Field("int", 1, "harmonics kept in the small-amplitude moduli", lo=1, hi=8),
-    "activation_range": Field("str", "smoothed", "range that normalises a(φ) of "
-                              "predicted: of the isometric response smoothed by a Fourier "
-                              "truncation (predicted_minmax beside it), or \"min-max\" of "
-                              "the raw phase average (the paper's)", choices=RANGES),
+    "activation_range": Field("str", "min-max", "range that normalises a(φ) of "
+                              "predicted: \"min-max\" of the raw phase average (the "
+                              "paper's), or \"smoothed\": of the isometric response smoothed "
+                              "by a Fourier truncation, robust to noise (predicted_minmax "
+                              "beside it)", choices=RANGES),
     "trace_samples": Field("int", 512, "samples per cycle kept in the written traces", lo=16),
     "export": Field("table", doc="write the protocols as recordings (CSV time, length, "
                     "force, stimulus) for recorded-flowchart", fields=EXPORT_FIELDS),

@@ -35,10 +35,11 @@ FIELDS = {
     "frequency": Field("float", 0.0, "cycle frequency; 0 takes it from the file's protocol "
                        "or the length", "Hz", lo=0.0),
     "gear_ratio": Field("float", 1.0, "lever gear ratio: length / G, force × G", "", **_POS),
-    "activation_range": Field("str", "smoothed", "range that normalises a(φ) of "
-                              "predicted: of the isometric response smoothed by a Fourier "
-                              "truncation (predicted_minmax beside it), or \"min-max\" of "
-                              "the raw phase average (the paper's)", choices=RANGES),
+    "activation_range": Field("str", "min-max", "range that normalises a(φ) of "
+                              "predicted: \"min-max\" of the raw phase average (the "
+                              "paper's), or \"smoothed\": of the isometric response smoothed "
+                              "by a Fourier truncation, robust to noise (predicted_minmax "
+                              "beside it)", choices=RANGES),
     "bootstrap": Field("int", 200, "bootstrap draws of every record's kept cycles (whole "
                        "cycles with replacement, seeded by the top-level seed) for the "
                        "error bars of every comparison; 0 skips them", lo=0),
