@@ -66,7 +66,7 @@ def test_the_analyze_figure_passes_the_checklist_and_says_what_it_shows():
     from hybridloop.figures.recordings import recording_figure
 
     rec = read_recording(ROOT / "tests" / "data" / "workloop.ddf")
-    fig = recording_figure(rec, rec.analyze("lo", (2, 4)), "lo")
+    fig = recording_figure(rec, rec.analyze("lo", "2:4"), "lo")  # cycles 2 to 4
     assert_checklist(fig)
     (ax,) = fig.axes
     assert ax.get_title() == "workloop.ddf: 3 kept cycles as work loops"
