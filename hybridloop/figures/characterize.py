@@ -31,12 +31,7 @@ def force_stimulus_figure(title: str, levels: np.ndarray, force: np.ndarray,
     if log:
         ax.set_xscale("log")
     ax.set_xlabel(f"stimulus level ({units['stimulus']})", fontsize=FONT)
-    ax.set_ylabel(f"force ({units['force']})", fontsize=FONT)
-    ax.set_title(title, fontsize=FONT + 1)
-    ax.tick_params(labelsize=FONT)
-    ax.legend(fontsize=FONT - 1, loc="best")
-    ax.margins(0.05)
-    return fig
+    return _force_axes(fig, ax, title, units)
 
 
 def frequency_response_figure(title: str, omega: np.ndarray, storage: np.ndarray,
@@ -112,12 +107,7 @@ def length_steps_figure(title: str, steps: np.ndarray, t1: np.ndarray, t2: np.nd
     ax.errorbar(steps, t2, yerr=t2_sem, fmt="s-", ms=4, capsize=2, color="C1", label="T2")
     ax.axvline(0.0, color="0.6", lw=0.8)
     ax.set_xlabel(f"length step ({units['length']}; < 0 release)", fontsize=FONT)
-    ax.set_ylabel(f"force ({units['force']})", fontsize=FONT)
-    ax.set_title(title, fontsize=FONT + 1)
-    ax.tick_params(labelsize=FONT)
-    ax.legend(fontsize=FONT - 1, loc="best")
-    ax.margins(0.05)
-    return fig
+    return _force_axes(fig, ax, title, units)
 
 
 def ktr_figure(title: str, runs, units: dict[str, str]):
@@ -144,4 +134,14 @@ def ktr_figure(title: str, runs, units: dict[str, str]):
     for ax in (fax, lax):
         ax.tick_params(labelsize=FONT)
         ax.margins(0.05)
+    return fig
+
+
+def _force_axes(fig, ax, title: str, units: dict):
+    """The force axis, title, ticks, legend and margins that the single-panel figures share."""
+    ax.set_ylabel(f"force ({units['force']})", fontsize=FONT)
+    ax.set_title(title, fontsize=FONT + 1)
+    ax.tick_params(labelsize=FONT)
+    ax.legend(fontsize=FONT - 1, loc="best")
+    ax.margins(0.05)
     return fig
