@@ -71,6 +71,8 @@ def analysis_cost(data: dict, est) -> None:
     cost = _COSTS.get(kind)
     if cost is not None:
         cost(data, est)
+    elif data.get("model"):  # it simulates, but nothing here counts what: say so
+        est.uncosted = kind
     est.add("fixed seconds", fixed_seconds(data))
 
 

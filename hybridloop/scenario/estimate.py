@@ -56,6 +56,9 @@ class Estimate:
     work: dict[str, float] = field(default_factory=dict)
     keys: list[str] = field(default_factory=list)
     steps: float = 0.0  # the largest number of time steps of one simulation
+    # an analysis that simulates a model without a cost model (cost_models._COSTS): its
+    # simulation is not counted, and the estimate says so rather than a time that misleads
+    uncosted: str | None = None
 
     def add(self, unit: str, amount: float) -> None:
         self.work[unit] = self.work.get(unit, 0.0) + amount
@@ -69,15 +72,19 @@ class Estimate:
         return sum(amount / THROUGHPUT[unit] for unit, amount in self.work.items())
 
     def describe(self) -> str:
+        fixed = self.work.get("fixed seconds", 0.0)
+        if self.uncosted:
+            return (f"no cost model for [analysis] type = {self.uncosted!r}: its simulation "
+                    f"time is not estimated (start-up and figures about {_duration(fixed)})")
         work = ", ".join(f"{_count(v)} {u}" for u, v in self.work.items()
                          if v and u != "fixed seconds") or "no simulation"
-        fixed = self.work.get("fixed seconds", 0.0)
         return (f"{_bytes(self.memory_bytes)} memory, {work}, about {_duration(self.seconds)}"
                 + (f" (of which {_duration(fixed)} start-up and figures)" if fixed else ""))
 
     def to_json(self) -> dict:
         return {"memory_bytes": self.memory_bytes, "work": self.work,
                 "seconds": self.seconds, "keys": list(dict.fromkeys(self.keys)),
+                "uncosted": self.uncosted,
                 "machine_memory_bytes": machine_memory()}
 
 
