@@ -123,6 +123,7 @@ def test_neimark_sacker_point_of_a_linear_rotation():
     assert branch.points[0].stable and not branch.points[-1].stable
 
 
+@pytest.mark.slow
 def test_structure_change_stops_the_branch_where_a_section_guard_is_grazed():
     # a non-resetting guard x = 0.5 is crossed once the forced response's amplitude b/|iω − a|
     # exceeds 0.5; the branch stops there with the reason named

@@ -34,6 +34,7 @@ def test_duffing_folds_match_harmonic_balance():
     assert middle and all(pt.multipliers[0].real > 1.0 for pt in middle)
 
 
+@pytest.mark.slow
 def test_bouncing_ball_period_doubling_at_the_published_location():
     # Tufillaro et al. 1986: Γ_PD = √((π(1−e)/(1+e))² + (2(1+e²)/(1+e)²)²)
     e = 0.5
@@ -61,6 +62,7 @@ def test_bouncing_ball_period_doubling_at_the_published_location():
         assert pt.p > pd.p  # born on the side where period 1 is unstable (supercritical)
 
 
+@pytest.mark.slow
 def test_bouncing_ball_fold_where_the_period_one_orbit_is_born():
     # Γ = π(1−e)/(1+e): the unstable (impact before the table's top speed) and the stable
     # orbit meet; the branch turns back there

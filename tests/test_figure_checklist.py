@@ -36,8 +36,9 @@ RUNS = [  # (shipped scenario, overrides, figures it saves)
     ("examples/crossbridge_basis", ["model.n=2000", "run.replicas=2", "run.cycles=2"],
      {"loops"}),
     ("examples/flowchart_export", [], {"flowchart"}),
-    ("paper/fig6_meanfield", ["analysis.periods=[10.0, 40.0]", "analysis.max_cycles=4"],
-     {"flowchart", "flowchart_small_amplitude"}),
+    pytest.param("paper/fig6_meanfield", ["analysis.periods=[10.0, 40.0]",
+                                          "analysis.max_cycles=4"],
+                 {"flowchart", "flowchart_small_amplitude"}, marks=pytest.mark.slow),
     ("examples/recorded_flowchart", [], {"recorded_flowchart"}),
     ("paper/figS1_hill_orbit", ["run.samples_per_cycle=128"], {"orbit"}),
     ("examples/workmap_maxwell", ["analysis.grid=16", "analysis.frequencies=8"],
@@ -49,7 +50,8 @@ RUNS = [  # (shipped scenario, overrides, figures it saves)
 ]
 
 
-@pytest.mark.parametrize(("name", "overrides", "expected"), RUNS, ids=[r[0] for r in RUNS])
+@pytest.mark.parametrize(("name", "overrides", "expected"), RUNS,
+                         ids=[(r.values if hasattr(r, "values") else r)[0] for r in RUNS])
 def test_every_figure_of_a_run_passes_the_checklist(name, overrides, expected, tmp_path,
                                                     figures):
     folder = run_scenario(load_scenario(SCENARIOS / f"{name}.toml", overrides),
@@ -116,6 +118,7 @@ def test_sweep_heat_maps_pass_the_checklist_with_units_and_work_green_red_at_zer
     assert any(t.get_position() == (j, i) for t in cells)
 
 
+@pytest.mark.slow
 def test_sweep_maps_of_three_axes_and_one_axis_pass_the_checklist(monkeypatch, tmp_path):
     figs = _sweep_figures(monkeypatch, tmp_path, "paper/fig6_validity_map", "comparison")
     assert set(figs) == {"sweep_pearson_r", "sweep_work_ratio", "sweep_net_work_reference"}

@@ -80,8 +80,8 @@ def test_conservation_through_switches_and_length_changes(closure):
     assert np.all(out.X > -1e-12)
 
 
-@pytest.mark.parametrize("closure,method", [("gaps", "lawson"), ("runs", "lawson"),
-                                            ("runs", "rk4")])
+@pytest.mark.parametrize("closure,method", [pytest.param("gaps", "lawson", marks=pytest.mark.slow),
+                                            ("runs", "lawson"), ("runs", "rk4")])
 def test_kernel_matches_numpy_reference(closure, method):
     p = small(closure)
     lat = Lattice(p, anchor_grid(p, -1.0, 1.0))
@@ -98,6 +98,7 @@ def test_kernel_matches_numpy_reference(closure, method):
         assert np.max(np.abs(a - b)) < 1e-12
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("method", ["lawson", "rk4"])
 def test_monodromy_matches_finite_differences(method):
     """Kernel central differences of the return map vs the exact derivative (complex step)
@@ -135,6 +136,7 @@ def _mc_reference() -> dict:
 
 @pytest.mark.skipif(not DATA.exists() or "0.01" not in json.loads(DATA.read_text())["runs"],
                     reason="no stored Monte Carlo reference")
+@pytest.mark.slow
 @pytest.mark.parametrize("closure", ["gaps", "runs"])
 def test_isometric_steady_state_against_stored_monte_carlo(closure):
     """Within 4 % at every ε of the stored N = 500,000 Monte Carlo (dt → 0 by Richardson),
@@ -240,6 +242,7 @@ def test_switch_transients_against_stored_monte_carlo():
 
 @pytest.mark.skipif(not DATA.exists() or "0.01" not in json.loads(DATA.read_text())["runs"],
                     reason="no stored Monte Carlo reference")
+@pytest.mark.slow
 def test_fig6_work_loop_at_t40_against_stored_monte_carlo():
     """The periodic work loop at T = 40: r >= 0.99 and W within 3 SEM + 2 % (measured:
     r 0.9998, W 0.1203 against 0.1204 ± 0.0012)."""

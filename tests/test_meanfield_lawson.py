@@ -46,6 +46,7 @@ def reference():
     return lat, x, run(lat, x, 0.0025, "rk4")  # RK4 error ~(0.0025/0.05)^4 below Lawson's
 
 
+@pytest.mark.slow
 def test_lawson_converges_at_fourth_order(reference):
     """Force at 10 phases over a pulse-train cycle against fine RK4: halving dt from 0.2
     divides the error by >= 8 twice (order >= 3, approaching the 16 of fourth order), and

@@ -79,6 +79,7 @@ def _serial_and_dask(tmp_path: Path, text: str) -> tuple[dict, dict]:
     return _files(tmp_path / "serial"), _files(tmp_path / "dask")
 
 
+@pytest.mark.slow
 def test_two_local_workers_give_the_serial_run(tmp_path: Path):
     serial, dask = _serial_and_dask(tmp_path, TINY)
     assert len(serial) == 2 * 7 and serial == dask, "every trace and loop table, byte for byte"
@@ -89,6 +90,7 @@ def test_two_local_workers_give_the_serial_run(tmp_path: Path):
     assert _children() == [], "the local cluster stops when the command ends"
 
 
+@pytest.mark.slow
 def test_the_mean_field_flow_chart_on_workers_is_the_serial_one(tmp_path: Path):
     """Deterministic model, bitwise: the host's BLAS runs on one thread in both (a Dask
     worker's default and ``hybridloop``'s), so no last bit depends on where a task ran."""
@@ -97,6 +99,7 @@ def test_the_mean_field_flow_chart_on_workers_is_the_serial_one(tmp_path: Path):
     assert _results(tmp_path / "serial") == _results(tmp_path / "dask")
 
 
+@pytest.mark.slow
 def test_an_external_cluster_gives_the_serial_run(tmp_path: Path):
     """``--scheduler`` with a scheduler file, and with its address."""
     path = tmp_path / "tiny.toml"

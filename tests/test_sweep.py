@@ -158,6 +158,7 @@ def test_a_point_is_the_run_with_its_overrides_and_the_csv_holds_it(tmp_path: Pa
         result["figures"])
 
 
+@pytest.mark.slow
 def test_one_worker_two_workers_and_an_external_cluster_agree(tmp_path: Path):
     plan = plan_sweep(load_scenario(write(tmp_path, RANDOM)))
     seeds = [p.seed for p in plan.points]
@@ -240,6 +241,7 @@ def serial_works(path: Path, tmp_path: Path) -> list[float]:
                                          "metrics"]["net_work_mean"] for p in plan.points]
 
 
+@pytest.mark.slow
 def test_killed_worker_is_retried_with_identical_results(tmp_path: Path):
     import psutil
 
@@ -258,6 +260,7 @@ def test_killed_worker_is_retried_with_identical_results(tmp_path: Path):
     assert workers[0].pid not in pids or len(pids) > 2, "a restarted worker took over"
 
 
+@pytest.mark.slow
 def test_interrupted_sweep_keeps_finished_points_and_resume_runs_the_rest(tmp_path: Path):
     path = slow_sweep(tmp_path)
     out = tmp_path / "out"
@@ -308,6 +311,7 @@ def test_optimum_is_the_largest_or_the_closest_to_one():
     assert optimum([float("nan")], "max") is None
 
 
+@pytest.mark.slow
 def test_bench_sweep_accounts_for_the_sweeps_time():
     """``bench sweep`` on tiny points: the same results four ways, and the cluster's start
     and close lie inside the one-worker sweep's time outside its points."""
