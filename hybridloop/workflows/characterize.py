@@ -206,19 +206,23 @@ def _write_force_stimulus(scenario: Scenario, ctx: RunContext, levels: np.ndarra
         scenario.name, levels, force, sem, fit, units_of(model_type), reference))
 
 
+def _write_columns(ctx: RunContext, rel: str, x_name: str, x: np.ndarray,
+                   columns: list[tuple[str, np.ndarray, np.ndarray | None]]) -> None:
+    """One table of a protocol: x, each column's mean, then the SEM of those that have one
+    (replicas)."""
+    sems = [(f"{name}_sem", sem) for name, _, sem in columns if sem is not None]
+    header = [x_name, *(name for name, _, _ in columns), *(name for name, _ in sems)]
+    rows = [[_fmt(v), *(_fmt(mean[i]) for _, mean, _ in columns),
+             *(_fmt(sem[i]) for _, sem in sems)] for i, v in enumerate(x)]
+    ctx.write_table(rel, header, rows)
+
+
 def _write_frequency_response(scenario: Scenario, ctx: RunContext, omegas: np.ndarray,
                               moduli: np.ndarray) -> None:
     storage, storage_sem = _mean_sem(moduli[:, :, 0])
     loss, loss_sem = _mean_sem(moduli[:, :, 1])
-    with_sem = storage_sem is not None
-    header = ["omega", "storage", "loss"] + (["storage_sem", "loss_sem"] if with_sem else [])
-    rows = []
-    for i, w in enumerate(omegas):
-        row = [_fmt(w), _fmt(storage[i]), _fmt(loss[i])]
-        if with_sem:
-            row += [_fmt(storage_sem[i]), _fmt(loss_sem[i])]
-        rows.append(row)
-    ctx.write_table("tables/frequency_response.csv", header, rows)
+    _write_columns(ctx, "tables/frequency_response.csv", "omega", omegas,
+                   [("storage", storage, storage_sem), ("loss", loss, loss_sem)])
     peak = int(np.argmax(loss))
     ctx.metrics["frequency_response"] = {
         "stimulus": scenario["stimulus"]["value"],
@@ -240,12 +244,8 @@ def _write_force_velocity(scenario: Scenario, ctx: RunContext, velocities: np.nd
                           forces: np.ndarray) -> None:
     force, sem = _mean_sem(forces)
     power = force * velocities
-    header = ["velocity", "force", "power"] + (["force_sem"] if sem is not None else [])
-    rows = []
-    for i, v in enumerate(velocities):
-        rows.append([_fmt(v), _fmt(force[i]), _fmt(power[i])]
-                    + ([_fmt(sem[i])] if sem is not None else []))
-    ctx.write_table("tables/force_velocity.csv", header, rows)
+    _write_columns(ctx, "tables/force_velocity.csv", "velocity", velocities,
+                   [("force", force, sem), ("power", power, None)])
     fit = fit_hill_hyperbola(velocities, force)
     ctx.metrics["force_velocity"] = {
         "stimulus": scenario["stimulus"]["value"],
@@ -264,13 +264,8 @@ def _write_length_steps(scenario: Scenario, ctx: RunContext, steps: np.ndarray,
     """``t12``: steps × replicas × (T1, T2)."""
     t1, t1_sem = _mean_sem(t12[:, :, 0])
     t2, t2_sem = _mean_sem(t12[:, :, 1])
-    with_sem = t1_sem is not None
-    header = ["step", "T1", "T2"] + (["T1_sem", "T2_sem"] if with_sem else [])
-    rows = []
-    for i, s in enumerate(steps):
-        rows.append([_fmt(s), _fmt(t1[i]), _fmt(t2[i])]
-                    + ([_fmt(t1_sem[i]), _fmt(t2_sem[i])] if with_sem else []))
-    ctx.write_table("tables/length_steps.csv", header, rows)
+    _write_columns(ctx, "tables/length_steps.csv", "step", steps,
+                   [("T1", t1, t1_sem), ("T2", t2, t2_sem)])
     slope = np.polyfit(steps, t1, 1)
     ctx.metrics["length_steps"] = {
         "stimulus": scenario["stimulus"]["value"],
