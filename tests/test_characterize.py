@@ -231,17 +231,8 @@ def test_force_velocity_on_the_taichi_mean_field_is_refused_in_one_line(tmp_path
     assert "model.engine" in str(err.value) and "\n" not in str(err.value)
 
 
-MAXWELL_STEPS = """
-name = "characterize_maxwell_steps"
-[model]
-type = "maxwell"
-A = { force = 1.0, stiffness = 2.0, viscosity = 0.5 }
-[length]
-type = "isometric"
-[stimulus]
-type = "constant"
-value = 1.0
-[run]
+MAXWELL_STEPS = MAXWELL.split("[analysis]")[0].replace(
+    '"characterize_maxwell"', '"characterize_maxwell_steps"') + """[run]
 dt = 0.001
 [analysis]
 type = "characterize"
