@@ -2,12 +2,14 @@
 
 One axis: the metric against the axis with ±1 SEM error bars. Two axes: a heat map (x = first
 axis, y = second) with the optimum outlined. More: the two fastest axes as heat maps, one
-panel per combination of the slower ones. Net work and r are best at their largest value,
-the work ratio (predicted / work loop) closest to 1. The metrics are the flow chart's
-comparison of the predicted loop with the work loop (r, work ratio, the work loop's net
-work) where the workflow compares, else the run's net work. Net work is coloured as
-everywhere in the project: green positive, red negative, on a map centred at 0; the work
-ratio on a map centred at 1. Axes carry the keys' units from the schema.
+panel per combination of the slower ones. A sampled sweep (Latin hypercube, Sobol') has no
+grid: its points are scattered, coloured by the metric, one panel per pair of axes (log axes
+where the axis was sampled on a log scale), the optimum ringed. Net work and r are best at
+their largest value, the work ratio (predicted / work loop) closest to 1. The metrics are
+the flow chart's comparison of the predicted loop with the work loop (r, work ratio, the
+work loop's net work) where the workflow compares, else the run's net work. Net work is
+coloured as everywhere in the project: green positive, red negative, on a map centred at 0;
+the work ratio on a map centred at 1. Axes carry the keys' units from the schema.
 """
 
 from __future__ import annotations
@@ -116,8 +118,12 @@ def _figure(plan, axes: list[Axis], rows, column, sem, label, best):
     if len(axes) == 1:
         fig, ax = figs.subplots(1, 1, size=4.4)
         _line(ax[0, 0], axes[0], by_point, values, column, sem, label, best,
-              axis_label(plan, axes[0]))
+              axis_label(plan, axes[0]), ordered=plan.sampled)
+        if axes[0].scale == "log":
+            ax[0, 0].set_xscale("log")
         return fig
+    if plan.sampled:
+        return _scatter(plan, axes, by_point, column, label, best)
     slow = axes[:-2]
     combos = list(itertools.product(*(a.values for a in slow))) or [()]
     nrows, ncols = figs.grid_shape(len(combos))
@@ -219,7 +225,10 @@ def _heat(ax, x_axis: Axis, y_axis: Axis, cells, norm, cmap, best, labels):
     return image
 
 
-def _line(ax, axis: Axis, by_point, values, column, sem, label, best, xlabel) -> None:
+def _line(ax, axis: Axis, by_point, values, column, sem, label, best, xlabel,
+          ordered: bool = False) -> None:
+    """The metric against one axis; ``ordered``: the points sorted along it (a sampled
+    axis holds its values in the design's order)."""
     xs, ys, es = [], [], []
     for index, vals in values.items():
         row = by_point.get(index)
@@ -229,6 +238,9 @@ def _line(ax, axis: Axis, by_point, values, column, sem, label, best, xlabel) ->
         xs.append(x if x is not None else axis.values.index(vals[axis.key]))
         ys.append(float(row[column]))
         es.append(float(row[sem]) if row.get(sem) not in (None, "") else 0.0)
+    if ordered:
+        order = np.argsort(xs, kind="stable")
+        xs, ys, es = ([seq[k] for k in order] for seq in (xs, ys, es))
     ax.errorbar(xs, ys, yerr=es, marker="o", ms=4, capsize=2, lw=1.0, color="k",
                 label="mean ± 1 SEM")
     k = optimum(np.array(ys), best)
@@ -241,6 +253,42 @@ def _line(ax, axis: Axis, by_point, values, column, sem, label, best, xlabel) ->
     ax.set_xlabel(xlabel)
     ax.set_ylabel(label)
     figs.headroom_legend(ax)
+
+
+def _scatter(plan, axes: list[Axis], by_point, column, label, best):
+    """A sampled sweep: its points in the plane of each pair of axes, coloured by the metric
+    on the maps' colour scale, the best point ringed and named in every panel's title."""
+    pairs = list(itertools.combinations(range(len(axes)), 2))
+    nrows, ncols = figs.grid_shape(len(pairs), max_cols=3)
+    fig, grid = figs.subplots(nrows, ncols, size=4.2)
+    shown = [p for p in plan.points
+             if by_point.get(p.index) is not None and by_point[p.index].get(column) is not None]
+    z = np.array([float(by_point[p.index][column]) for p in shown])
+    coords = {a.key: np.array([axis_number(p.values[a.key]) for p in shown], dtype=float)
+              for a in axes}
+    norm, cmap = _norm(z[np.isfinite(z)], best, column)
+    k = optimum(z, best)
+    image = None
+    for n, (i, j) in enumerate(pairs):
+        ax = grid[n // ncols, n % ncols]
+        x_axis, y_axis = axes[i], axes[j]
+        x, y = coords[x_axis.key], coords[y_axis.key]
+        image = ax.scatter(x, y, c=z, norm=norm, cmap=cmap, s=30, edgecolors="k",
+                           linewidths=0.4, zorder=2)
+        if k is not None:  # a ring around the best point: its colour stays readable
+            ax.plot(x[k], y[k], marker="o", ms=14, mfc="none", mec="k", mew=2.0, ls="",
+                    zorder=3)
+            ax.set_title(f"best (ringed): {z[k]:.3g} at\n{x_axis.key} = {_label(x[k])}, "
+                         f"{y_axis.key} = {_label(y[k])}", fontsize=figs.SMALL)
+        for axis, setter in ((x_axis, ax.set_xscale), (y_axis, ax.set_yscale)):
+            if axis.scale == "log":
+                setter("log")
+        ax.set_xlabel(axis_label(plan, x_axis))
+        ax.set_ylabel(axis_label(plan, y_axis))
+        ax.margins(0.06)
+    figs.hide_unused(grid, len(pairs))
+    fig.colorbar(image, ax=grid.ravel().tolist()[:len(pairs)], shrink=0.8, label=label)
+    return fig
 
 
 def values_at(axis: Axis, x: float) -> Any:

@@ -18,6 +18,7 @@ from typing import Any
 from .._version import __version__
 from ..system.atomic import replaced, write_text
 from .plan import SweepPlan
+from .spec import Axis
 
 LEADING = ("net_work", "net_work_sem", "pearson_r", "pearson_r_sem", "work_ratio",
            "work_ratio_sem")
@@ -30,7 +31,8 @@ RECORD_KEYS = ("status", "error", "seconds", "host", "pid")  # of a point, in bo
 
 
 def manifest(plan: SweepPlan, records: dict[int, dict[str, Any]], extra: dict[str, Any]) -> dict:
-    """The sweep's manifest: axes, points with status and seed, versions, cluster, timing."""
+    """The sweep's manifest: axes, points with status and seed, versions, cluster, timing;
+    a sampled sweep's ``design`` (points, seed) and each axis's bounds and scale."""
     import distributed
 
     points = []
@@ -43,12 +45,21 @@ def manifest(plan: SweepPlan, records: dict[int, dict[str, Any]], extra: dict[st
     return {"manifest_version": MANIFEST_VERSION, "scenario": plan.name,
             "source": str(plan.source) if plan.source else None, "mode": plan.mode,
             "seeds": plan.seeds,
-            "axes": [{"key": a.key, "values": list(a.values), "variable": a.is_variable}
-                     for a in plan.axes],
+            **({"design": plan.design} if plan.design else {}),
+            "axes": [_axis(a) for a in plan.axes],
             "set": plan.derived, "counts": counts,
             "versions": {"hybridloop": __version__, "distributed": distributed.__version__,
                          "python": platform.python_version()},
             **extra, "points": points}
+
+
+def _axis(axis: Axis) -> dict[str, Any]:
+    """An axis in the manifest; a sampled one also says what it was drawn between."""
+    out: dict[str, Any] = {"key": axis.key, "values": list(axis.values),
+                           "variable": axis.is_variable}
+    if axis.bounds is not None:
+        out.update({"min": axis.bounds[0], "max": axis.bounds[1], "scale": axis.scale})
+    return out
 
 
 def write_manifest(out: Path, plan: SweepPlan, records: dict, extra: dict) -> None:

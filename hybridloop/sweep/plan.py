@@ -16,7 +16,7 @@ import numpy as np
 from ..core.errors import ScenarioError
 from ..scenario import load
 from ..scenario.load import Scenario, dump_toml
-from ..scenario.sweep_table import check_sweep, flatten, sweep_parts
+from ..scenario.sweep_table import SAMPLED, check_sweep, flatten, sample_bounds, sweep_parts
 from .spec import (
     Axis,
     base_dir_of,
@@ -24,6 +24,7 @@ from .spec import (
     evaluate,
     expression_names,
     parse_over,
+    sampled_axes,
     without_sweep,
 )
 
@@ -50,6 +51,12 @@ class SweepPlan:
     axes: list[Axis]
     derived: dict[str, Any]
     points: list[Point] = field(default_factory=list)
+    design: dict[str, int] | None = None  # a sampled sweep's {"points": N, "seed": s}
+
+    @property
+    def sampled(self) -> bool:
+        """A Latin hypercube or Sobol' design: scattered points, no grid."""
+        return self.mode in SAMPLED
 
     def folder(self, point: Point) -> str:
         width = max(4, len(str(len(self.points) - 1)))
@@ -81,11 +88,18 @@ def point_seed(seed: int, index: int) -> int:
 def plan_sweep(scenario: Scenario, over: list[str] | None = None) -> SweepPlan:
     """Every point of the scenario's ``[sweep]`` with ``--over`` axes; each one validated."""
     where = str(scenario.source) if scenario.source else None
-    mode, seeds, file_axes, derived = sweep_parts(scenario.data.get("sweep") or
-                                                  check_sweep({}))
-    axes = {k: tuple(v) for k, v in file_axes.items()}
+    table = scenario.data.get("sweep") or check_sweep({})
+    mode, seeds, file_axes, derived = sweep_parts(table)
+    axes = {k: tuple(v) for k, v in file_axes.items()} if mode not in SAMPLED else {
+        k: (v["min"], v["max"], v["scale"]) for k, v in file_axes.items()}
     for item in over or []:
         key, values = parse_over(item)
+        if mode in SAMPLED:  # --over KEY=MIN,MAX: the axis's bounds, on a linear scale
+            try:
+                values = sample_bounds(list(values), f"--over {key}", mode)
+            except ScenarioError as exc:
+                raise ScenarioError(f"{exc.message} (--over KEY=MIN,MAX)", key=exc.key,
+                                    file=where) from None
         axes[key] = values  # replaces the file's axis of that key, or adds one (fastest)
     if not axes:
         raise ScenarioError("a sweep needs at least one axis: a [sweep] table in the file or "
@@ -94,10 +108,16 @@ def plan_sweep(scenario: Scenario, over: list[str] | None = None) -> SweepPlan:
         sizes = ", ".join(f"{k}: {len(v)}" for k, v in axes.items())
         raise ScenarioError(f"zip needs axes of equal length, got {sizes}", file=where,
                             key="sweep.mode")
+    if mode in SAMPLED:
+        design = {"points": table["points"], "seed": table["seed"]}
+        plan_axes = sampled_axes([Axis(k, (), (lo, hi), scale)
+                                  for k, (lo, hi, scale) in axes.items()], mode, **design)
+    else:
+        design, plan_axes = None, [Axis(k, v) for k, v in axes.items()]
     base = without_sweep(scenario.data)
     plan = SweepPlan(scenario.name, scenario.source, dump_toml(base),
-                     base_dir_of(scenario.source), mode, seeds,
-                     [Axis(k, v) for k, v in axes.items()], dict(derived))
+                     base_dir_of(scenario.source), mode, seeds, plan_axes, dict(derived),
+                     design=design)
     _check_axes(plan, where)
     scalars = flatten(base, "")  # every scalar of the resolved scenario by dotted key
     for index, combo in enumerate(combinations(plan.axes, plan.mode)):

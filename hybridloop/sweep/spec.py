@@ -1,8 +1,11 @@
 """A sweep's axes expanded into points: ``--over``, ``[sweep.set]`` expressions, the grid
-or zip of the axes. The table's shape is checked with the schema (``scenario.sweep_table``).
+or zip of the axes or a sampled design (Latin hypercube, Sobol'). The table's shape is
+checked with the schema (``scenario.sweep_table``).
 
 Each point is the scenario with its overrides applied and validated exactly like ``--set``
 values, so a bad point is an error before anything runs, naming the point and the key.
+A sampled design is drawn once, by the planner, from the design's seed alone: the points
+are the same whatever runs them (workers, threads, a resumed sweep).
 """
 
 from __future__ import annotations
@@ -16,16 +19,31 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from ..core.errors import ScenarioError
-from ..scenario.sweep_table import BINARY, FUNCTIONS, MAX_POINTS, axis_values, parse_expression
+from ..scenario.sweep_table import (
+    BINARY,
+    FUNCTIONS,
+    MAX_POINTS,
+    SAMPLED,
+    axis_values,
+    parse_expression,
+)
 
 _TOP_SCENARIO_KEYS = ("name", "description", "seed")
 
 
 @dataclass(frozen=True)
 class Axis:
+    """One swept key and its value at each of its places; a sampled axis also keeps the
+    bounds and scale it was drawn between (its values are then the design's column, one per
+    point, in point order)."""
+
     key: str
     values: tuple[Any, ...]
+    bounds: tuple[float, float] | None = None
+    scale: str = "linear"
 
     @property
     def is_variable(self) -> bool:
@@ -114,8 +132,46 @@ def without_sweep(data: dict[str, Any]) -> dict[str, Any]:
     return {k: copy.deepcopy(v) for k, v in data.items() if k != "sweep"}
 
 
+def unit_design(mode: str, points: int, dims: int, seed: int) -> np.ndarray:
+    """``points`` × ``dims`` points in [0, 1)^dims: a Latin hypercube (each column has one
+    point in each of the ``points`` bins of width 1/points) or a scrambled Sobol' sequence
+    (``points`` a power of 2), from ``scipy.stats.qmc`` with a generator seeded by ``seed``."""
+    import inspect
+
+    from scipy.stats import qmc
+
+    if mode not in SAMPLED:
+        raise ValueError(f"mode: expected one of {SAMPLED}, got {mode!r}")
+    engine = qmc.LatinHypercube if mode == "lhs" else qmc.Sobol
+    # a Generator (not an int) gives the same draws under scipy's old `seed` and new `rng`
+    name = "rng" if "rng" in inspect.signature(engine).parameters else "seed"
+    sampler = engine(dims, **{name: np.random.default_rng(seed)})
+    if mode == "sobol":
+        return sampler.random_base2(points.bit_length() - 1)
+    return sampler.random(points)
+
+
+def scaled(unit: np.ndarray, bounds: tuple[float, float], scale: str) -> tuple[float, ...]:
+    """Design values in [0, 1) mapped onto [min, max): linearly, or linearly in log."""
+    lo, hi = bounds
+    if scale == "log":
+        values = np.exp(np.log(lo) + unit * (np.log(hi) - np.log(lo)))
+    else:
+        values = lo + unit * (hi - lo)
+    return tuple(float(v) for v in np.clip(values, lo, hi))
+
+
+def sampled_axes(axes: list[Axis], mode: str, points: int, seed: int) -> list[Axis]:
+    """The axes with their values drawn: column j of the design is axis j (file order)."""
+    unit = unit_design(mode, points, len(axes), seed)
+    return [Axis(a.key, scaled(unit[:, j], a.bounds, a.scale), a.bounds, a.scale)
+            for j, a in enumerate(axes)]
+
+
 def combinations(axes: list[Axis], mode: str) -> list[tuple[Any, ...]]:
-    if mode == "zip":
+    """The points' values: the grid's product (first axis slowest), or the axes in step
+    (zip, and a sampled design, whose axes hold one value per point)."""
+    if mode == "zip" or mode in SAMPLED:
         return list(zip(*(a.values for a in axes), strict=True))
     count = math.prod(len(a.values) for a in axes)
     if count > MAX_POINTS:
