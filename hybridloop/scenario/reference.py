@@ -11,6 +11,7 @@ from pathlib import Path
 from ..system.atomic import write_text
 from .catalog import model_types, model_variant, sections
 from .schema import CAPABILITIES, REQUIRED, RUN_FIELDS, TOP_LEVEL, Field
+from .sweep_table import REFERENCE as SWEEP_REFERENCE
 
 
 def _default(f: Field) -> str:
@@ -53,6 +54,10 @@ def schema_markdown() -> str:
                     + (f". {_capabilities(variant)}" if name == "model" else "")]
             if variant.fields:
                 out += ["", head, *_rows(dict(variant.fields), f"{name}.")]
+    out += ["", "#### `[sweep]`: many runs of the scenario over axes of its keys "
+            "(`hybridloop sweep`; [docs/sweeps.md](sweeps.md))", "", head,
+            *(f"| `sweep.{key}` | – | {default} | {doc} |"
+              for key, default, doc in SWEEP_REFERENCE)]
     return "\n".join(out)
 
 

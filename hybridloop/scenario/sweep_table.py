@@ -48,6 +48,7 @@ MAX_POINTS = 100_000
 MIN_SAMPLED = 2
 
 
+
 def check_sweep(raw: Any) -> dict[str, Any]:
     """Validate a ``[sweep]`` table's shape (not its points) and normalise it."""
     if not isinstance(raw, dict):
@@ -224,6 +225,31 @@ BINARY = {ast.Add: operator.add, ast.Sub: operator.sub, ast.Mult: operator.mul,
            ast.Div: operator.truediv, ast.Mod: operator.mod, ast.FloorDiv: operator.floordiv,
            ast.Pow: operator.pow}
 FUNCTIONS = {"min": min, "max": max, "abs": abs, "round": round, "int": int, "float": float}
+
+# The reference's rows of [sweep] (``scenario.reference``): key, default, meaning.
+REFERENCE = (
+    ("mode", '"grid"', '"grid": every combination of the axes\' values, first axis slowest; '
+     '"zip": the axes in step (equal lengths); "lhs": a Latin hypercube of `points` points '
+     "between each axis's bounds (each axis has one point in each of its `points` equal "
+     'bins); "sobol": a scrambled Sobol\' sequence of `points` points (a power of 2)'),
+    ("seeds", '"common"', 'the runs\' seeds: "common", every point runs with the scenario\'s '
+     '`seed`; "independent", point i with a seed derived from (`seed`, i)'),
+    ("points", "required with lhs, sobol", f"points of a sampled design (an integer from "
+     f"{MIN_SAMPLED} to {MAX_POINTS}; a power of 2 for sobol, whose points are balanced only "
+     "then); not allowed with grid, zip"),
+    ("seed", "0", "with lhs, sobol: the design's seed (an integer >= 0); the same seed, points "
+     "and axes (in their order) give the same points, whatever the machine or the workers "
+     "(with the same SciPy). With "
+     "grid, zip `seed = [...]` is an axis over the scenario's seed"),
+    ("KEY", "", "an axis over the scenario key KEY (dotted, quoted: `\"stimulus.on\"`) or a "
+     "variable (a dotless name that `[sweep.set]` uses). grid, zip: a list of values or "
+     '`{ start, stop, num[, scale = "log"] }` (evenly spaced, ends included); lhs, sobol: '
+     "`[min, max]` (sampled uniformly on a linear scale) or "
+     '`{ min, max, scale = "log" }` (uniformly in the logarithm; min > 0); real-valued keys '
+     "only"),
+    ("set.KEY", "", "KEY computed per point: an arithmetic expression (string) of numbers, "
+     "axis and scenario names, + - * / // % ** and " + ", ".join(FUNCTIONS)),
+)
 
 
 def parse_expression(text: str, key: str) -> ast.Expression:
