@@ -24,8 +24,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("file", help="scenario file with a [sweep] table (or --over axes), or "
                         "the name of a shipped scenario")
     parser.add_argument("--over", action="append", default=[], metavar="KEY=VALUES",
-                        help="an axis: KEY=START:STOP:NUM or KEY=V1,V2,... (TOML values); "
-                        "replaces the file's axis of that key, or adds one (fastest)")
+                        help="an axis: KEY=START:STOP:NUM or KEY=V1,V2,... (TOML values; "
+                        "KEY=MIN,MAX in a sampled sweep, mode lhs or sobol); replaces the "
+                        "file's axis of that key, or adds one (fastest)")
     parser.add_argument("--set", dest="overrides", action="append", default=[],
                         metavar="KEY=VALUE", help="override one key of every point")
     parser.add_argument("--workers", type=positive_int, help="local worker processes (default: one "
