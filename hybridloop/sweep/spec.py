@@ -1,6 +1,7 @@
-"""A sweep's axes expanded into points: ``--over``, ``[sweep.set]`` expressions, the grid
-or zip of the axes or a sampled design (Latin hypercube, Sobol'). The table's shape is
-checked with the schema (``scenario.sweep_table``).
+"""A sweep's axes expanded into points: ``--over``, ``[sweep.set]``, the grid or zip of the
+axes, or a sampled design (Latin hypercube, Sobol').
+
+The table's shape is checked with the schema (``scenario.sweep_table``).
 
 Each point is the scenario with its overrides applied and validated exactly like ``--set``
 values, so a bad point is an error before anything runs, naming the point and the key.
