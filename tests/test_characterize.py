@@ -356,3 +356,85 @@ def test_force_velocity_length_steps_and_ktr_figures_are_unclipped_with_units():
                 assert "(" in ax.get_ylabel() and ")" in ax.get_ylabel()
     assert "(d per 1/k_a)" in figs[0].axes[0].get_xlabel()
     assert "(1/k_a)" in figs[2].axes[1].get_xlabel()
+
+
+# ------------------------------------------------------------------ isotonic force clamps
+
+MAXWELL_ISOTONIC = MAXWELL.replace('"characterize_maxwell"', '"characterize_maxwell_iso"').replace(
+    'protocols = ["frequency-response"]', 'protocols = ["force-velocity"]').replace(
+    "settle = 10.0", "settle = 0.5\naverage = 0.5").replace(
+    "frequency_response = { omegas = [0.1, 0.3, 1.0, 2.0, 4.0, 8.0, 16.0, 30.0] }",
+    'force_velocity = { mode = "isotonic", loads = [1.0, 0.7, 0.4, 0.0], clamp = 2.0, '
+    "average = 1.0 }") + "[run]\ndt = 0.01\n"
+
+
+def test_maxwell_isotonic_creep_equals_its_closed_form(tmp_path):
+    """Clamped at f·F0 from isometric (spring slack, F = F0), the Maxwell body's spring steps
+    at once to carry (f − 1)F0, the length stepping by (f − 1)F0/k, and then holds while the
+    dashpot creeps at (1 − f)F0/c: L(t) = (f − 1)F0/k − (1 − f)F0 t/c."""
+    from hybridloop.fitting.isotonic import isotonic_release
+
+    f0, k, c = 1.0, 2.0, 0.5
+    out = run_scenario(_scenario(tmp_path, MAXWELL_ISOTONIC), tmp_path / "run")
+    header, table = _table(out, "force_velocity.csv")
+    assert header == ["velocity", "force", "power"]
+    loads = np.array([1.0, 0.7, 0.4, 0.0])
+    np.testing.assert_allclose(table[:, 0], (1 - loads) * f0 / c, rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(table[:, 1], loads * f0, rtol=1e-9, atol=1e-12)
+    metrics = json.loads((out / "summary.json").read_text())["metrics"]["force_velocity"]
+    assert metrics["mode"] == "isotonic"
+    assert metrics["hill_v_max"] == pytest.approx(f0 / c, rel=1e-3)  # F = F0 − c v: v(0)
+    model = ViscoelasticModel(*[ViscoelasticState(f0, 0.0, (MaxwellArm(k, c),))] * 2)
+    r = isotonic_release(model, 1.0, 0.3, 0.4, settle=0.5, average=0.5, clamp=2.0,
+                         window=0.0, dt=0.01)
+    creep = r.t > r.clamped_at  # (the sample at the onset is also the isometric end's)
+    expected = 0.3 + (0.4 - 1) * f0 / k - (1 - 0.4) * f0 * (r.t[creep] - r.clamped_at) / c
+    np.testing.assert_allclose(r.length[creep], expected, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(r.force[creep], 0.4 * f0, rtol=1e-9)
+
+
+def test_hill_isotonic_velocity_inverts_its_own_force_velocity_function():
+    """Clamped at a load, the Hill model shortens at the v with F(a, l, v) = load (Methods E)
+    at the length it has reached; at the isometric load it does not move."""
+    from hybridloop.fitting.isotonic import isotonic_release
+
+    model = HillModel(HillState(1.0, 0.02), HillState(0.5, 0.04))
+    for fraction in (1.0, 0.7, 0.3, 0.05):
+        r = isotonic_release(model, 1.0, 1.0, fraction, settle=0.05, average=0.01,
+                             clamp=0.02, window=0.0, dt=0.0005)
+        assert r.isometric == pytest.approx(float(hill_force(1.0, 1.0, 0.0)), rel=1e-12)
+        assert float(hill_force(1.0, r.length_read, -r.velocity)) == pytest.approx(
+            fraction * r.isometric, rel=1e-9)
+        assert (r.velocity > 0.1) == (fraction < 0.9)  # it shortens, except at F_iso
+    assert r.length_read < 0.95  # it moved: the inversion was checked at a new length
+
+
+def test_meanfield_isotonic_clamp_and_ramp_give_one_curve():
+    """The mean field clamped at half its isometric force (ε = 0.15) shortens at the v whose
+    constant-velocity ramp gives that force back (the steady states of both protocols are
+    one state, the lattice being translation invariant), to 1e-6."""
+    from hybridloop.fitting.isotonic import isotonic_release
+
+    model = MeanfieldModel(MeanfieldParams(), engine="numpy")
+    r = isotonic_release(model, 0.15, 0.0, 0.5, settle=0.0, average=0.5, clamp=10.0,
+                         window=0.0, dt=0.1)
+    assert 0.5 < r.velocity < 2.0 and r.length_read < -5  # recentred the grid at least twice
+    force = ramp_force(model, 0.15, 0.0, r.velocity, settle=0.0, ramp=8.0, average=0.0, dt=0.1)
+    assert force == pytest.approx(r.load, rel=1e-6)
+
+
+@pytest.mark.parametrize(("overrides", "words"), [
+    (['model.type="sls"'], "not on 'sls': a solid's creep"),
+    (["analysis.force_velocity.loads=[0.2, 0.5]"], "decreasing, distinct loads"),
+    (["analysis.force_velocity.average=3.0"], "within the clamp"),
+    (["analysis.force_velocity.loads=[1.5, 0.5]"], "<= 1"),
+])
+def test_bad_isotonic_settings_are_refused_in_one_line(tmp_path, overrides, words):
+    with pytest.raises(ScenarioError, match=re.escape(words)) as err:
+        text = MAXWELL_ISOTONIC
+        if overrides[0].startswith("model.type"):
+            text = text.replace('type = "maxwell"\nA = { force = 1.0, stiffness = 2.0, '
+                                'viscosity = 0.5 }', 'type = "sls"')
+            overrides = []
+        _scenario(tmp_path, text, overrides)
+    assert "analysis.force_velocity" in str(err.value) and "\n" not in str(err.value)

@@ -72,12 +72,14 @@ def frequency_response_figure(title: str, omega: np.ndarray, storage: np.ndarray
 
 def force_velocity_figure(title: str, velocity: np.ndarray, force: np.ndarray,
                           sem: np.ndarray | None, fit: Callable[[np.ndarray], np.ndarray] | None,
-                          units: dict[str, str]):
-    """Force (left axis) and power F·v (right axis) against the shortening velocity."""
+                          units: dict[str, str], velocity_sem: np.ndarray | None = None,
+                          isotonic: bool = False):
+    """Force (left axis) and power F·v (right axis) against the shortening velocity; with
+    ``isotonic`` the points are force clamps and the velocity carries the error bar too."""
     fig, axes = subplots(1, 1, size=4.2)
     ax = axes[0, 0]
-    ax.errorbar(velocity, force, yerr=sem, fmt="o", color="k", ms=4, capsize=2,
-                label="steady force")
+    ax.errorbar(velocity, force, yerr=sem, xerr=velocity_sem, fmt="o", color="k", ms=4,
+                capsize=2, label="isotonic clamps" if isotonic else "steady force")
     vel_unit = f"{units['length']} per {units.get('time', 'model time')}"
     if fit is not None:
         grid = np.linspace(velocity.min(), velocity.max(), 200)

@@ -68,10 +68,13 @@ def characterize(scenario: Scenario, ctx: RunContext) -> None:
         pending["frequency-response"] = [
             [ctx.executor.submit(frequency_task, text, source, omega, seed) for seed in seeds]
             for omega in spec["frequency_response"]["omegas"]]
+    isotonic = spec["force_velocity"]["mode"] == "isotonic"
     if "force-velocity" in spec["protocols"]:
+        task, points = ((isotonic_task, spec["force_velocity"]["loads"]) if isotonic else
+                        (force_velocity_task, spec["force_velocity"]["velocities"]))
         pending["force-velocity"] = [
-            [ctx.executor.submit(force_velocity_task, text, source, v, seed) for seed in seeds]
-            for v in spec["force_velocity"]["velocities"]]
+            [ctx.executor.submit(task, text, source, x, seed) for seed in seeds]
+            for x in points]
     if "length-steps" in spec["protocols"]:
         pending["length-steps"] = [
             [ctx.executor.submit(length_step_task, text, source, step, seed) for seed in seeds]
@@ -90,7 +93,12 @@ def characterize(scenario: Scenario, ctx: RunContext) -> None:
         moduli = np.array([ctx.executor.gather(row) for row in pending["frequency-response"]])
         _write_frequency_response(scenario, ctx, np.array(spec["frequency_response"]["omegas"]),
                                   moduli)
-    if "force-velocity" in pending:
+    if "force-velocity" in pending and isotonic:
+        ctx.progress.note(f"force-velocity: {len(spec['force_velocity']['loads'])} force "
+                          "clamps")
+        readings = np.array([ctx.executor.gather(row) for row in pending["force-velocity"]])
+        _write_isotonic(scenario, ctx, readings)
+    elif "force-velocity" in pending:
         ctx.progress.note(f"force-velocity: {len(spec['force_velocity']['velocities'])} ramps")
         forces = np.array([ctx.executor.gather(row) for row in pending["force-velocity"]])
         _write_force_velocity(scenario, ctx, np.array(spec["force_velocity"]["velocities"]),
@@ -142,6 +150,22 @@ def force_velocity_task(text: str, source: str | None, velocity: float, seed: in
     return ramp_force(model, scenario["stimulus"]["value"], scenario["length"]["offset"],
                       velocity, settle=spec["settle"], ramp=fv["ramp"], average=fv["average"],
                       dt=scenario["run"]["dt"], seed=seed)
+
+
+def isotonic_task(text: str, source: str | None, load: float,
+                  seed: int) -> tuple[float, float]:
+    """(shortening velocity, force) read at the end of the force clamp at ``load`` × the
+    isometric force (one replica)."""
+    from ..fitting.isotonic import isotonic_release
+
+    scenario, model = scenario_model(text, source)
+    spec = scenario["analysis"]
+    fv = spec["force_velocity"]
+    r = isotonic_release(model, scenario["stimulus"]["value"], scenario["length"]["offset"],
+                         load, settle=spec["settle"], average=spec["average"],
+                         clamp=fv["clamp"], window=fv["average"], dt=scenario["run"]["dt"],
+                         seed=seed)
+    return r.velocity, r.force_read
 
 
 def length_step_task(text: str, source: str | None, step: float,
@@ -207,10 +231,13 @@ def _write_force_stimulus(scenario: Scenario, ctx: RunContext, levels: np.ndarra
 
 
 def _write_columns(ctx: RunContext, rel: str, x_name: str, x: np.ndarray,
-                   columns: list[tuple[str, np.ndarray, np.ndarray | None]]) -> None:
+                   columns: list[tuple[str, np.ndarray, np.ndarray | None]],
+                   x_sem: np.ndarray | None = None) -> None:
     """One table of a protocol: x, each column's mean, then the SEM of those that have one
-    (replicas)."""
+    (replicas; x's first where x is measured too)."""
     sems = [(f"{name}_sem", sem) for name, _, sem in columns if sem is not None]
+    if x_sem is not None:
+        sems.insert(0, (f"{x_name}_sem", x_sem))
     header = [x_name, *(name for name, _, _ in columns), *(name for name, _ in sems)]
     rows = [[_fmt(v), *(_fmt(mean[i]) for _, mean, _ in columns),
              *(_fmt(sem[i]) for _, sem in sems)] for i, v in enumerate(x)]
@@ -257,6 +284,30 @@ def _write_force_velocity(scenario: Scenario, ctx: RunContext, velocities: np.nd
     }
     ctx.save_figure("force_velocity", force_velocity_figure(
         scenario.name, velocities, force, sem, fit, units_of(scenario["model"]["type"])))
+
+
+def _write_isotonic(scenario: Scenario, ctx: RunContext, readings: np.ndarray) -> None:
+    """``readings``: loads × replicas × (velocity, force)."""
+    velocity, velocity_sem = _mean_sem(readings[:, :, 0])
+    force, force_sem = _mean_sem(readings[:, :, 1])
+    power = force * velocity
+    _write_columns(ctx, "tables/force_velocity.csv", "velocity", velocity,
+                   [("force", force, force_sem), ("power", power, None)], velocity_sem)
+    fit = fit_hill_hyperbola(velocity, force)
+    fv = scenario["analysis"]["force_velocity"]
+    ctx.metrics["force_velocity"] = {
+        "stimulus": scenario["stimulus"]["value"],
+        "mode": "isotonic",
+        "loads": list(fv["loads"]),
+        "power_max_measured": float(power.max()),
+        "hill_f0": fit.f0 if fit else None,
+        "hill_a_over_f0": fit.a / fit.f0 if fit and fit.f0 else None,
+        "hill_b": fit.b if fit else None,
+        "hill_v_max": fit.v_max if fit else None,
+    }
+    ctx.save_figure("force_velocity", force_velocity_figure(
+        scenario.name, velocity, force, force_sem, fit, units_of(scenario["model"]["type"]),
+        velocity_sem=velocity_sem, isotonic=True))
 
 
 def _write_length_steps(scenario: Scenario, ctx: RunContext, steps: np.ndarray,

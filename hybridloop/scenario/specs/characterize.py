@@ -21,6 +21,9 @@ PROTOCOLS = {
     "ktr": ("crossbridge", "crossbridge-meanfield", "hill", "maxwell", "sls"),
 }
 _SAMPLED = ("force-velocity", "length-steps", "ktr")  # protocols of a sampled length
+# the model types that take a force clamp (fitting/isotonic.py): the lattices by a switched
+# controller, the Hill model and the Maxwell body exactly
+ISOTONIC = ("crossbridge", "crossbridge-meanfield", "hill", "maxwell")
 
 _DEFAULT_OMEGAS = [round(0.1 * 10 ** (k / 4.5), 6) for k in range(10)]  # 0.1 … 10, 10 points
 
@@ -45,9 +48,20 @@ FORCE_VELOCITY = {
                         "model length per model time", lo=0.0),
     "ramp": Field("float", 6.0, "duration of each ramp up to the operating length, where its "
                   "force is read", "model time", **_POS),
-    "average": Field("float", 0.0, "window centred on the operating length over which the "
-                     "ramp's force is averaged (0: the force at that instant)", "model time",
-                     lo=0.0),
+    "average": Field("float", 0.0, "ramp mode: window centred on the operating length over "
+                     "which the ramp's force is averaged; isotonic mode: window at the end of "
+                     "each clamp over which the velocity and force are averaged (0: their "
+                     "values at that instant)", "model time", lo=0.0),
+    "mode": Field("str", "ramp", "\"ramp\" imposes each velocity and reads the force; "
+                  "\"isotonic\" clamps the force at each load and reads the velocity (on "
+                  + ", ".join(ISOTONIC) + ")", choices=("ramp", "isotonic")),
+    "loads": Field("float_list", [1.0, 0.8, 0.6, 0.4, 0.3, 0.2, 0.1], "isotonic mode: the "
+                   "clamped forces, as fractions of the isometric force measured over "
+                   "`average` after `settle` just before each clamp, in decreasing order", "",
+                   lo=0.0, hi=1.0),
+    "clamp": Field("float", 10.0, "isotonic mode: time each force clamp is held from the "
+                   "isometric state at length.offset; the velocity is read at its end",
+                   "model time", **_POS),
 }
 
 LENGTH_STEPS = {
@@ -81,7 +95,9 @@ FIELDS = {
                                 fields=FREQUENCY_RESPONSE),
     "force_velocity": Field("table", doc="the force-velocity protocol: from the isometric "
                             "state at the ramp's start (held for `settle`), shortening at "
-                            "constant velocity through `length.offset`",
+                            "constant velocity through `length.offset`; or (mode = "
+                            "\"isotonic\") from the isometric state at `length.offset`, "
+                            "the force clamped at each load",
                             fields=FORCE_VELOCITY),
     "length_steps": Field("table", doc="the quick length steps from isometric (T1, T2)",
                           fields=LENGTH_STEPS),
@@ -154,6 +170,9 @@ def check(analysis: dict, scenario: dict) -> None:
 
 def _check_force_velocity(analysis: dict, scenario: dict) -> None:
     fv = analysis["force_velocity"]
+    if fv["mode"] == "isotonic":
+        _check_isotonic(fv, scenario["model"]["type"])
+        return
     velocities = fv["velocities"]
     if any(b <= a for a, b in zip(velocities, velocities[1:], strict=False)):
         raise ScenarioError(f"expected increasing, distinct velocities, got {velocities}",
@@ -163,11 +182,28 @@ def _check_force_velocity(analysis: dict, scenario: dict) -> None:
                             f"ramp ({fv['ramp']:g})", key="analysis.force_velocity.average")
 
 
+def _check_isotonic(fv: dict, model: str) -> None:
+    if model not in ISOTONIC:
+        why = (": a solid's creep under a load stops at a finite length, so it has no steady "
+               "velocity" if model == "sls" else "")
+        raise ScenarioError(f"the isotonic force clamp runs on the models "
+                            f"{', '.join(ISOTONIC)}, not on {model!r}{why}",
+                            key="analysis.force_velocity.mode")
+    loads = fv["loads"]
+    if any(b >= a for a, b in zip(loads, loads[1:], strict=False)):
+        raise ScenarioError(f"expected decreasing, distinct loads, got {loads}",
+                            key="analysis.force_velocity.loads")
+    if fv["average"] > fv["clamp"]:
+        raise ScenarioError(f"the averaging window ({fv['average']:g}) must lie within the "
+                            f"clamp ({fv['clamp']:g})", key="analysis.force_velocity.average")
+
+
 ANALYSIS = Variant(
     "characterize", FIELDS,
     "a model characterised as labs do: isometric force against stimulus with its Hill "
     "equation, storage and loss moduli of small sinusoids across frequency, and the "
-    "force-velocity curve of constant-velocity shortening with its Hill hyperbola, quick "
+    "force-velocity curve of constant-velocity shortening or isotonic clamps with its Hill "
+    "hyperbola, quick "
     "length steps (T1, T2) and release-restretch (ktr); tables, "
     "fitted summaries and figures",
     factory="hybridloop.workflows.characterize:characterize",
