@@ -412,13 +412,16 @@ def test_hill_isotonic_velocity_inverts_its_own_force_velocity_function():
 def test_meanfield_isotonic_clamp_and_ramp_give_one_curve():
     """The mean field clamped at half its isometric force (ε = 0.15) shortens at the v whose
     constant-velocity ramp gives that force back (the steady states of both protocols are
-    one state, the lattice being translation invariant), to 1e-6."""
+    one state, the lattice being translation invariant), to 1e-6; from 5/k_a after the onset
+    the clamp holds the force at the load to 1e-7."""
     from hybridloop.fitting.isotonic import isotonic_release
 
     model = MeanfieldModel(MeanfieldParams(), engine="numpy")
     r = isotonic_release(model, 0.15, 0.0, 0.5, settle=0.0, average=0.5, clamp=10.0,
                          window=0.0, dt=0.1)
     assert 0.5 < r.velocity < 2.0 and r.length_read < -5  # recentred the grid at least twice
+    held = r.t > r.clamped_at + 5.0
+    assert np.max(np.abs(r.force[held] - r.load)) < 1e-7 * r.load  # the deadbeat loop settled
     force = ramp_force(model, 0.15, 0.0, r.velocity, settle=0.0, ramp=8.0, average=0.0, dt=0.1)
     assert force == pytest.approx(r.load, rel=1e-6)
 
@@ -438,3 +441,66 @@ def test_bad_isotonic_settings_are_refused_in_one_line(tmp_path, overrides, word
             overrides = []
         _scenario(tmp_path, text, overrides)
     assert "analysis.force_velocity" in str(err.value) and "\n" not in str(err.value)
+
+
+def _mc_against_mf(measure, mc_params, mf_reference, replicas=4):
+    """Richardson extrapolation 2·m(dt = 0.01) − m(dt = 0.02) of the Monte Carlo's replica
+    means (it is first order in dt), its standard error, and the mean field's value."""
+    from hybridloop.models.crossbridge import CrossbridgeModel, CrossbridgeParams
+
+    model = CrossbridgeModel(CrossbridgeParams(**mc_params))
+    coarse, fine = (np.array([measure(model, dt, seed) for seed in range(replicas)])
+                    for dt in (0.02, 0.01))
+    extrapolated = 2 * fine.mean(axis=0) - coarse.mean(axis=0)
+    se = np.hypot(2 * fine.std(axis=0, ddof=1), coarse.std(axis=0, ddof=1)) / math.sqrt(
+        replicas)
+    mean_field = MeanfieldModel(MeanfieldParams(), engine="numpy")
+    return extrapolated, se, np.atleast_1d(mf_reference(mean_field))
+
+
+@pytest.mark.slow
+def test_monte_carlo_and_mean_field_agree_on_force_velocity_and_ktr_at_eps_e_minus_5():
+    """At the paper's low level ε = e^−5 (state B) the Monte Carlo (N = 10,000, 4 replicas,
+    equilibrated for 150/k_a: nucleation at rate ε per site is slow) extrapolated in dt lies
+    within 4 standard errors of the mean field on the ramp force (v = 0.2, a 16/k_a ramp:
+    the low state reaches its steady shortening slowly) and on ktr (a 30/k_a record)."""
+    eps = math.exp(-5)
+    ramp = dict(settle=0.0, ramp=16.0, average=4.0)
+    ktr = dict(settle=0.0, duration=0.5, hold=2.0, redevelop=30.0)
+
+    def measure(model, dt, seed):
+        return (ramp_force(model, eps, 0.0, 0.2, dt=dt, seed=seed, **ramp),
+                release_restretch(model, eps, 0.0, 2.0, dt=dt, seed=seed, **ktr).ktr)
+
+    def reference(model):
+        return (ramp_force(model, eps, 0.0, 0.2, dt=0.1, **ramp),
+                release_restretch(model, eps, 0.0, 2.0, dt=0.1, **ktr).ktr)
+
+    mc, se, mf = _mc_against_mf(measure, dict(n=10000, initial="equilibrated",
+                                              equilibrate=150.0), reference)
+    assert np.all(np.abs(mc - mf) < 4 * se), (mc, mf, se)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(("eps", "clamp", "equilibrate"), [(0.15, 10.0, 40.0),
+                                                            (math.exp(-5), 20.0, 150.0)])
+def test_monte_carlo_isotonic_clamp_agrees_with_the_mean_field(eps, clamp, equilibrate):
+    """Clamped at half its isometric force, the Monte Carlo (N = 10,000, 4 replicas)
+    shortens, extrapolated in dt, within 4 standard errors of the mean field's velocity, at
+    both of the paper's levels; its clamp holds the mean force at the load to 0.2 %."""
+    from hybridloop.fitting.isotonic import isotonic_release
+
+    clamp_args = dict(settle=0.0, average=2.0, clamp=clamp)
+
+    def measure(model, dt, seed):
+        r = isotonic_release(model, eps, 0.0, 0.5, window=4.0, dt=dt, seed=seed, **clamp_args)
+        assert r.force_read == pytest.approx(r.load, rel=2e-3)
+        return r.velocity
+
+    def reference(model):
+        return isotonic_release(model, eps, 0.0, 0.5, window=0.0, dt=0.1,
+                                **clamp_args).velocity
+
+    mc, se, mf = _mc_against_mf(measure, dict(n=10000, initial="equilibrated",
+                                              equilibrate=equilibrate), reference)
+    assert np.all(np.abs(mc - mf) < 4 * se), (mc, mf, se)

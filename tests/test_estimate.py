@@ -151,15 +151,15 @@ def test_the_mean_field_state_dimension_is_the_lattice_s():
 
 
 def test_an_analysis_without_a_cost_model_says_its_time_is_not_estimated(capsys):
-    """The characterisation simulates a model but has no cost model: the estimate names it
+    """A continuation simulates a model but has no cost model: the estimate names it
     instead of a time that counts only start-up; a costed analysis is not flagged."""
-    mc = ROOT / "scenarios" / "examples" / "characterize_sarcomere_mc.toml"
-    assert E.estimate(load_scenario(mc)).uncosted == "characterize"
-    assert cli(["validate", "--estimate", str(mc)]) == 0
+    branch = ROOT / "scenarios" / "examples" / "continuation_phase.toml"
+    assert E.estimate(load_scenario(branch)).uncosted == "continuation"
+    assert cli(["validate", "--estimate", str(branch)]) == 0
     line = capsys.readouterr().out
-    assert "no cost model for [analysis] type = 'characterize'" in line and "about 4" not in (
+    assert "no cost model for [analysis] type = 'continuation'" in line and "about" not in (
         line.split("(start-up")[0])
-    assert cli(["validate", "--estimate", "--json", str(mc)]) == 0
-    assert json.loads(capsys.readouterr().out)["uncosted"] == "characterize"
+    assert cli(["validate", "--estimate", "--json", str(branch)]) == 0
+    assert json.loads(capsys.readouterr().out)["uncosted"] == "continuation"
     costed = E.estimate(load_scenario(ROOT / "scenarios" / "examples" / "crossbridge_basis.toml"))
     assert costed.uncosted is None and costed.work.get("motor-steps", 0) > 0

@@ -21,7 +21,7 @@ How the force is held depends on what the model is:
   w_k = −(e_k + d_{k−1})/(ρ_k dt) predicts a zero error at the step's end: the loop is
   deadbeat, e_{k+1} = d_k − d_{k−1}, which vanishes as the shortening becomes steady. If
   the force's true response to the step is γρ instead of ρ, the error obeys
-  e_{k+1} = 2(1 − γ) e_k + (γ − 1) e_{k−1} + (d_k − d_{k−1}), stable for 2/3 < γ < 2;
+  e_{k+1} = 2(1 − γ) e_k + (γ − 1) e_{k−1} + (d_k − d_{k−1}), stable for 0 < γ < 4/3;
   γ − 1 is of order dt (the detachments the step's own length change causes), so the
   clamp converges at any step the integrator takes. The Monte Carlo's force noise enters
   e_k and moves the length by about its size over ρ each step, without drift.

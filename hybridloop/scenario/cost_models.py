@@ -223,6 +223,64 @@ def _flowchart(data: dict, est) -> None:
     est.memory_bytes += 2 * replicas * model.get("n", 0) * 9  # the Monte Carlo states kept
 
 
+def _characterize(data: dict, est) -> None:
+    """Every point of every protocol is one simulation per replica (``workflows.
+    characterize``; the Monte Carlo runs ``run.replicas``, the others one), each from the
+    model's initial state. The isotonic clamp advances one step per call
+    (``fitting.isotonic``): ``clamp steps`` count that call's host work. The mean field
+    steps one column on the NumPy engine (``mean-field column steps``) and solves an
+    isometric steady state per distinct lattice and level (``steady states``: each level of
+    force-stimulus, each ramp and step, whose lengths set the lattice, and one for each of
+    ktr, the sinusoids and the clamps), which a process keeps for the tasks that share it."""
+    an, run = data["analysis"], data["run"]
+    replicas = run["replicas"] if data["model"]["type"] == "crossbridge" else 1
+    dt, settle, average = run["dt"], an["settle"], an["average"]
+    protocols = an["protocols"]
+    fv, ls, ktr, fr = (an[k] for k in ("force_velocity", "length_steps", "ktr",
+                                       "frequency_response"))
+    runs: list[tuple[float, int, dict, float]] = []  # (t_stop, copies, data, clamp)
+    solves = 0
+    if "force-stimulus" in protocols:
+        runs.append((settle + average, len(an["force_stimulus"]["levels"]), data, 0.0))
+        solves += len(an["force_stimulus"]["levels"])
+    if "force-velocity" in protocols and fv["mode"] == "isotonic":
+        runs.append((settle + average + fv["clamp"], len(fv["loads"]), data, fv["clamp"]))
+        solves += 1
+    elif "force-velocity" in protocols:
+        runs.append((settle + fv["ramp"] + max(fv["average"] / 2, 2 * dt),
+                     len(fv["velocities"]), data, 0.0))
+        solves += len(fv["velocities"])
+    if "length-steps" in protocols:
+        runs.append((settle + ls["duration"] + ls["recovery"] + 2 * dt, len(ls["steps"]),
+                     data, 0.0))
+        solves += len(ls["steps"])
+    if "ktr" in protocols:
+        runs.append((settle + 2 * ktr["duration"] + ktr["hold"] + ktr["redevelop"], 1, data,
+                     0.0))
+        solves += 1
+    if "frequency-response" in protocols:
+        for omega in fr["omegas"]:
+            period = 2 * math.pi / omega
+            step = min(dt, period / run["samples_per_cycle"])
+            t_stop = (math.ceil(settle / period - 1e-9) + fr["cycles"]) * period
+            runs.append((t_stop, 1, {**data, "run": {**run, "dt": step}}, 0.0))
+        solves += 1
+    mean_field = _cost(data["model"]) == "mean-field"
+    for t_stop, copies, scenario, clamp in runs:
+        if mean_field:
+            steps = math.ceil(t_stop / scenario["run"]["dt"] - 1e-9)
+            est.add("mean-field column steps", steps * copies)
+            est.steps = max(est.steps, steps)
+            est.memory_bytes = max(est.memory_bytes, MEANFIELD_VECTORS * _dim(data) * F64)
+        else:
+            simulation(scenario, est, t_stop, copies * replicas)
+        if clamp:
+            est.add("clamp steps", math.ceil(clamp / dt - 1e-9) * copies * replicas)
+    if mean_field:
+        est.add("steady states", solves)
+    est.drive("analysis.protocols", "run.dt", "analysis.settle", "run.replicas")
+
+
 def _leave_one_out(data: dict, est) -> None:
     sets = data.get("data", {})
     loops = len(sets.get("files", [])) or sets.get("phases", 0)
@@ -231,7 +289,8 @@ def _leave_one_out(data: dict, est) -> None:
 
 _COSTS = {"loops": _loops, "splice": _paper_panels, "elements": _paper_panels,
           "shape-grid": _shape_grid, "maxwell-traversal": _shape_grid, "orbit": _orbit,
-          "work-map": _work_map, "flowchart": _flowchart, "leave-one-out": _leave_one_out}
+          "work-map": _work_map, "flowchart": _flowchart, "leave-one-out": _leave_one_out,
+          "characterize": _characterize}
 
 
 def default_of(data: dict, dotted: str):

@@ -56,8 +56,9 @@ FORCE_VELOCITY = {
                   "\"isotonic\" clamps the force at each load and reads the velocity (on "
                   + ", ".join(ISOTONIC) + ")", choices=("ramp", "isotonic")),
     "loads": Field("float_list", [1.0, 0.8, 0.6, 0.4, 0.3, 0.2, 0.1], "isotonic mode: the "
-                   "clamped forces, as fractions of the isometric force measured over "
-                   "`average` after `settle` just before each clamp, in decreasing order", "",
+                   "clamped forces, as fractions of the isometric force just before each "
+                   "clamp (its mean over `analysis.average` after `analysis.settle`), in "
+                   "decreasing order", "",
                    lo=0.0, hi=1.0),
     "clamp": Field("float", 10.0, "isotonic mode: time each force clamp is held from the "
                    "isometric state at length.offset; the velocity is read at its end",
