@@ -284,7 +284,7 @@ def test_monte_carlo_force_velocity_at_eps1_solves_the_huxley_ode_up_to_its_dt_b
 @pytest.mark.slow
 def test_two_local_workers_give_the_serial_run(tmp_path):
     """Every point is a task of the scenario's text: on 2 Dask workers the tables are the
-    serial run's, byte for byte."""
+    serial run's, byte for byte (the isotonic clamps too)."""
     from hybridloop.cli.main import cli
 
     path = tmp_path / "s.toml"
@@ -296,6 +296,12 @@ def test_two_local_workers_give_the_serial_run(tmp_path):
     for name in ("force_stimulus.csv", "frequency_response.csv"):
         serial = (tmp_path / "serial" / "tables" / name).read_bytes()
         assert serial == (tmp_path / "dask" / "tables" / name).read_bytes()
+    path.write_text(MAXWELL_ISOTONIC)  # the force clamps: one task per load
+    assert cli(["run", str(path), "--out", str(tmp_path / "serial_iso"), "--quiet"]) == 0
+    assert cli(["run", str(path), "--out", str(tmp_path / "dask_iso"), "--quiet", "--workers",
+                "2", "--threads", "1"]) == 0
+    serial = (tmp_path / "serial_iso" / "tables" / "force_velocity.csv").read_bytes()
+    assert serial == (tmp_path / "dask_iso" / "tables" / "force_velocity.csv").read_bytes()
 
 
 @pytest.mark.slow
@@ -482,12 +488,14 @@ def test_monte_carlo_and_mean_field_agree_on_force_velocity_and_ktr_at_eps_e_min
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize(("eps", "clamp", "equilibrate"), [(0.15, 10.0, 40.0),
-                                                            (math.exp(-5), 20.0, 150.0)])
+@pytest.mark.parametrize(("eps", "clamp", "equilibrate"), [(0.15, 8.0, 40.0),
+                                                            (math.exp(-5), 12.0, 150.0)])
 def test_monte_carlo_isotonic_clamp_agrees_with_the_mean_field(eps, clamp, equilibrate):
     """Clamped at half its isometric force, the Monte Carlo (N = 10,000, 4 replicas)
-    shortens, extrapolated in dt, within 4 standard errors of the mean field's velocity, at
-    both of the paper's levels; its clamp holds the mean force at the load to 0.2 %."""
+    shortens, extrapolated in dt, within 4 standard errors of the mean field's velocity (both
+    read over the clamp's last 4/k_a, after the transient: 8/k_a clamps at ε = 0.15, 12/k_a
+    at e^−5, where the low state settles more slowly), at both of the paper's levels; its
+    clamp holds the mean force at the load to 0.2 %."""
     from hybridloop.fitting.isotonic import isotonic_release
 
     clamp_args = dict(settle=0.0, average=2.0, clamp=clamp)
@@ -498,7 +506,7 @@ def test_monte_carlo_isotonic_clamp_agrees_with_the_mean_field(eps, clamp, equil
         return r.velocity
 
     def reference(model):
-        return isotonic_release(model, eps, 0.0, 0.5, window=0.0, dt=0.1,
+        return isotonic_release(model, eps, 0.0, 0.5, window=4.0, dt=0.1,
                                 **clamp_args).velocity
 
     mc, se, mf = _mc_against_mf(measure, dict(n=10000, initial="equilibrated",

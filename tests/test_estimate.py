@@ -98,6 +98,9 @@ def test_expected_cycles_follow_the_detection_and_the_cap():
     assert expected_cycles({"steady_cycles": 5, "max_cycles": 6}) == 6
 
 
+CHAR = ROOT / "scenarios" / "examples" / "characterize_sarcomere.toml"
+CHAR_MC = ROOT / "scenarios" / "examples" / "characterize_sarcomere_mc.toml"
+
 # Wall times measured on the 2-core machine class (docs/validation.md, "Estimates against
 # measured runs"): the estimate must lie within a factor 1.5 of each.
 MEASURED = [
@@ -110,6 +113,14 @@ MEASURED = [
     (ROOT / "scenarios" / "paper" / "fig6_meanfield.toml", [], 20.6),
     (ROOT / "scenarios" / "examples" / "meanfield_workmap.toml", [], 41.0),
     (ROOT / "scenarios" / "examples" / "recorded_flowchart.toml", [], 3.1),
+    # the characterisation, CPU seconds (docs/characterize.md, "Cost estimate")
+    (CHAR, [], 41.1),
+    (CHAR_MC, [], 27.5),
+    (CHAR, ['analysis.protocols=["force-velocity"]', 'analysis.force_velocity={mode = '
+            '"isotonic", loads = [1.0, 0.8, 0.6, 0.4, 0.3, 0.2, 0.1], clamp = 10.0}'], 11.4),
+    (CHAR_MC, ['analysis.protocols=["force-velocity"]', "run.replicas=2",
+               'analysis.force_velocity={mode = "isotonic", loads = [0.8, 0.5, 0.2], '
+               "clamp = 10.0, average = 4.0}"], 15.5),
 ]
 
 

@@ -52,7 +52,9 @@ def process_seconds(data: dict) -> float:
     per point, docs/sweeps.md)."""
     model = data.get("model") or {}
     seconds = TAICHI_LOAD if model.get("engine") == "taichi" else 0.0
-    if model and _cost(model) == "mean-field":
+    # the characterisation counts its mean-field lattices and steady states itself
+    if model and _cost(model) == "mean-field" and (
+            (data.get("analysis") or {}).get("type") != "characterize"):
         seconds += MEANFIELD_SETUP
     return seconds
 
@@ -227,7 +229,8 @@ def _characterize(data: dict, est) -> None:
     """Every point of every protocol is one simulation per replica (``workflows.
     characterize``; the Monte Carlo runs ``run.replicas``, the others one), each from the
     model's initial state. The isotonic clamp advances one step per call
-    (``fitting.isotonic``): ``clamp steps`` count that call's host work. The mean field
+    (``fitting.isotonic``): ``clamp steps`` count that call's host work (the linear modes'
+    exact clamp is one ODE solve: its steps are the simulation's). The mean field
     steps one column on the NumPy engine (``mean-field column steps``) and solves an
     isometric steady state per distinct lattice and level (``steady states``: each level of
     force-stimulus, each ramp and step, whose lengths set the lattice, and one for each of
@@ -275,7 +278,8 @@ def _characterize(data: dict, est) -> None:
         else:
             simulation(scenario, est, t_stop, copies * replicas)
         if clamp:
-            est.add("clamp steps", math.ceil(clamp / dt - 1e-9) * copies * replicas)
+            unit = "clamp steps (mean field)" if mean_field else "clamp steps (Monte Carlo)"
+            est.add(unit, math.ceil(clamp / dt - 1e-9) * copies * replicas)
     if mean_field:
         est.add("steady states", solves)
     est.drive("analysis.protocols", "run.dt", "analysis.settle", "run.replicas")

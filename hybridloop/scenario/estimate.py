@@ -40,9 +40,12 @@ THROUGHPUT = {
     "integration steps": 2.0e6,  # switched models, per state copy
     "samples": 5.0e6,            # closed-form materials and phase grids (NumPy)
     "cycle loops": 115.0,        # one cycle cut out, resampled and reduced (Python, per cycle)
-    "mean-field column steps": 700.0,  # one mean-field column on the NumPy Lawson step
+    "mean-field column steps": 630.0,  # one mean-field column, NumPy Lawson step (one call)
     "steady states": 2.2,        # a mean-field lattice's tables and its isometric Newton
-    "clamp steps": 450.0,        # the isotonic clamp's host work per one-step call
+    # the isotonic clamp's host work per one-step call (fitting.isotonic), fitted to the
+    # runs of docs/characterize.md ("Cost estimate")
+    "clamp steps (mean field)": 1500.0,
+    "clamp steps (Monte Carlo)": 350.0,
     "fixed seconds": 1.0,        # start-up, kernel load, figures (cost_models.fixed_seconds)
 }
 MOTOR_BYTES = 48  # Taichi fields + NumPy stash per crossbridge (uint8 flag, f64 strains, keys)
