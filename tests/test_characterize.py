@@ -355,6 +355,10 @@ def test_force_velocity_length_steps_and_ktr_figures_are_unclipped_with_units():
     force = np.where(t < 5, 0.35, 0.35 - 0.2 * np.exp(-(t - 5)))
     figs.append(ktr_figure("t", [Redevelopment(t, np.where(t < 5, -1.0, 0.0), force, 5.0, 1.0,
                                                0.35, 0.2)], units))
+    clamps = force_velocity_figure("t", v, curve(v), np.full(6, 0.002), curve, units,
+                                   velocity_sem=np.full(6, 0.05), isotonic=True)
+    assert "isotonic clamps" in clamps.axes[0].get_legend_handles_labels()[1]
+    figs.append(clamps)
     for fig in figs:
         assert_nothing_clipped(fig)
         for ax in fig.axes:

@@ -94,7 +94,7 @@ def force_velocity_figure(title: str, velocity: np.ndarray, force: np.ndarray,
         a.margins(0.05)
     handles = ax.get_legend_handles_labels()
     extra = pax.get_legend_handles_labels()
-    ax.legend(handles[0] + extra[0], handles[1] + extra[1], fontsize=FONT - 1, loc="upper right")
+    ax.legend(handles[0] + extra[0], handles[1] + extra[1], fontsize=FONT - 1, loc="center right")
     ax.set_title(title, fontsize=FONT + 1)
     return fig
 
