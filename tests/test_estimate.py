@@ -121,6 +121,7 @@ MEASURED = [
     (CHAR_MC, ['analysis.protocols=["force-velocity"]', "run.replicas=2",
                'analysis.force_velocity={mode = "isotonic", loads = [0.8, 0.5, 0.2], '
                "clamp = 10.0, average = 4.0}"], 15.5),
+    (ROOT / "scenarios" / "examples" / "characterize_isotonic.toml", [], 15.7),
 ]
 
 
