@@ -27,8 +27,9 @@ How the force is held depends on what the model is:
   e_k and moves the length by about its size over ρ each step, without drift.
   The mean field's anchor grid covers a finite range of lengths; the lattice is
   translation invariant (its rates depend on a + L only), so the clamp recentres the
-  grid by whole anchor steps as the length shortens, dropping anchors whose motors are
-  strained beyond ``DROP_STRAIN`` (where none survive; the dropped mass is checked).
+  grid by whole anchor steps as the length shortens, before a step could attach motors
+  beyond it, dropping anchors whose motors are strained beyond ``DROP_STRAIN`` (where none
+  survive; the dropped mass is checked).
 """
 
 from __future__ import annotations
@@ -45,9 +46,10 @@ from ..models.crossbridge import CrossbridgeModel
 from ..models.meanfield.model import MeanfieldModel, MeanfieldRun
 from ..switched.modes import LinearMode
 
-# The mean field's clamp: the grid reaches DROP_STRAIN + MOVE below the isometric strains;
-# every MOVE of shortening it is recentred, dropping the anchors strained below
-# −DROP_STRAIN (at g(−6) = e^{5}/K ≈ 740 per unit time no motor lasts there).
+# The mean field's clamp: the grid reaches DROP_STRAIN + 2·MOVE below the isometric
+# strains; when the length comes within MOVE of the grid's lowest, it is recentred by MOVE,
+# dropping the anchors strained below −DROP_STRAIN (at g(−6) = e^{5}/K ≈ 740 per unit time
+# no motor lasts there). A step may shorten by at most MOVE, so attachments never miss it.
 DROP_STRAIN = 6.0
 MOVE = 2.0
 DROP_TOLERANCE = 1e-10  # the attached fraction a recentring may drop
@@ -109,7 +111,7 @@ def _controlled(model, level, offset, fraction, settle, average, clamp, dt, seed
     stimulus = ConstantStimulus(level)
     t_c = settle + average
     if isinstance(model, MeanfieldModel):
-        run = model.new_run(seed, dt, (offset - DROP_STRAIN - MOVE, offset))
+        run = model.new_run(seed, dt, (offset - DROP_STRAIN - 2 * MOVE, offset))
         run.equilibrate(offset, level, 0.0)
     else:
         run = model.start(IsometricLength(offset), stimulus, dt=dt, seed=seed)
@@ -127,6 +129,10 @@ def _controlled(model, level, offset, fraction, settle, average, clamp, dt, seed
             raise HybridloopError("the force clamp lost every attached motor: no stiffness "
                                   "left to hold the load (raise the load or the stimulus)")
         w = -(e + drift) / (rho * dt)
+        if frame and abs(w) * dt > MOVE:
+            raise HybridloopError(f"the mean-field force clamp would move the length by "
+                                  f"{abs(w) * dt:.3g} in one step (at most {MOVE:g}): reduce "
+                                  "run.dt")
         t0 = run.t
         shift = frame.shift if frame else 0.0
         step = run.advance(SampledLength((t0, t0 + dt), (L + shift, L + shift + w * dt)),
@@ -155,7 +161,7 @@ class _Frame:
         self.moves = int(round(MOVE / self.h))
 
     def follow(self, L: float) -> None:
-        if L + self.shift >= self.lowest + self.h:
+        if L + self.shift >= self.lowest + MOVE:
             return
         run, k = self.run, self.moves
         n_lat = run.lattice.n_lat
