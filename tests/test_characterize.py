@@ -516,3 +516,4 @@ def test_monte_carlo_isotonic_clamp_agrees_with_the_mean_field(eps, clamp, equil
     mc, se, mf = _mc_against_mf(measure, dict(n=10000, initial="equilibrated",
                                               equilibrate=equilibrate), reference)
     assert np.all(np.abs(mc - mf) < 4 * se), (mc, mf, se)
+
