@@ -22,9 +22,10 @@ How the force is held depends on what the model is:
   deadbeat, e_{k+1} = d_k − d_{k−1}, which vanishes as the shortening becomes steady. If
   the force's true response to the step is γρ instead of ρ, the error obeys
   e_{k+1} = 2(1 − γ) e_k + (γ − 1) e_{k−1} + (d_k − d_{k−1}), stable for 0 < γ < 4/3;
-  γ − 1 is of order dt (the detachments the step's own length change causes), so the
-  clamp converges at any step the integrator takes. The Monte Carlo's force noise enters
-  e_k and moves the length by about its size over ρ each step, without drift.
+  γ − 1 is small (the detachments the step's own length change causes: γ ≈ 0.98–0.999
+  measured at the steps these models take, docs/characterize.md), so the clamp converges.
+  The Monte Carlo's force noise enters e_k and moves the length by about its size over ρ
+  each step, without drift.
   The mean field's anchor grid covers a finite range of lengths; the lattice is
   translation invariant (its rates depend on a + L only), so the clamp recentres the
   grid by whole anchor steps as the length shortens, before a step could attach motors
