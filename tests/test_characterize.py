@@ -284,7 +284,7 @@ def test_monte_carlo_force_velocity_at_eps1_solves_the_huxley_ode_up_to_its_dt_b
 @pytest.mark.slow
 def test_two_local_workers_give_the_serial_run(tmp_path):
     """Every point is a task of the scenario's text: on 2 Dask workers the tables are the
-    serial run's, byte for byte."""
+    serial run's, byte for byte (the isotonic clamps too)."""
     from hybridloop.cli.main import cli
 
     path = tmp_path / "s.toml"
@@ -296,6 +296,12 @@ def test_two_local_workers_give_the_serial_run(tmp_path):
     for name in ("force_stimulus.csv", "frequency_response.csv"):
         serial = (tmp_path / "serial" / "tables" / name).read_bytes()
         assert serial == (tmp_path / "dask" / "tables" / name).read_bytes()
+    path.write_text(MAXWELL_ISOTONIC)  # the force clamps: one task per load
+    assert cli(["run", str(path), "--out", str(tmp_path / "serial_iso"), "--quiet"]) == 0
+    assert cli(["run", str(path), "--out", str(tmp_path / "dask_iso"), "--quiet", "--workers",
+                "2", "--threads", "1"]) == 0
+    serial = (tmp_path / "serial_iso" / "tables" / "force_velocity.csv").read_bytes()
+    assert serial == (tmp_path / "dask_iso" / "tables" / "force_velocity.csv").read_bytes()
 
 
 @pytest.mark.slow
@@ -349,6 +355,10 @@ def test_force_velocity_length_steps_and_ktr_figures_are_unclipped_with_units():
     force = np.where(t < 5, 0.35, 0.35 - 0.2 * np.exp(-(t - 5)))
     figs.append(ktr_figure("t", [Redevelopment(t, np.where(t < 5, -1.0, 0.0), force, 5.0, 1.0,
                                                0.35, 0.2)], units))
+    clamps = force_velocity_figure("t", v, curve(v), np.full(6, 0.002), curve, units,
+                                   velocity_sem=np.full(6, 0.05), isotonic=True)
+    assert "isotonic clamps" in clamps.axes[0].get_legend_handles_labels()[1]
+    figs.append(clamps)
     for fig in figs:
         assert_nothing_clipped(fig)
         for ax in fig.axes:
@@ -356,3 +366,154 @@ def test_force_velocity_length_steps_and_ktr_figures_are_unclipped_with_units():
                 assert "(" in ax.get_ylabel() and ")" in ax.get_ylabel()
     assert "(d per 1/k_a)" in figs[0].axes[0].get_xlabel()
     assert "(1/k_a)" in figs[2].axes[1].get_xlabel()
+
+
+# ------------------------------------------------------------------ isotonic force clamps
+
+MAXWELL_ISOTONIC = MAXWELL.replace('"characterize_maxwell"', '"characterize_maxwell_iso"').replace(
+    'protocols = ["frequency-response"]', 'protocols = ["force-velocity"]').replace(
+    "settle = 10.0", "settle = 0.5\naverage = 0.5").replace(
+    "frequency_response = { omegas = [0.1, 0.3, 1.0, 2.0, 4.0, 8.0, 16.0, 30.0] }",
+    'force_velocity = { mode = "isotonic", loads = [1.0, 0.7, 0.4, 0.0], clamp = 2.0, '
+    "average = 1.0 }") + "[run]\ndt = 0.01\n"
+
+
+def test_maxwell_isotonic_creep_equals_its_closed_form(tmp_path):
+    """Clamped at f·F0 from isometric (spring slack, F = F0), the Maxwell body's spring steps
+    at once to carry (f − 1)F0, the length stepping by (f − 1)F0/k, and then holds while the
+    dashpot creeps at (1 − f)F0/c: L(t) = (f − 1)F0/k − (1 − f)F0 t/c."""
+    from hybridloop.fitting.isotonic import isotonic_release
+
+    f0, k, c = 1.0, 2.0, 0.5
+    out = run_scenario(_scenario(tmp_path, MAXWELL_ISOTONIC), tmp_path / "run")
+    header, table = _table(out, "force_velocity.csv")
+    assert header == ["velocity", "force", "power"]
+    loads = np.array([1.0, 0.7, 0.4, 0.0])
+    np.testing.assert_allclose(table[:, 0], (1 - loads) * f0 / c, rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(table[:, 1], loads * f0, rtol=1e-9, atol=1e-12)
+    metrics = json.loads((out / "summary.json").read_text())["metrics"]["force_velocity"]
+    assert metrics["mode"] == "isotonic"
+    assert metrics["hill_v_max"] == pytest.approx(f0 / c, rel=1e-3)  # F = F0 − c v: v(0)
+    model = ViscoelasticModel(*[ViscoelasticState(f0, 0.0, (MaxwellArm(k, c),))] * 2)
+    r = isotonic_release(model, 1.0, 0.3, 0.4, settle=0.5, average=0.5, clamp=2.0,
+                         window=0.0, dt=0.01)
+    creep = r.t > r.clamped_at  # (the sample at the onset is also the isometric end's)
+    expected = 0.3 + (0.4 - 1) * f0 / k - (1 - 0.4) * f0 * (r.t[creep] - r.clamped_at) / c
+    np.testing.assert_allclose(r.length[creep], expected, rtol=0, atol=1e-9)
+    np.testing.assert_allclose(r.force[creep], 0.4 * f0, rtol=1e-9)
+
+
+def test_hill_isotonic_velocity_inverts_its_own_force_velocity_function():
+    """Clamped at a load, the Hill model shortens at the v with F(a, l, v) = load (Methods E)
+    at the length it has reached; at the isometric load it does not move."""
+    from hybridloop.fitting.isotonic import isotonic_release
+
+    model = HillModel(HillState(1.0, 0.02), HillState(0.5, 0.04))
+    for fraction in (1.0, 0.7, 0.3, 0.05):
+        r = isotonic_release(model, 1.0, 1.0, fraction, settle=0.05, average=0.01,
+                             clamp=0.02, window=0.0, dt=0.0005)
+        assert r.isometric == pytest.approx(float(hill_force(1.0, 1.0, 0.0)), rel=1e-12)
+        assert float(hill_force(1.0, r.length_read, -r.velocity)) == pytest.approx(
+            fraction * r.isometric, rel=1e-9)
+        assert (r.velocity > 0.1) == (fraction < 0.9)  # it shortens, except at F_iso
+    assert r.length_read < 0.95  # it moved: the inversion was checked at a new length
+
+
+def test_meanfield_isotonic_clamp_and_ramp_give_one_curve():
+    """The mean field clamped at half its isometric force (ε = 0.15) shortens at the v whose
+    constant-velocity ramp gives that force back (the steady states of both protocols are
+    one state, the lattice being translation invariant), to 1e-6; from 5/k_a after the onset
+    the clamp holds the force at the load to 1e-7."""
+    from hybridloop.fitting.isotonic import isotonic_release
+
+    model = MeanfieldModel(MeanfieldParams(), engine="numpy")
+    r = isotonic_release(model, 0.15, 0.0, 0.5, settle=0.0, average=0.5, clamp=10.0,
+                         window=0.0, dt=0.1)
+    assert 0.5 < r.velocity < 2.0 and r.length_read < -5  # recentred the grid at least twice
+    held = r.t > r.clamped_at + 5.0
+    assert np.max(np.abs(r.force[held] - r.load)) < 1e-7 * r.load  # the deadbeat loop settled
+    force = ramp_force(model, 0.15, 0.0, r.velocity, settle=0.0, ramp=8.0, average=0.0, dt=0.1)
+    assert force == pytest.approx(r.load, rel=1e-6)
+
+
+@pytest.mark.parametrize(("overrides", "words"), [
+    (['model.type="sls"'], "not on 'sls': a solid's creep"),
+    (["analysis.force_velocity.loads=[0.2, 0.5]"], "decreasing, distinct loads"),
+    (["analysis.force_velocity.average=3.0"], "within the clamp"),
+    (["analysis.force_velocity.loads=[1.5, 0.5]"], "<= 1"),
+])
+def test_bad_isotonic_settings_are_refused_in_one_line(tmp_path, overrides, words):
+    with pytest.raises(ScenarioError, match=re.escape(words)) as err:
+        text = MAXWELL_ISOTONIC
+        if overrides[0].startswith("model.type"):
+            text = text.replace('type = "maxwell"\nA = { force = 1.0, stiffness = 2.0, '
+                                'viscosity = 0.5 }', 'type = "sls"')
+            overrides = []
+        _scenario(tmp_path, text, overrides)
+    assert "analysis.force_velocity" in str(err.value) and "\n" not in str(err.value)
+
+
+def _mc_against_mf(measure, mc_params, mf_reference, replicas=4):
+    """Richardson extrapolation 2·m(dt = 0.01) − m(dt = 0.02) of the Monte Carlo's replica
+    means (it is first order in dt), its standard error, and the mean field's value."""
+    from hybridloop.models.crossbridge import CrossbridgeModel, CrossbridgeParams
+
+    model = CrossbridgeModel(CrossbridgeParams(**mc_params))
+    coarse, fine = (np.array([measure(model, dt, seed) for seed in range(replicas)])
+                    for dt in (0.02, 0.01))
+    extrapolated = 2 * fine.mean(axis=0) - coarse.mean(axis=0)
+    se = np.hypot(2 * fine.std(axis=0, ddof=1), coarse.std(axis=0, ddof=1)) / math.sqrt(
+        replicas)
+    mean_field = MeanfieldModel(MeanfieldParams(), engine="numpy")
+    return extrapolated, se, np.atleast_1d(mf_reference(mean_field))
+
+
+@pytest.mark.slow
+def test_monte_carlo_and_mean_field_agree_on_force_velocity_and_ktr_at_eps_e_minus_5():
+    """At the paper's low level ε = e^−5 (state B) the Monte Carlo (N = 10,000, 4 replicas,
+    equilibrated for 150/k_a: nucleation at rate ε per site is slow) extrapolated in dt lies
+    within 4 standard errors of the mean field on the ramp force (v = 0.2, a 16/k_a ramp:
+    the low state reaches its steady shortening slowly) and on ktr (a 30/k_a record)."""
+    eps = math.exp(-5)
+    ramp = dict(settle=0.0, ramp=16.0, average=4.0)
+    ktr = dict(settle=0.0, duration=0.5, hold=2.0, redevelop=30.0)
+
+    def measure(model, dt, seed):
+        return (ramp_force(model, eps, 0.0, 0.2, dt=dt, seed=seed, **ramp),
+                release_restretch(model, eps, 0.0, 2.0, dt=dt, seed=seed, **ktr).ktr)
+
+    def reference(model):
+        return (ramp_force(model, eps, 0.0, 0.2, dt=0.1, **ramp),
+                release_restretch(model, eps, 0.0, 2.0, dt=0.1, **ktr).ktr)
+
+    mc, se, mf = _mc_against_mf(measure, dict(n=10000, initial="equilibrated",
+                                              equilibrate=150.0), reference)
+    assert np.all(np.abs(mc - mf) < 4 * se), (mc, mf, se)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(("eps", "clamp", "equilibrate"), [(0.15, 8.0, 40.0),
+                                                            (math.exp(-5), 12.0, 150.0)])
+def test_monte_carlo_isotonic_clamp_agrees_with_the_mean_field(eps, clamp, equilibrate):
+    """Clamped at half its isometric force, the Monte Carlo (N = 10,000, 4 replicas)
+    shortens, extrapolated in dt, within 4 standard errors of the mean field's velocity (both
+    read over the clamp's last 4/k_a, after the transient: 8/k_a clamps at ε = 0.15, 12/k_a
+    at e^−5, where the low state settles more slowly), at both of the paper's levels; its
+    clamp holds the mean force at the load to 0.2 %."""
+    from hybridloop.fitting.isotonic import isotonic_release
+
+    clamp_args = dict(settle=0.0, average=2.0, clamp=clamp)
+
+    def measure(model, dt, seed):
+        r = isotonic_release(model, eps, 0.0, 0.5, window=4.0, dt=dt, seed=seed, **clamp_args)
+        assert r.force_read == pytest.approx(r.load, rel=2e-3)
+        return r.velocity
+
+    def reference(model):
+        return isotonic_release(model, eps, 0.0, 0.5, window=4.0, dt=0.1,
+                                **clamp_args).velocity
+
+    mc, se, mf = _mc_against_mf(measure, dict(n=10000, initial="equilibrated",
+                                              equilibrate=equilibrate), reference)
+    assert np.all(np.abs(mc - mf) < 4 * se), (mc, mf, se)
+

@@ -98,6 +98,9 @@ def test_expected_cycles_follow_the_detection_and_the_cap():
     assert expected_cycles({"steady_cycles": 5, "max_cycles": 6}) == 6
 
 
+CHAR = ROOT / "scenarios" / "examples" / "characterize_sarcomere.toml"
+CHAR_MC = ROOT / "scenarios" / "examples" / "characterize_sarcomere_mc.toml"
+
 # Wall times measured on the 2-core machine class (docs/validation.md, "Estimates against
 # measured runs"): the estimate must lie within a factor 1.5 of each.
 MEASURED = [
@@ -110,6 +113,15 @@ MEASURED = [
     (ROOT / "scenarios" / "paper" / "fig6_meanfield.toml", [], 20.6),
     (ROOT / "scenarios" / "examples" / "meanfield_workmap.toml", [], 41.0),
     (ROOT / "scenarios" / "examples" / "recorded_flowchart.toml", [], 3.1),
+    # the characterisation, CPU seconds (docs/characterize.md, "Cost estimate")
+    (CHAR, [], 41.1),
+    (CHAR_MC, [], 27.5),
+    (CHAR, ['analysis.protocols=["force-velocity"]', 'analysis.force_velocity={mode = '
+            '"isotonic", loads = [1.0, 0.8, 0.6, 0.4, 0.3, 0.2, 0.1], clamp = 10.0}'], 11.4),
+    (CHAR_MC, ['analysis.protocols=["force-velocity"]', "run.replicas=2",
+               'analysis.force_velocity={mode = "isotonic", loads = [0.8, 0.5, 0.2], '
+               "clamp = 10.0, average = 4.0}"], 15.5),
+    (ROOT / "scenarios" / "examples" / "characterize_isotonic.toml", [], 15.7),
 ]
 
 
@@ -151,15 +163,15 @@ def test_the_mean_field_state_dimension_is_the_lattice_s():
 
 
 def test_an_analysis_without_a_cost_model_says_its_time_is_not_estimated(capsys):
-    """The characterisation simulates a model but has no cost model: the estimate names it
+    """A continuation simulates a model but has no cost model: the estimate names it
     instead of a time that counts only start-up; a costed analysis is not flagged."""
-    mc = ROOT / "scenarios" / "examples" / "characterize_sarcomere_mc.toml"
-    assert E.estimate(load_scenario(mc)).uncosted == "characterize"
-    assert cli(["validate", "--estimate", str(mc)]) == 0
+    branch = ROOT / "scenarios" / "examples" / "continuation_phase.toml"
+    assert E.estimate(load_scenario(branch)).uncosted == "continuation"
+    assert cli(["validate", "--estimate", str(branch)]) == 0
     line = capsys.readouterr().out
-    assert "no cost model for [analysis] type = 'characterize'" in line and "about 4" not in (
+    assert "no cost model for [analysis] type = 'continuation'" in line and "about" not in (
         line.split("(start-up")[0])
-    assert cli(["validate", "--estimate", "--json", str(mc)]) == 0
-    assert json.loads(capsys.readouterr().out)["uncosted"] == "characterize"
+    assert cli(["validate", "--estimate", "--json", str(branch)]) == 0
+    assert json.loads(capsys.readouterr().out)["uncosted"] == "continuation"
     costed = E.estimate(load_scenario(ROOT / "scenarios" / "examples" / "crossbridge_basis.toml"))
     assert costed.uncosted is None and costed.work.get("motor-steps", 0) > 0
