@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 from hybridloop import load_scenario, run_scenario
+from hybridloop.core.work import net_work
 from hybridloop.fitting import loo
 from hybridloop.fitting.twitch import Twitch, activations
 from hybridloop.workflows.leave_one_out import build_loopset, options_from
@@ -121,6 +122,9 @@ def test_synthetic_scenario_end_to_end(tmp_path):
     assert {Path(f).name for f in summary["figures"]} == {
         "loo_loops.png", "loo_scores.png", "activation.png", "shape_space.png"}
     assert (folder / "tables" / "loo_folds.csv").read_text().count("\n") == 14
+    # one generated cycle per loop: nothing to resample, so no error bars are claimed
+    assert metrics["bootstrap"]["draws"] == 0 and "single cycle" in metrics["bootstrap"]["skipped"]
+    assert all(c["pearson_r_sem"] is None for c in summary["comparisons"])
 
 
 def test_workloopR_duration_trials_end_to_end(tmp_path):
@@ -145,3 +149,72 @@ def test_workloopR_duration_trials_end_to_end(tmp_path):
     # the twitch is fitted to the force scaled by its measured peak
     tw = Twitch(m["twitch"]["c_per_s^k"], m["twitch"]["k"], m["twitch"]["tau_s"])
     assert tw.peak == pytest.approx(1.0, abs=0.05)
+    # error bars from 200 draws of the 3 kept cycles: the 6-pulse trial's wrong sign lies
+    # far outside them (its predicted work over 10 SE above zero), and the table says the same
+    assert m["bootstrap"]["cycles"]["03_6pulse.ddf"] == 3
+    assert six["net_work_predicted_interval"][0] > 0
+    assert six["net_work_predicted"] > 10 * six["net_work_predicted_sem"]
+    rows = (folder / "tables" / "loo_folds.csv").read_text().splitlines()
+    header, six_row = rows[0].split(","), next(r for r in rows if r.startswith("03_6pulse"))
+    value = dict(zip(header, six_row.split(","), strict=False))
+    assert float(value["work_predicted_J_sem"]) == pytest.approx(
+        six["net_work_predicted_sem"], rel=1e-6)
+
+
+# -- the bootstrap of the folds ---------------------------------------------------------------
+def _cycled_set(k: int, noise: float, seed: int = 0) -> loo.LoopSet:
+    """Three noiseless sculpin loops (48 phases), each given ``k`` cycles: the loop plus
+    Gaussian noise (``noise`` per sample, its own stream per loop), the loop their mean."""
+    scenario, data, _ = _set("data.noise=0.0", "data.phases=3", "run.samples_per_cycle=48")
+    loops = []
+    for i, lp in enumerate(data.loops):
+        rows = lp.force + noise * np.random.default_rng([seed, i]).standard_normal(
+            (k, lp.force.size))
+        loops.append(dataclasses.replace(lp, force=rows.mean(axis=0), cycles=rows))
+    return dataclasses.replace(data, loops=tuple(loops)), options_from(scenario["analysis"])
+
+
+def test_bootstrap_of_identical_cycles_has_no_spread():
+    """Every cycle equal to the loop: every draw is the loop itself, so each fold's draws
+    repeat its scores (to rounding) and the band collapses onto the prediction."""
+    data, options = _cycled_set(4, 0.0)
+    folds = loo.leave_one_out(data, options)
+    for fold, sp in zip(folds, loo.bootstrap(data, folds, options, 5, seed=1), strict=True):
+        assert sp.r.sem < 1e-12  # rounding of a mean of equal rows, nothing more
+        assert sp.work_predicted.sem < 1e-12 * abs(fold.work_predicted)
+        assert sp.work_predicted.low == pytest.approx(fold.work_predicted, rel=1e-12)
+        assert np.allclose(sp.band, fold.predicted, rtol=0, atol=1e-9)
+
+
+def test_bootstrap_standard_error_of_predicted_work_is_the_linear_propagation():
+    """With the activations fixed the fit is linear, so a fold's predicted work is a linear
+    function g·F̄ of the other loops' mean forces: the bootstrap's variance of it tends to
+    Σ_j g_jᵀ S_j g_j (k − 1)/k² (S_j: the sample covariance of loop j's k cycles). g is
+    found exactly by unit perturbations; 400 draws give the SD to ~3.5 % (bound 12 %)."""
+    k = 6
+    data, options = _cycled_set(k, 5.0, seed=3)
+    folds = loo.leave_one_out(data, options)
+    spreads = loo.bootstrap(data, folds, options, 400, seed=2)
+
+    def work(sample: loo.LoopSet, held: int) -> float:
+        others = [j for j in range(len(sample.loops)) if j != held]
+        pred = loo.predict(sample, held, loo.fit(sample, others, options), options)
+        return net_work(sample.loops[held].length, pred)
+
+    for fold, sp in zip(folds, spreads, strict=True):
+        i, var = fold.held_out, 0.0
+        for j, lp in enumerate(data.loops):
+            if j == i:
+                continue
+            g = []
+            for p in range(lp.force.size):  # the exact gradient of a linear function
+                bumped = lp.force.copy()
+                bumped[p] += 1.0
+                loops = list(data.loops)
+                loops[j] = dataclasses.replace(lp, force=bumped)
+                g.append(work(dataclasses.replace(data, loops=tuple(loops)), i)
+                         - fold.work_predicted / data.work_factor)
+            cov = np.cov(lp.cycles, rowvar=False, ddof=1)
+            var += float(np.array(g) @ cov @ np.array(g)) * (k - 1) / k**2
+        expected = data.work_factor * np.sqrt(var)
+        assert sp.work_predicted.sem == pytest.approx(expected, rel=0.12)

@@ -11,17 +11,21 @@ import numpy as np
 
 from ..fitting import loo
 from . import axes as figs
+from .bands import band_label, loop_band
 
 MEASURED, PREDICTED, BASIS = "k", "#1f77b4", "0.6"
 
 
-def loops_figure(data: loo.LoopSet, folds: list[loo.Fold], options: loo.FitOptions):
-    """Each held-out loop: measured (black, work shaded), predicted (blue dashed) and the
-    stimulated basis ellipse of its fold (grey), like Fig 5c."""
+def loops_figure(data: loo.LoopSet, folds: list[loo.Fold], options: loo.FitOptions,
+                 spreads: list[loo.FoldSpread | None] | None = None):
+    """Each held-out loop: measured (black, work shaded), predicted (blue dashed) with the
+    bootstrap band of its prediction (``spreads``, when given) and the stimulated basis
+    ellipse of its fold (grey), like Fig 5c."""
     rows, cols = figs.grid_shape(len(folds))
     fig, axes = figs.subplots(rows, cols, size=3.4)
     figs.hide_unused(axes, len(folds))
-    for ax, fold in zip(axes.ravel(), folds, strict=False):
+    spreads = spreads or [None] * len(folds)
+    for k, (ax, fold) in enumerate(zip(axes.ravel(), folds, strict=False)):
         lp = data.loops[fold.held_out]
         p = fold.fit.params
         centre = lp.length.mean()
@@ -35,14 +39,25 @@ def loops_figure(data: loo.LoopSet, folds: list[loo.Fold], options: loo.FitOptio
                 label="basis A (fold fit)")
         figs.plot_loop(ax, lp.length, fold.predicted, color=PREDICTED, lw=1.1, ls="--",
                        label="predicted")
-        ax.set_title(f"{lp.name}: r = {fold.r:.3f}\nW = {1e3 * fold.work_measured:.3g} mJ "
-                     f"(predicted {1e3 * fold.work_predicted:.3g} mJ)", fontsize=figs.TITLE)
+        sp = spreads[k]
+        if sp is not None:
+            loop_band(ax, lp.length, *sp.band, color=PREDICTED,
+                      label=f"predicted: {band_label(loo.BAND)}")
+        ax.set_title(f"{lp.name}: r = {fold.r:.3f}{_pm(sp and sp.r.sem, '.3f')}\n"
+                     f"W = {1e3 * fold.work_measured:.3g} mJ (predicted "
+                     f"{1e3 * fold.work_predicted:.3g}{_pm(sp and 1e3 * sp.work_predicted.sem)}"
+                     " mJ)", fontsize=figs.TITLE)
         figs.label_loop_axes(ax, data.length_unit, data.force_unit, note=False)
         ax.tick_params(labelsize=figs.SMALL)
     fig.suptitle(f"leave-one-out (Fig 5c): each loop predicted from a fit to the other "
                  f"{len(data.loops) - 1}", fontsize=10)
     figs.figure_legend(fig, axes, ncol=3)
     return fig
+
+
+def _pm(sem: float | None, spec: str = ".2g") -> str:
+    """" ± sem" (the bootstrap standard error) or nothing."""
+    return "" if sem is None else f" ± {format(sem, spec)}"
 
 
 def _positions(data: loo.LoopSet) -> tuple[np.ndarray, str, list[str] | None]:
@@ -52,15 +67,22 @@ def _positions(data: loo.LoopSet) -> tuple[np.ndarray, str, list[str] | None]:
     return np.arange(len(data.loops)), "loop (recording)", [lp.name for lp in data.loops]
 
 
-def scores_figure(data: loo.LoopSet, folds: list[loo.Fold]):
+def scores_figure(data: loo.LoopSet, folds: list[loo.Fold],
+                  spreads: list[loo.FoldSpread | None] | None = None):
     """Pearson r (top) and net work (bottom) of each held-out loop against stimulus timing,
-    with the two naive baselines (Fig 5 supplement)."""
+    with the two naive baselines (Fig 5 supplement); with ``spreads``, the bootstrap's
+    standard errors as error bars."""
     x, xlabel, ticks = _positions(data)
+    spreads = spreads or [None] * len(folds)
+    boot = all(sp is not None for sp in spreads)
     fig, axes = figs.subplots(2, 1, size=3.6)
     fig.set_size_inches(8.6, 6.4)  # the legends beside the panels
     top, bottom = axes[:, 0]
     r = [f.r for f in folds]
     top.plot(x, r, "o-", color=PREDICTED, label="splice (leave-one-out)")
+    if boot:
+        top.errorbar(x, r, yerr=[sp.r.sem for sp in spreads], fmt="none", ecolor=PREDICTED,
+                     capsize=3, lw=0.9, label="± bootstrap SE (whole cycles)")
     top.plot(x, [f.baseline["mean"]["r"] for f in folds], "s:", color="0.4",
              label="mean of other loops")
     top.plot(x, [f.baseline["shifted"]["r"] for f in folds], "^:", color="#ff7f0e",
@@ -74,6 +96,13 @@ def scores_figure(data: loo.LoopSet, folds: list[loo.Fold]):
     bottom.plot(x, [1e3 * f.work_measured for f in folds], "ko-", label="measured")
     bottom.plot(x, [1e3 * f.work_predicted for f in folds], "o--", color=PREDICTED,
                 label="predicted")
+    if boot:
+        for values, spread, colour in (
+                ([f.work_measured for f in folds], [sp.work_measured for sp in spreads], "k"),
+                ([f.work_predicted for f in folds], [sp.work_predicted for sp in spreads],
+                 PREDICTED)):
+            bottom.errorbar(x, 1e3 * np.array(values), yerr=[1e3 * s.sem for s in spread],
+                            fmt="none", ecolor=colour, capsize=3, lw=0.9)
     bottom.plot(x, [1e3 * f.baseline["mean"]["work"] for f in folds], "s:", color="0.4",
                 label="mean of other loops")
     bottom.plot(x, [1e3 * f.baseline["shifted"]["work"] for f in folds], "^:", color="#ff7f0e",
@@ -84,7 +113,7 @@ def scores_figure(data: loo.LoopSet, folds: list[loo.Fold]):
     bottom.set_title("net work of the held-out loop", fontsize=figs.TITLE)
     figs.legend_outside(bottom)
     for ax in (top, bottom):
-        ax.margins(x=0.06, y=0.08)
+        ax.margins(x=0.12 if ticks else 0.06, y=0.08)  # room for the slanted names
         if ticks:
             ax.set_xticks(x, ticks, fontsize=figs.SMALL, rotation=20, ha="right")
     fig.suptitle("leave-one-out scores against stimulus timing, with two naive baselines",

@@ -13,16 +13,19 @@ are found around them by ``scipy.optimize.least_squares`` (variable projection).
 fits all loops but i and predicts loop i; its score is the standard Pearson r
 (``core.work.pearson_r``) and the net work of measured and predicted loops. Two naive
 predictions give the scores a scale: the mean of the other loops at the same phase, and
-that mean after shifting each other loop by its difference in stimulus phase.
+that mean after shifting each other loop by its difference in stimulus phase. Error
+bars (``bootstrap``): every fold recomputed on whole-cycle bootstrap draws of the loops'
+kept cycles (``data.bootstrap``, the recorded flow chart's resampling).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
 from ..core.work import net_work, pearson_r
+from ..data.bootstrap import Spread, draws, spread
 from .activation_sources import spectral
 from .twitch import Twitch, activations, saturate
 
@@ -46,6 +49,11 @@ class LoopData:
     amplitude: float
     spikes: np.ndarray
     stimulus_phase: float
+    cycles: np.ndarray | None = None  # force of each kept cycle (cycles × phases), if known
+
+    def kept_cycles(self) -> np.ndarray:
+        """The force of each kept cycle (cycles × phases); one row, the loop, if not known."""
+        return np.atleast_2d(self.force if self.cycles is None else self.cycles)
 
 
 @dataclass(frozen=True)
@@ -241,6 +249,68 @@ def leave_one_out(data: LoopSet, options: FitOptions, progress=None) -> list[Fol
         if progress:
             progress()
     return folds
+
+
+BAND = 0.68  # the central fraction of the draws shaded around a predicted loop
+
+
+@dataclass(frozen=True)
+class FoldSpread:
+    """The bootstrap spread of one fold's scores (``Spread`` of r, of the measured and of
+    the predicted net work) and the central ``BAND`` of its predicted force per phase
+    (``band``: 2 × phases, low and high)."""
+
+    r: Spread
+    work_measured: Spread
+    work_predicted: Spread
+    band: np.ndarray
+
+
+def bootstrap(data: LoopSet, folds: list[Fold], options: FitOptions, count: int, seed: int,
+              progress=None) -> list[FoldSpread]:
+    """Every fold recomputed on ``count`` bootstrap draws of the loops' kept cycles
+    (``data.bootstrap``; loop i is stream i): each draw replaces every loop by the mean of
+    its drawn cycles, refits all loops but the held-out one and predicts it. The phase
+    grid, lengths, amplitudes, spikes and a measured activation stay those of all cycles;
+    fitted non-linear parameters start from the fold's own fit. A loop of one cycle
+    contributes no spread."""
+    if count < 2:
+        raise ValueError(f"a bootstrap needs at least two draws, got {count}")
+    drawn = [draws(lp.kept_cycles(), count, seed, i) for i, lp in enumerate(data.loops)]
+    n = len(data.loops)
+    values = [{"r": [], "work_measured": [], "work_predicted": [], "predicted": []}
+              for _ in folds]
+    for d in range(count):
+        sample = replace(data, loops=tuple(replace(lp, force=rows[d], cycles=None)
+                                           for lp, rows in zip(data.loops, drawn,
+                                                               strict=True)))
+        for fold, v in zip(folds, values, strict=True):
+            i = fold.held_out
+            start = _started_at(options, fold.fit)
+            pred = predict(sample, i, fit(sample, [j for j in range(n) if j != i], start),
+                           start)
+            loop = sample.loops[i]
+            v["r"].append(pearson_r(loop.force, pred))
+            v["work_measured"].append(data.work_factor * net_work(loop.length, loop.force))
+            v["work_predicted"].append(data.work_factor * net_work(loop.length, pred))
+            v["predicted"].append(pred)
+        if progress:
+            progress()
+    tail = 0.5 * (1.0 - BAND)
+    return [FoldSpread(spread(v["r"]), spread(v["work_measured"]),
+                       spread(v["work_predicted"]),
+                       np.quantile(np.array(v["predicted"]), [tail, 1.0 - tail], axis=0))
+            for v in values]
+
+
+def _started_at(options: FitOptions, result: Fit) -> FitOptions:
+    """``options`` with the fitted non-linear parameters of ``result`` as starting values."""
+    p = result.params
+    return replace(options,
+                   delay=p["delay"] if options.fit_delay else options.delay,
+                   saturation=(p["saturation"] if options.summation == "saturating"
+                               else options.saturation),
+                   lag=p["lag"] if options.fit_lag else options.lag)
 
 
 def baselines(data: LoopSet, index: int) -> dict[str, dict[str, float]]:

@@ -7,7 +7,9 @@ length); its spikes are the pulses of the first stimulus train in the kept cycle
 stimulated basis loop, plus an optional passive loop) with Gaussian noise, so the fit can
 be checked against a known answer. Figures: the held-out loops with their predictions and
 fitted basis ellipses (Fig 5c), the scores against stimulus timing (Fig 5 supplement), the
-activations, and the loops' places in the shape space.
+activations, and the loops' places in the shape space. Error bars: ``analysis.bootstrap``
+draws of every loop's kept cycles, each fold refitted on every draw (``fitting.loo``):
+standard errors and 95 % intervals of r and net work, and a band about each prediction.
 """
 
 from __future__ import annotations
@@ -55,27 +57,62 @@ def leave_one_out(scenario: Scenario, ctx: RunContext) -> None:
     with ctx.progress.task("leave-one-out folds", total=len(data.loops)) as advance:
         folds = loo.leave_one_out(data, options, progress=advance)
     full = loo.fit(data, list(range(len(data.loops))), options)
+    spreads, boot = _bootstrap(scenario, ctx, data, folds, options)
     omega = TWO_PI / data.period
-    for fold in folds:
+    for fold, sp in zip(folds, spreads, strict=True):
         loop = data.loops[fold.held_out]
         ctx.compare(loop.name, fold.r, fold.work_measured, fold.work_predicted,
                     stimulus_phase_deg=float(np.degrees(loop.stimulus_phase)),
                     baseline_mean_r=fold.baseline["mean"]["r"],
                     baseline_shifted_r=fold.baseline["shifted"]["r"],
-                    baseline_mean_work=fold.baseline["mean"]["work"], params=fold.fit.params)
+                    baseline_mean_work=fold.baseline["mean"]["work"], params=fold.fit.params,
+                    **_errors(sp))
         ctx.write_trace(f"loop{fold.held_out:02d}", Trace(
             loop.phase / omega, loop.length, full.activation[fold.held_out], loop.force,
             extra={"predicted": fold.predicted}), net_work=fold.work_measured, loop=loop.name)
-    _write_table(ctx, data, folds, full)
+    _write_table(ctx, data, folds, full, spreads)
     ctx.metrics.update(_metrics(data, folds, full, meta, options))
+    ctx.metrics["bootstrap"] = boot
+    ctx.metrics["pearson_r_sem"] = {data.loops[f.held_out].name: sp.r.sem if sp else None
+                                    for f, sp in zip(folds, spreads, strict=True)}
     shape = _shape_points(data, full, options) if scenario["analysis"]["shape_space"] else []
     if shape:
         ctx.metrics["shape_space"] = shape
-    ctx.save_figure("loo_loops", loops_figure(data, folds, options))
-    ctx.save_figure("loo_scores", scores_figure(data, folds))
+    ctx.save_figure("loo_loops", loops_figure(data, folds, options, spreads))
+    ctx.save_figure("loo_scores", scores_figure(data, folds, spreads))
     ctx.save_figure("activation", activation_figure(data, full, meta.get("twitch_fit")))
     if any("x" in point for point in shape):  # some loops may have no coordinates
         ctx.save_figure("shape_space", shape_figure(data, full, shape))
+
+
+def _bootstrap(scenario: Scenario, ctx: RunContext, data: loo.LoopSet, folds, options
+               ) -> tuple[list, dict]:
+    """Each fold's ``loo.FoldSpread`` over ``analysis.bootstrap`` draws of the loops' kept
+    cycles (None per fold when skipped), and what the summary says of the bootstrap."""
+    count = scenario["analysis"]["bootstrap"]
+    cycles = {lp.name: int(lp.kept_cycles().shape[0]) for lp in data.loops}
+    about = {"draws": count, "seed": scenario.seed, "level": 0.95, "band": loo.BAND,
+             "resampled": "whole kept cycles of every loop", "cycles": cycles}
+    if count and max(cycles.values()) < 2:
+        count = 0
+        about.update(draws=0, skipped="every loop is a single cycle: no cycle-to-cycle "
+                     "spread to resample")
+    if count == 0:
+        return [None] * len(folds), about
+    with ctx.progress.task("leave-one-out bootstrap", total=count) as advance:
+        return loo.bootstrap(data, folds, options, count, scenario.seed, advance), about
+
+
+def _errors(sp: loo.FoldSpread | None) -> dict:
+    """A fold's error bars as the comparisons name them (the Monte Carlo flow chart's)."""
+    if sp is None:
+        return {"pearson_r_sem": None, "net_work_reference_sem": None,
+                "net_work_predicted_sem": None}
+    return {"pearson_r_sem": sp.r.sem, "pearson_r_interval": [sp.r.low, sp.r.high],
+            "net_work_reference_sem": sp.work_measured.sem,
+            "net_work_reference_interval": [sp.work_measured.low, sp.work_measured.high],
+            "net_work_predicted_sem": sp.work_predicted.sem,
+            "net_work_predicted_interval": [sp.work_predicted.low, sp.work_predicted.high]}
 
 
 def _metrics(data: loo.LoopSet, folds, full: loo.Fit, meta: dict, options) -> dict:
@@ -123,10 +160,12 @@ def _relative_peaks(data: loo.LoopSet) -> dict[str, float]:
     return {k: v / top for k, v in peaks.items()}
 
 
-def _write_table(ctx: RunContext, data: loo.LoopSet, folds, full: loo.Fit) -> None:
-    """``tables/loo_folds.csv``: one row per held-out loop with scores and fitted values
-    (delay in s), then the fit on all loops; the last columns are the paper's normalisation
-    by F_max, the force range of the first loop (moduli as ΔL·E/F_max)."""
+def _write_table(ctx: RunContext, data: loo.LoopSet, folds, full: loo.Fit, spreads: list
+                 ) -> None:
+    """``tables/loo_folds.csv``: one row per held-out loop with scores, their bootstrap
+    standard errors and the predicted work's 95 % interval (empty without a bootstrap) and
+    fitted values (delay in s), then the fit on all loops; the last columns are the paper's
+    normalisation by F_max, the force range of the first loop (moduli as ΔL·E/F_max)."""
     names = list(folds[0].fit.params)
     scale, dl = float(np.ptp(data.loops[0].force)), data.loops[0].amplitude
     scaled = [n for n in names if n.startswith(("F_", "E_"))]
@@ -135,16 +174,22 @@ def _write_table(ctx: RunContext, data: loo.LoopSet, folds, full: loo.Fit) -> No
         return [f"{params[n]:.6g}" for n in names] + [
             f"{params[n] * (1.0 if n.startswith('F_') else dl) / scale:.5g}" for n in scaled]
 
+    errors = ["pearson_r_sem", "work_measured_J_sem", "work_predicted_J_sem",
+              "work_predicted_J_low", "work_predicted_J_high"]
     header = ["loop", "stimulus_phase_deg", "pearson_r", "work_measured_J", "work_predicted_J",
-              "baseline_mean_r", "baseline_shifted_r", *names, *(f"{n}/F_max" for n in scaled)]
+              "baseline_mean_r", "baseline_shifted_r", *errors, *names,
+              *(f"{n}/F_max" for n in scaled)]
     rows = []
-    for f in folds:
+    for f, sp in zip(folds, spreads, strict=True):
         lp = data.loops[f.held_out]
         rows.append([lp.name, f"{np.degrees(lp.stimulus_phase):.3f}", f"{f.r:.5f}",
                      f"{f.work_measured:.6e}", f"{f.work_predicted:.6e}",
                      f"{f.baseline['mean']['r']:.5f}", f"{f.baseline['shifted']['r']:.5f}",
+                     *([f"{sp.r.sem:.5f}", f"{sp.work_measured.sem:.6e}",
+                        f"{sp.work_predicted.sem:.6e}", f"{sp.work_predicted.low:.6e}",
+                        f"{sp.work_predicted.high:.6e}"] if sp else [""] * len(errors)),
                      *values(f.fit.params)])
-    rows.append(["all loops", "", "", "", "", "", "", *values(full.params)])
+    rows.append(["all loops", *[""] * (6 + len(errors)), *values(full.params)])
     ctx.write_table("tables/loo_folds.csv", header, rows)
 
 

@@ -112,6 +112,10 @@ LEAVE_ONE_OUT = Variant("leave-one-out", {
                         lo=0.0),
     "shape_space": Field("bool", True, "place each loop in the shape space (w′/w0, w″/w0) "
                          "from the fitted basis loops"),
+    "bootstrap": Field("int", 200, "bootstrap draws of every loop's kept cycles (whole "
+                       "cycles with replacement, seeded by the top-level seed), each fold "
+                       "refitted on every draw, for the error bars of the scores; 0 skips "
+                       "them (as do loops of one cycle each)", lo=0),
 }, "fit the stimulated basis loop on all loops but one and predict the excluded loop "
    "(Methods C, Fig 5c and its supplement)",
     factory="hybridloop.workflows.leave_one_out:leave_one_out", needs=("data",),
@@ -147,6 +151,9 @@ def check_leave_one_out(section: dict, scenario: dict) -> None:
                             key="data.files")
     if abs(section["delay"]) * 1e-3 * _frequency(data) > 0.25:
         raise ScenarioError("the onset delay exceeds a quarter cycle", key="analysis.delay")
+    if section["bootstrap"] == 1:
+        raise ScenarioError("bootstrap = 1: a spread needs at least 2 draws (0 skips the "
+                            "bootstrap)", key="analysis.bootstrap")
 
 
 def _frequency(data: dict) -> float:

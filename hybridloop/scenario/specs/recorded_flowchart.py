@@ -55,6 +55,9 @@ def check(section: dict, scenario: dict) -> None:
     if bool(section["isometric_A"]) != bool(section["isometric_B"]):
         raise ScenarioError("the isometric levels need both isometric_A and isometric_B "
                             "(or neither)", key="analysis.isometric_B")
+    if section["bootstrap"] == 1:
+        raise ScenarioError("bootstrap = 1: a spread needs at least 2 draws (0 skips the "
+                            "bootstrap)", key="analysis.bootstrap")
 
 
 ANALYSIS = Variant(
