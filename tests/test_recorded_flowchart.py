@@ -2,8 +2,9 @@
 recordings (ms, nm, pN) and ``recorded-flowchart`` on them reproduces its comparisons.
 
 Scale: N = 2,000 crossbridges, one replica (groups = 1), T = 20, 128 phases: the written
-records are the replica's phase-averaged steady cycles, so the recorded flow chart sees the
-flow chart's own data and must give the same numbers up to the 12 digits written.
+records are the replica's 3 averaged steady cycles, each as simulated, so the recorded flow
+chart sees the flow chart's own data and must give the same numbers up to the 12 digits
+written; its bootstrap over those cycles sees their real spread.
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from hybridloop.core.work import net_work
 from hybridloop.scenario.load import load_scenario, validate
 from hybridloop.workflows.runner import run_scenario
 
@@ -70,13 +72,22 @@ def test_recorded_flowchart_reproduces_the_flowchart_comparisons(runs):
         table = list(csv.DictReader(fh))
     assert [r["candidate"] for r in table] == ["predicted", "predicted_minmax",
                                                "predicted_levels", "spliced", "basis_A_alone"]
-    # the export repeats one phase-averaged cycle: the bootstrap over identical cycles
-    # leaves only the interpolation's spread, far below the work itself
+    # the export writes the 3 simulated cycles: the bootstrap's standard error of the work
+    # loop's net work is that of a mean of 3 (population SD/√3 of the cycles' works, read
+    # from the file; 200 draws estimate it to ~10 %)
     assert runs["recorded"]["metrics"]["bootstrap"]["draws"] == 200
+    with open(runs["files"] / "work_loop.csv") as fh:
+        rows = np.array([[float(v) for v in r[:3]] for r in list(csv.reader(fh))[1:]])
+    works = [net_work(np.append(c[:, 1], c[0, 1]), np.append(c[:, 2], c[0, 2]))
+             for c in rows[:-1].reshape(3, 128, 3)]  # nm × pN = 1e-21 J
+    assert 1e-21 * np.std(works) / math.sqrt(3) == pytest.approx(
+        rec["work_loop_net_work_sem"], rel=0.25)
     for kind in ("predicted", "spliced"):
-        assert 0 <= rec[kind]["net_work_sem"] < 1e-6 * abs(rec[kind]["net_work"])
+        assert rec[kind]["net_work_sem"] > 0
         low, high = rec[kind]["net_work_interval"]
-        assert low <= high and float(table[0]["net_work_J_sem"]) >= 0
+        assert low <= rec[kind]["net_work"] <= high
+    assert float(table[0]["net_work_J_sem"]) == pytest.approx(rec["predicted"]["net_work_sem"],
+                                                              rel=1e-6)
     named = [c for c in runs["recorded"]["comparisons"] if c["candidate"] == "spliced"][0]
     assert named["net_work_predicted_sem"] == rec["spliced"]["net_work_sem"]
 
@@ -161,3 +172,30 @@ def test_equal_isometric_levels_are_one_error_naming_both_files(runs, tmp_path):
     assert str(err.value).startswith("isometric_A.csv and isometric_B.csv: the isometric "
                                      "force levels at high and low stimulus are equal")
     assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.slow
+def test_recorded_flowchart_on_exported_cycles_agrees_within_the_combined_error_bars(
+        tmp_path):
+    """Four replicas (groups = 4 of 1,500 crossbridges) and 4 exported cycles: for every
+    candidate, the recorded flow chart on the exported replica-mean cycles (bootstrap over
+    them) and the simulated one (replica standard error) give net work and r within 3
+    combined standard errors (a false failure has probability < 0.3 % per number if the
+    two are unbiased estimates of one value)."""
+    raw = _raw()
+    raw["model"].update(n=6000, groups=4)
+    raw["analysis"].update(max_cycles=8, steady_cycles=2)
+    raw["analysis"]["export"]["cycles"] = 4
+    folder = run_scenario(validate(raw), tmp_path / "flowchart")
+    again = run_scenario(load_scenario(folder / "recordings" / "T20" / "recorded_flowchart.toml"),
+                         tmp_path / "rec")
+    mc = json.loads((folder / "summary.json").read_text())["metrics"]["frequencies"][0]
+    rec = json.loads((again / "summary.json").read_text())["metrics"]["loops"]["work_loop.csv"]
+    joule = 30e-21  # one model work unit (k·d·d) in J at 10 nm and 3 pN per model unit
+    kinds = ("predicted", "predicted_minmax", "predicted_levels", "spliced", "basis_A_alone")
+    for kind in kinds:
+        assert rec[kind]["net_work_sem"] > 0 and mc[kind]["net_work_sem"] > 0
+        combined = math.hypot(joule * mc[kind]["net_work_sem"], rec[kind]["net_work_sem"])
+        assert abs(rec[kind]["net_work"] - joule * mc[kind]["net_work"]) <= 3 * combined, kind
+        combined_r = math.hypot(mc[kind]["r_sem"], rec[kind]["r_sem"])
+        assert abs(rec[kind]["r"] - mc[kind]["r"]) <= 3 * combined_r, kind

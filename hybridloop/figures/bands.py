@@ -22,7 +22,8 @@ def band_label(level: float) -> str:
 def loop_band(ax, length: ArrayLike, low: ArrayLike, high: ArrayLike, *, color: str,
               label: str | None = None, alpha: float = BAND_ALPHA) -> None:
     """Shade between ``low`` and ``high`` (forces on the phase grid of ``length``) along the
-    loop's two halves; one legend entry ``label``."""
+    loop's two halves, edged by thin lines so that it shows over a work loop's shading;
+    one legend entry ``label``."""
     x, lo, hi = (np.asarray(v, dtype=float) for v in (length, low, high))
     n = x.size
     start, turn = int(np.argmin(x)), int(np.argmax(x))
@@ -30,6 +31,9 @@ def loop_band(ax, length: ArrayLike, low: ArrayLike, high: ArrayLike, *, color: 
         idx = np.arange(a, a + (b - a) % n + 1) % n  # a..b around the cycle, both ends in
         ax.fill_between(x[idx], lo[idx], hi[idx], color=color, alpha=alpha, lw=0,
                         zorder=1.2, label=label if k == 0 else None)
+    for edge in (lo, hi):
+        ax.plot(np.append(x, x[0]), np.append(edge, edge[0]), color=color, lw=0.5,
+                alpha=0.8, zorder=1.3)
 
 
 def curve_band(ax, x: ArrayLike, low: ArrayLike, high: ArrayLike, *, color: str,

@@ -5,10 +5,18 @@ stimulus``; basis_A, basis_B, isometric, work_loop and, when run, small_A, small
 the isometric force levels at constant high and low stimulus (isometric_A, isometric_B),
 plus ``recorded_flowchart.toml``, a scenario that runs ``recorded-flowchart`` on them.
 
-What is written is what the flow chart compares: the replica-mean phase-averaged steady
-cycle of each protocol (the flow chart's ``samples_per_cycle`` grid, phase 0 at t = 0),
-repeated ``cycles`` times, with a closing sample at the end so that the record holds
-exactly that many whole cycles. The stimulus column is 1 where ε = high and 0 elsewhere.
+What is written is what the flow chart averages: the last ``cycles`` stationary cycles of
+each protocol, each as it was simulated (the replica mean of that cycle on the flow chart's
+``samples_per_cycle`` grid, phase 0 at t = 0), one after the other, with a closing sample at
+the end so that the record holds exactly that many whole cycles. The closing sample repeats
+the first: the record is then periodic, so whichever cycle a reader's boundaries give a
+boundary sample to, its whole cycles hold every written sample once and average to the
+flow chart's phase average. With the export on, every protocol runs and averages
+max(``steady_cycles``, ``cycles``) stationary cycles (``flowchart_tasks.averaged_cycles``),
+so the recorded flow chart averages the same cycles as the simulated one, and its bootstrap
+over them sees the real cycle-to-cycle spread. The isometric levels (isometric_A,
+isometric_B) are one constant each, the mean of the equilibrated states. The stimulus
+column is 1 where ε = high and 0 elsewhere.
 Model units are converted with ``*_scale`` (the value of one model unit in the chosen
 unit: e.g. time_scale = 2 with time_unit = "ms" if 1/k_a is 2 ms).
 """
@@ -40,8 +48,9 @@ def export_recordings(ctx, export: dict, setup, period: float, measured: dict,
     for name, m in measured.items():
         stim = (np.ones_like(phase) if name in HIGH else np.zeros_like(phase)
                 if name in LOW else pulse)
-        _write(ctx, f"{folder}/{name}.csv", export, time, m.length[index % n],
-               m.mean[index % n], stim)
+        cycles = m.cycles[-export["cycles"]:]
+        force = np.append(cycles.ravel(), cycles[0, 0])
+        _write(ctx, f"{folder}/{name}.csv", export, time, m.length[index % n], force, stim)
     for name, eps, stim in (("isometric_A", setup.high, 1.0), ("isometric_B", setup.low, 0.0)):
         level = float(np.mean(levels[eps]))
         _write(ctx, f"{folder}/{name}.csv", export, time, np.full(time.size, setup.offset),

@@ -52,7 +52,9 @@ class Setup:
 
 @dataclass
 class Measured:
-    """One protocol: per-replica phase-averaged force (replicas × phases) and its trace."""
+    """One protocol: per-replica phase-averaged force (replicas × phases) and its trace;
+    ``cycles``: the replica-mean force of each averaged cycle (cycles × phases, the last
+    ones every replica has), which the export writes."""
 
     force: np.ndarray
     length: np.ndarray
@@ -60,6 +62,7 @@ class Measured:
     transient: int
     reached: bool
     trace: Trace
+    cycles: np.ndarray | None = None
 
     @property
     def mean(self) -> np.ndarray:
@@ -69,6 +72,13 @@ class Measured:
     def sem(self) -> np.ndarray:
         r = self.force.shape[0]
         return self.force.std(axis=0, ddof=1) / math.sqrt(r) if r > 1 else 0 * self.mean
+
+
+def averaged_cycles(spec: dict) -> int:
+    """Stationary cycles each protocol runs and averages: ``steady_cycles``, or the
+    ``export.cycles`` written as recordings when more (they are the same cycles)."""
+    export = spec["export"]
+    return max(spec["steady_cycles"], export["cycles"] if export["recordings"] else 0)
 
 
 def protocols(setup: Setup, spec: dict, period: float) -> dict[str, tuple]:
@@ -155,6 +165,7 @@ def measure_task(text: str, source: str | None, period: float, label: str,
     period = length.period
     progress = progress or QUIET
     rows, attached, lengths, transients, reached, notes, first = [], [], [], [], [], [], None
+    cycles, averaged = [], averaged_cycles(spec)
     for seed in setup.seeds:
         run = model.new_run(seed, setup.dt)
         run.load(*equilibrated[seed].state)
@@ -167,26 +178,29 @@ def measure_task(text: str, source: str | None, period: float, label: str,
                      f"T = {period:g} {label}: no steady state within {spec['max_cycles']} "
                      "cycles; the last cycles are used")
         progress.note(notes[-1])
-        use = range(min(steady.transient, trace.n_cycles(length.omega) - spec["steady_cycles"]),
+        use = range(min(steady.transient, trace.n_cycles(length.omega) - averaged),
                     trace.n_cycles(length.omega))
         loops = [trace.loop(length.omega, c, setup.n_phase) for c in use]
         names = sorted(k for k in trace.extra if k.startswith("force_g")) or [None]
-        rows.extend(np.mean([lp.extra[g] if g else lp.force for lp in loops], axis=0)
-                    for g in names)
+        per_cycle = np.array([[lp.extra[g] if g else lp.force for g in names] for lp in loops])
+        rows.extend(np.mean(per_cycle[:, g], axis=0) for g in range(len(names)))
+        cycles.append(per_cycle.mean(axis=1))  # cycles × phases: the mean of the groups
         attached.append(np.mean([lp.extra["attached"] for lp in loops], axis=0))
         lengths.append(np.mean([lp.length for lp in loops], axis=0))
         transients.append(int(use[0]))
         reached.append(steady.reached)
         first = trace if first is None else first
     stride = max(1, round(period / setup.dt / spec["trace_samples"]))
+    last = min(c.shape[0] for c in cycles)  # the cycles every seed has, counted from the end
     measured = Measured(np.array(rows), np.mean(lengths, axis=0), np.mean(attached, axis=0),
-                        max(transients), all(reached), _decimated(first, stride))
+                        max(transients), all(reached), _decimated(first, stride),
+                        np.mean([c[-last:] for c in cycles], axis=0))
     return MeasureResult(measured, notes, time.perf_counter() - started)
 
 
 def _until_steady(run, length, stimulus, spec: dict, progress: Progress, label: str):
     """Advance cycle by cycle until the steady state (force only: the attached fraction is
-    not measurable in an experiment) and ``steady_cycles`` stationary cycles are in."""
+    not measurable in an experiment) and ``averaged_cycles`` stationary cycles are in."""
     pieces = []
     with progress.task(label, total=spec["max_cycles"]) as adv:
         for cycle in range(1, spec["max_cycles"] + 1):
@@ -194,8 +208,8 @@ def _until_steady(run, length, stimulus, spec: dict, progress: Progress, label: 
             adv(1)
             trace = _join(pieces)
             steady = detect_steady(trace, length.omega, ("force",),
-                                   min_tail=spec["steady_cycles"])
-            if steady.reached and cycle >= steady.transient + spec["steady_cycles"]:
+                                   min_tail=averaged_cycles(spec))
+            if steady.reached and cycle >= steady.transient + averaged_cycles(spec):
                 break
     return trace, steady, cycle
 

@@ -24,7 +24,8 @@ and B, the isometric response, each work loop) are resampled as whole cycles B t
 on each draw (the window, the length and the isometric levels stay those of all cycles).
 Every
 comparison gets the standard deviation over the draws (``*_sem``, the Monte Carlo flow
-chart's names) and the central 95 % of them (``*_interval``).
+chart's names) and the central 95 % of them (``*_interval``); the figure shades the
+central 68 % of the draws about a(φ) and the predicted loop.
 """
 
 from __future__ import annotations
@@ -46,9 +47,11 @@ from ..data.stimulus import trains_in
 from ..data.units import energy_unit
 from ..figures.recorded_flowchart import recorded_flowchart_figure
 from ..fitting.activation_sources import isometric_cycles, kept_cycles
-from ..loops.prediction import compare, predict, row_values
+from ..loops.prediction import CANDIDATES, compare, predict, row_values
 from ..scenario.load import Scenario
 from .runner import RunContext
+
+BAND = 0.68  # the central fraction of the draws shaded about a curve in the figure
 
 
 @dataclass(frozen=True)
@@ -106,24 +109,26 @@ def recorded_flowchart(scenario: Scenario, ctx: RunContext) -> None:
     mx, nf = basis_a.rec.si_factors()
     unit, joule = energy_unit(basis_a.rec.units["length"], basis_a.rec.units["force"])
     boot = Bootstrap(spec["bootstrap"], scenario["seed"])
-    results, rows, every = {}, [], []
+    results, rows, every, bands = {}, [], [], []
     for i, work in enumerate(works):
         curves, iso_cycles = _curves(work, basis_a, basis_b, iso[i if len(iso) > 1 else 0],
                                      omega, n, levels, spec)
-        spreads = boot.spreads(i, work, (basis_a, basis_b), iso_cycles, curves, levels,
-                               mx * nf)
+        spreads, band = boot.spreads_and_bands(i, work, (basis_a, basis_b), iso_cycles,
+                                               curves, levels, mx * nf)
         every.append(curves)
+        bands.append(band)
         results[work.name] = _compare(ctx, work, curves, mx * nf, joule, rows, spreads)
         _write_trace(ctx, work, curves, omega, mx * nf)
     ctx.metrics.update({"frequency_hz": omega / TWO_PI, "work_unit": "J",
                         "bootstrap": {"draws": boot.count, "seed": boot.seed,
-                                      "level": 0.95, "resampled": "whole kept cycles"},
+                                      "level": 0.95, "band": BAND,
+                                      "resampled": "whole kept cycles"},
                         "work_recording_unit": unit, "joule_per_recording_unit": joule,
                         "loops": results,
                         "units": {k: basis_a.rec.units[k] for k in ("length", "force")}})
     _write_table(ctx, rows)
     ctx.save_figure("recorded_flowchart", recorded_flowchart_figure(
-        scenario.name, basis_a, basis_b, works, every, results))
+        scenario.name, basis_a, basis_b, works, every, results, bands, BAND))
 
 
 def _read(path: Path, spec: dict):
@@ -229,8 +234,16 @@ class Bootstrap(NamedTuple):
         """Per candidate, the ``Spread`` of each of ``loops.prediction.METRICS`` over the
         draws for work loop ``index`` (streams: 0, 1 the basis loops, then two per work
         loop: its isometric response and itself); empty when ``count`` is 0."""
+        return self.spreads_and_bands(index, work, basis, iso_cycles, curves, levels, si)[0]
+
+    def spreads_and_bands(self, index: int, work: AveragedRecord,
+                          basis: tuple[AveragedRecord, AveragedRecord], iso_cycles: np.ndarray,
+                          curves: dict, levels: tuple[float, float] | None, si: float
+                          ) -> tuple[dict[str, dict[str, Spread]], dict[str, np.ndarray]]:
+        """``spreads``, and per curve (each candidate and activation) the central ``BAND``
+        of its draws phase by phase (2 × phases: low, high); both empty without draws."""
         if self.count == 0:
-            return {}
+            return {}, {}
         a, b = (draws(r.cycles, self.count, self.seed, s) for s, r in enumerate(basis))
         iso = draws(iso_cycles, self.count, self.seed, 2 + 2 * index)
         loop = draws(work.cycles, self.count, self.seed, 3 + 2 * index)
@@ -240,8 +253,11 @@ class Bootstrap(NamedTuple):
                     levels=levels, levels_from="the isometric levels",
                     range_estimate="smoothed" if "activation_order" in curves else "min-max")
         values = row_values(work.length, loop, p, scale=si)
-        return {kind: {m: spread(v) for m, v in metrics.items()}
-                for kind, metrics in values.items()}
+        tail = 0.5 * (1.0 - BAND)
+        bands = {k: np.quantile(v, [tail, 1.0 - tail], axis=0) for k, v in p.items()
+                 if k in CANDIDATES or k.startswith("activation") and v.ndim == 2}
+        return ({kind: {m: spread(v) for m, v in metrics.items()}
+                 for kind, metrics in values.items()}, bands)
 
 
 def _sem(spreads: dict, metric: str, factor: float = 1.0) -> float | None:

@@ -18,7 +18,9 @@ from .switched import need_capability
 EXPORT_FIELDS = {
     "recordings": Field("bool", False, "write each period's protocols as CSV recordings "
                         "under recordings/T<period>/, with a recorded-flowchart scenario"),
-    "cycles": Field("int", 3, "steady cycles written per recording", lo=1),
+    "cycles": Field("int", 3, "stationary cycles written per recording, each as simulated "
+                    "(the flow chart then runs and averages max(steady_cycles, cycles))",
+                    lo=1),
     "time_unit": Field("str", "s", "time unit of the written files", choices=choices("time")),
     "length_unit": Field("str", "m", "length unit of the written files",
                          choices=choices("length")),
@@ -36,7 +38,8 @@ FIELDS = {
     "periods": Field("float_list", [10.0, 40.0, 100.0], "length-cycle periods 2π/ω, one "
                      "column of the figure each", "1/k_a", lo=0.0, lo_open=True),
     "steady_cycles": Field("int", 2, "cycles averaged after the detected transient (also "
-                           "the stationary cycles the detection asks for)", lo=1),
+                           "the stationary cycles the detection asks for; export.cycles "
+                           "when more and the export is on)", lo=1),
     "max_cycles": Field("int", 12, "most cycles of one run while waiting for the steady "
                         "state (the run is used anyway and flagged)", lo=2),
     "small_amplitude": Field("float", 0.25, "ΔL of the small-amplitude basis loops (Fig 6 "
