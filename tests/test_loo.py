@@ -218,3 +218,14 @@ def test_bootstrap_standard_error_of_predicted_work_is_the_linear_propagation():
             var += float(np.array(g) @ cov @ np.array(g)) * (k - 1) / k**2
         expected = data.work_factor * np.sqrt(var)
         assert sp.work_predicted.sem == pytest.approx(expected, rel=0.12)
+
+
+@pytest.mark.parametrize("scenario", [SYNTHETIC, ROOT / "scenarios" / "examples" /
+                                      "recorded_flowchart.toml"])
+def test_a_bootstrap_of_one_draw_is_refused_naming_the_key(scenario):
+    from hybridloop.core.errors import ScenarioError
+
+    with pytest.raises(ScenarioError) as err:
+        load_scenario(scenario, ["analysis.bootstrap=1"])
+    assert err.value.key == "analysis.bootstrap" and "at least 2 draws" in str(err.value)
+    assert load_scenario(scenario, ["analysis.bootstrap=0"])["analysis"]["bootstrap"] == 0
