@@ -21,6 +21,7 @@ SPEC_MODULES = (
     "hybridloop.scenario.specs.continuation",
     "hybridloop.scenario.specs.meanfield",
     "hybridloop.scenario.specs.characterize",
+    "hybridloop.scenario.specs.fit",
 )
 
 _loaded = False

@@ -1,0 +1,217 @@
+"""Schema of ``[analysis] type = "fit"``: a model's parameters fitted to work loops, with
+errors, identifiability and held-out predictions.
+
+``parameters`` maps any numeric (float) key of the scenario to ``{start, min, max}``;
+``targets`` (fitted) and ``holdout`` (predicted only) are lists of protocols, each the
+scenario's ``[length]``/``[stimulus]`` with the overrides of its ``set``, compared with a
+CSV of columns ``t`` and ``force`` (``t`` from the start of the compared cycles) or with a
+net work per cycle (``work``). Only schema lives here.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+from ...core.errors import ScenarioError
+from ..schema import Field, Variant
+
+# the models whose runs are deterministic: the Monte Carlo's finite differences would be
+# noise without common random numbers across parameter sets (not built)
+MODELS = ("crossbridge-meanfield", "hill", "maxwell", "sls")
+_BOUNDS = ("start", "min", "max")
+_TARGET_KEYS = ("file", "work", "set", "weight")
+
+
+def _number(value: Any) -> bool:
+    return isinstance(value, int | float) and not isinstance(value, bool) and math.isfinite(value)
+
+
+class _Parameters(Field):
+    """A table of ``"KEY" = {start, min, max}``: keys are checked against the scenario in
+    ``check`` below, once the other sections are known."""
+
+    def expected(self) -> str:
+        return 'a table of "KEY" = { start = …, min = …, max = … }'
+
+    def check(self, value: Any, key: str) -> Any:
+        if not isinstance(value, dict):
+            raise self._fail(value, key)
+        out = {}
+        for name, bounds in value.items():
+            where = f'{key}."{name}"'
+            if not isinstance(bounds, dict) or set(bounds) != set(_BOUNDS):
+                raise ScenarioError("expected a table { start = …, min = …, max = … }, got "
+                                    + (f"the keys {sorted(bounds)}" if isinstance(bounds, dict)
+                                       else repr(bounds)), key=where)
+            for b in _BOUNDS:
+                if not _number(bounds[b]):
+                    raise ScenarioError(f"expected a finite number, got {bounds[b]!r}",
+                                        key=f"{where}.{b}")
+            lo, start, hi = (float(bounds[b]) for b in ("min", "start", "max"))
+            if not lo < hi:
+                raise ScenarioError(f"expected min < max, got min = {lo:g}, max = {hi:g}",
+                                    key=where)
+            if not lo <= start <= hi:
+                raise ScenarioError(f"the bounds [{lo:g}, {hi:g}] do not hold the start "
+                                    f"{start:g}", key=where)
+            out[name] = {"start": start, "min": lo, "max": hi}
+        return out
+
+
+class _Targets(Field):
+    """A list of protocols: ``{file = "x.csv" | work = W, set = {KEY = value}, weight}``."""
+
+    def expected(self) -> str:
+        return "a list of tables { file = … or work = …, set = { … }, weight = … }"
+
+    def check(self, value: Any, key: str) -> Any:
+        if value == {} or value is None:
+            value = []
+        if not isinstance(value, list) or not all(isinstance(t, dict) for t in value):
+            raise self._fail(value, key)
+        out = []
+        for i, target in enumerate(value):
+            where = f"{key}[{i}]"
+            unknown = [k for k in target if k not in _TARGET_KEYS]
+            if unknown:
+                raise ScenarioError(f"unknown key (allowed here: {', '.join(_TARGET_KEYS)})",
+                                    key=f"{where}.{unknown[0]}")
+            if ("file" in target) == ("work" in target):
+                raise ScenarioError("expected one of file (a CSV of t and force) or work (a "
+                                    "net work per cycle)", key=where)
+            if "file" in target and (not isinstance(target["file"], str)
+                                     or not target["file"].strip()):
+                raise ScenarioError(f"expected a file path (string), got {target['file']!r}",
+                                    key=f"{where}.file")
+            if "work" in target and not _number(target["work"]):
+                raise ScenarioError(f"expected a finite number, got {target['work']!r}",
+                                    key=f"{where}.work")
+            weight = target.get("weight", 1.0)
+            if not _number(weight) or weight <= 0:
+                raise ScenarioError(f"expected a finite number > 0, got {weight!r}",
+                                    key=f"{where}.weight")
+            overrides = target.get("set", {})
+            if not isinstance(overrides, dict):
+                raise ScenarioError(f"expected a table of KEY = value, got {overrides!r}",
+                                    key=f"{where}.set")
+            item = {"set": dict(overrides), "weight": float(weight)}
+            if "file" in target:
+                item["file"] = target["file"]
+            else:
+                item["work"] = float(target["work"])
+            out.append(item)
+        return out
+
+
+FIELDS = {
+    "cycles": Field("int", 2, "the last length cycles of each run compared with its target "
+                    "(the run is `run.cycles` cycles long)", lo=1),
+    "parameters": _Parameters("table", doc='the fitted keys: "KEY" = { start, min, max } for '
+                              "any numeric key of the scenario (a positive range is searched "
+                              "in log)"),
+    "targets": _Targets("table", doc="the fitted protocols: [[analysis.targets]] with file (CSV "
+                        "t, force; t from the start of the compared cycles) or work (net work "
+                        "per cycle), set (overrides of this protocol) and weight (default 1)"),
+    "holdout": _Targets("table", doc="protocols predicted by the calibrated model, not fitted "
+                        "(the same form as targets)"),
+    "starts": Field("int", 1, "optimiser starts: the given start, then a Latin hypercube over "
+                    "the bounds", lo=1, hi=100),
+    "seed": Field("int", 0, "seed of the Latin hypercube of starts", lo=0),
+    "max_evaluations": Field("int", 100, "most residual evaluations of one start (scipy's "
+                             "max_nfev)", lo=1, hi=100_000),
+}
+
+
+def key_field(scenario: dict, key: str) -> Field | None:
+    """The schema ``Field`` of a dotted scenario key (None if the schema has none)."""
+    from ..catalog import sections
+    from ..schema import RUN_FIELDS
+
+    section, _, rest = key.partition(".")
+    if section == "run":
+        fields: Any = RUN_FIELDS
+    elif section in ("model", "length", "stimulus") and section in scenario:
+        fields = sections()[section].variants[scenario[section]["type"]].fields
+    else:
+        return None
+    parts = rest.split(".")
+    for part in parts[:-1]:
+        f = fields.get(part)
+        if f is None or f.kind != "table" or not f.fields:
+            return None
+        fields = f.fields
+    return fields.get(parts[-1])
+
+
+def check(analysis: dict, scenario: dict) -> None:
+    """Deterministic model; every fitted key a float key of the scenario, bounds it allows;
+    at least one target; every ``set`` key in the scenario."""
+    model = scenario["model"]["type"]
+    if model not in MODELS:
+        raise ScenarioError(f"the fit runs on the deterministic models {', '.join(MODELS)}, "
+                            f"not on {model!r} (the Monte Carlo's finite differences need "
+                            "common random numbers across parameter sets, not built)",
+                            key="model.type")
+    if not analysis["parameters"]:
+        raise ScenarioError("expected at least one fitted key", key="analysis.parameters")
+    for name, bounds in analysis["parameters"].items():
+        where = f'analysis.parameters."{name}"'
+        f = key_field(scenario, name)
+        value = _lookup(scenario, name)
+        if f is None:
+            raise ScenarioError(f"{name!r} is not a key of this scenario's [model], [length], "
+                                "[stimulus] or [run]", key=where)
+        if f.kind != "float" or value is None:
+            raise ScenarioError(f"{name!r} is not a numeric (float) key: it takes "
+                                f"{f.expected()}", key=where)
+        for b in ("min", "max"):
+            try:
+                f.check(bounds[b], name)
+            except ScenarioError as exc:
+                raise ScenarioError(f"the bound {b} = {bounds[b]:g} is outside what {name!r} "
+                                    f"allows ({f.expected()})", key=where) from exc
+    if not analysis["targets"]:
+        raise ScenarioError("expected at least one [[analysis.targets]]",
+                            key="analysis.targets")
+    for group in ("targets", "holdout"):
+        for i, target in enumerate(analysis[group]):
+            for name in target["set"]:
+                if _lookup(scenario, name) is None or key_field(scenario, name) is None:
+                    raise ScenarioError(f"{name!r} is not a key of this scenario's [model], "
+                                        "[length], [stimulus] or [run]",
+                                        key=f"analysis.{group}[{i}].set")
+                if name in analysis["parameters"]:
+                    raise ScenarioError(f"{name!r} is fitted: a target cannot set it",
+                                        key=f"analysis.{group}[{i}].set")
+    if scenario["run"]["cycles"] < analysis["cycles"]:
+        raise ScenarioError(f"the run has {scenario['run']['cycles']} cycles, fewer than the "
+                            f"{analysis['cycles']} compared: expected run.cycles >= "
+                            "analysis.cycles", key="run.cycles")
+    if scenario["length"]["type"] not in ("sine",):
+        raise ScenarioError("the fit compares the last cycles of a sinusoidal length: set "
+                            f"[length] type = \"sine\" (got {scenario['length']['type']!r})",
+                            key="length.type")
+
+
+def _lookup(scenario: dict, key: str) -> Any:
+    node: Any = scenario
+    for part in key.split("."):
+        if not isinstance(node, dict) or part not in node:
+            return None
+        node = node[part]
+    return node if _number(node) else None
+
+
+ANALYSIS = Variant(
+    "fit", FIELDS,
+    "model parameters fitted to work loops by bounded least squares: values, standard "
+    "errors and 95 % intervals from the Jacobian, parameter correlation, undetermined "
+    "directions, and held-out protocols predicted by the calibrated model",
+    factory="hybridloop.workflows.fit:fit",
+    needs=("model", "length", "stimulus"),
+    check="hybridloop.scenario.specs.fit:check",
+)
+
+
+VARIANTS = {"analysis": (ANALYSIS,)}

@@ -1,0 +1,358 @@
+"""The `fit` analysis: a model's parameters fitted to work loops, with errors,
+identifiability, and held-out protocols predicted by the calibrated model.
+
+Each protocol (a target or a holdout) is the scenario with the protocol's ``set``
+overrides; the model runs ``run.cycles`` length cycles from its documented initial state
+and the last ``analysis.cycles`` are compared: the target's ``t`` is measured from the start
+of those cycles, and the model's force is interpolated linearly onto it (``np.interp``). A
+residual row is every target's √weight·(model − target), forces first, then the net works.
+
+Where the parameter vectors run: the switched models of the Taichi batch (Maxwell, SLS,
+Hill) run every protocol of every vector of one call in one batch (``switched.batch``:
+the finite-difference Jacobian is one launch); the mean field's Taichi kernel holds one
+lattice's tables (its E, K) per launch, so its vectors run one task each on the run's
+executor (``hybridloop run --workers`` spreads them over Dask).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..core.errors import DataFileError, HybridloopError
+from ..core.work import net_work, pearson_r
+from ..fitting.calibrate import FitResult, Parameter, calibrate
+from ..scenario.load import Scenario, scenario_from_text
+from .runner import RunContext
+
+BATCHED = ("maxwell", "sls", "hill")  # models whose simulate is one row of switched.batch
+
+
+@dataclass(frozen=True)
+class Protocol:
+    """One target or holdout: overrides, weight, and the CSV's samples or a net work."""
+
+    name: str
+    overrides: dict
+    weight: float
+    t: np.ndarray | None = None
+    force: np.ndarray | None = None
+    work: float | None = None
+
+
+@dataclass(frozen=True)
+class Response:
+    """The model's compared cycles under one protocol: t from their start."""
+
+    t: np.ndarray
+    length: np.ndarray
+    force: np.ndarray
+    omega: float
+    cycles: int
+
+    def at(self, t: np.ndarray) -> np.ndarray:
+        return np.interp(t, self.t, self.force)
+
+    @property
+    def work(self) -> float:
+        """Mean net work per compared cycle."""
+        return float(np.mean(cycle_works(self.omega, self.t, self.length, self.force,
+                                         self.cycles)))
+
+
+def cycle_works(omega: float, t: np.ndarray, length: np.ndarray, force: np.ndarray,
+                cycles: int) -> list[float]:
+    """Net work (``core.work.net_work``, the closed trapezoid) of each cycle whose phase ωt
+    covers [2πc, 2π(c + 1)) with at least 8 samples; cycles with fewer are skipped."""
+    phase = omega * np.asarray(t)
+    works = []
+    for c in range(cycles):
+        inside = (phase >= 2 * np.pi * c - 1e-9) & (phase < 2 * np.pi * (c + 1) - 1e-9)
+        if np.count_nonzero(inside) >= 8:
+            works.append(net_work(length[inside], force[inside]))
+    return works
+
+
+# ------------------------------------------------------------------ targets
+
+
+def read_target(path: Path) -> tuple[np.ndarray, np.ndarray]:
+    """(t, force) of a target CSV: a header naming ``t`` and ``force`` (other columns are
+    ignored), increasing times."""
+    from ..data.csvread import read_header, read_rows
+
+    if not path.is_file():
+        raise DataFileError("no such file (a target CSV with columns t and force)",
+                            file=str(path))
+    header = read_header(path)
+    names = [h.strip().lower() for h in header]
+    for column in ("t", "force"):
+        if column not in names:
+            raise DataFileError(f"expected a column '{column}' in the header (a target CSV "
+                                f"has columns t and force), got {', '.join(header)}",
+                                file=str(path), line=1)
+    table = read_rows(path, header)
+    if table.shape[0] < 2:
+        raise DataFileError("expected at least two samples below the header", file=str(path))
+    t, force = table[:, names.index("t")], table[:, names.index("force")]
+    if not (np.all(np.isfinite(t)) and np.all(np.isfinite(force))):
+        bad = int(np.flatnonzero(~(np.isfinite(t) & np.isfinite(force)))[0])
+        raise DataFileError("expected finite numbers", file=str(path), line=bad + 2)
+    if np.any(np.diff(t) <= 0):
+        bad = int(np.flatnonzero(np.diff(t) <= 0)[0])
+        raise DataFileError("times must increase from row to row", file=str(path),
+                            line=bad + 3)
+    return t, force
+
+
+def protocols(scenario: Scenario, group: str) -> list[Protocol]:
+    """The targets (``group = "targets"``) or holdouts, their files read and checked."""
+    spec = scenario["analysis"]
+    window = spec["cycles"] * scenario.length_protocol().period
+    out = []
+    for i, item in enumerate(spec[group]):
+        if "file" in item:
+            path = scenario.base_dir / item["file"]
+            t, force = read_target(path)
+            if t[0] < -1e-9 * window or t[-1] > window * (1 + 1e-9):
+                raise DataFileError(f"t spans [{t[0]:g}, {t[-1]:g}], outside the compared "
+                                    f"cycles [0, {window:g}] (analysis.cycles = "
+                                    f"{spec['cycles']} of period "
+                                    f"{window / spec['cycles']:g})", file=str(path))
+            out.append(Protocol(Path(item["file"]).stem, item["set"], item["weight"], t, force))
+        else:
+            out.append(Protocol(f"{group}{i}_work", item["set"], item["weight"],
+                                work=item["work"]))
+    return out
+
+
+# ------------------------------------------------------------------ the model's runs
+
+
+def protocol_task(text: str, source: str | None, overrides: dict) -> Response:
+    """One protocol of one parameter vector, run as a task (any executor)."""
+    scenario = scenario_from_text(text, source=Path(source) if source else None,
+                                  resources=False)
+    return run_protocol(scenario.replace(**overrides))
+
+
+def run_protocol(scenario: Scenario) -> Response:
+    """The model's compared cycles under this (overridden) scenario."""
+    length, stimulus = scenario.length_protocol(), scenario.stimulus_protocol()
+    run, cycles = scenario["run"], scenario["analysis"]["cycles"]
+    trace = scenario.model().simulate(length, stimulus, t_stop=run["cycles"] * length.period,
+                                      dt=run["dt"], seed=scenario.seed)
+    return _compared(trace.t, trace.length, trace.force, length, run["cycles"], cycles)
+
+
+def _compared(t, L, F, length, total: int, cycles: int) -> Response:
+    t0 = (total - cycles) * length.period
+    keep = t >= t0 - 1e-9 * length.period
+    first = max(int(np.flatnonzero(keep)[0]) - 1, 0)  # one sample before, for interpolation
+    return Response(np.asarray(t[first:] - t0), np.asarray(L[first:]), np.asarray(F[first:]),
+                    float(length.omega), cycles)
+
+
+def run_batch_protocols(scenarios: list[Scenario]) -> list[Response]:
+    """The switched models' protocols in one Taichi batch per (step, duration)
+    (``switched.batch.run_batch``: each row integrates as ``simulate`` does)."""
+    from ..core.phase import sample_count
+    from ..switched.batch import run_batch
+
+    groups: dict[tuple, list[int]] = {}
+    items = []
+    for k, sc in enumerate(scenarios):
+        model, length = sc.model(), sc.length_protocol()
+        system = model.system(length, sc.stimulus_protocol())
+        dt, t_stop = sc["run"]["dt"], sc["run"]["cycles"] * length.period
+        samples = sample_count(t_stop, dt)
+        n_cycles = max(1, math.ceil(samples * dt / system.period + 1e-9))
+        items.append((system, model.initial_state(system), length))
+        groups.setdefault((dt, samples, n_cycles, sc.taichi_arch), []).append(k)
+    out: list[Response | None] = [None] * len(scenarios)
+    for (dt, samples, n_cycles, arch), rows in groups.items():
+        res = run_batch([items[k][0] for k in rows], np.array([items[k][1] for k in rows]),
+                        0.0, n_cycles, dt=dt, samples=samples, sample_dt=dt, arch=arch)
+        for j, k in enumerate(rows):
+            sc, length = scenarios[k], items[k][2]
+            t = res.t[j]
+            out[k] = _compared(t, length(t), res.force[j], length, sc["run"]["cycles"],
+                               sc["analysis"]["cycles"])
+    return out  # type: ignore[return-value]
+
+
+class Evaluator:
+    """The batch residual function of ``fitting.calibrate``, and the runs behind it."""
+
+    def __init__(self, scenario: Scenario, ctx: RunContext, keys: list[str],
+                 targets: list[Protocol]):
+        self.scenario, self.ctx, self.keys, self.targets = scenario, ctx, keys, targets
+        self.text = scenario.to_toml()
+        self.source = str(scenario.source) if scenario.source else None
+        self.batched = scenario["model"]["type"] in BATCHED
+        self.runs = 0
+
+    def responses(self, X: np.ndarray, group: list[Protocol]) -> list[list[Response]]:
+        """The model's responses to every protocol of ``group`` for each row of ``X``."""
+        sets = [{**dict(zip(self.keys, map(float, x), strict=True)), **p.overrides}
+                for x in X for p in group]
+        self.runs += len(sets)
+        if self.batched:
+            flat = run_batch_protocols([self.scenario.replace(**s) for s in sets])
+        else:
+            ex = self.ctx.executor
+            flat = ex.gather([ex.submit(protocol_task, self.text, self.source, s)
+                              for s in sets])
+        n = len(group)
+        return [flat[i * n:(i + 1) * n] for i in range(len(X))]
+
+    def __call__(self, X: np.ndarray) -> np.ndarray:
+        return np.array([residual(self.targets, rs) for rs in self.responses(X, self.targets)])
+
+
+def residual(targets: list[Protocol], responses: list[Response]) -> np.ndarray:
+    """√weight·(model − target): every CSV target's samples, then every net-work target."""
+    forces, works = [], []
+    for p, r in zip(targets, responses, strict=True):
+        if p.t is not None:
+            forces.append(math.sqrt(p.weight) * (r.at(p.t) - p.force))
+        else:
+            works.append(math.sqrt(p.weight) * (r.work - p.work))
+    return np.concatenate([*forces, np.array(works)])
+
+
+# ------------------------------------------------------------------ the workflow
+
+
+def fit(scenario: Scenario, ctx: RunContext) -> None:
+    """Workflow of ``[analysis] type = "fit"``."""
+    spec = scenario["analysis"]
+    targets, holdout = protocols(scenario, "targets"), protocols(scenario, "holdout")
+    params = [Parameter(k, b["start"], b["min"], b["max"]) for k, b in spec["parameters"].items()]
+    evaluator = Evaluator(scenario, ctx, [p.key for p in params], targets)
+    n_res = sum(p.t.size if p.t is not None else 1 for p in targets)
+    ctx.progress.note(f"fit: {len(params)} parameters to {n_res} residuals, "
+                      f"{spec['starts']} start(s)")
+    result = calibrate(evaluator, params, starts=spec["starts"], seed=spec["seed"],
+                       max_evaluations=spec["max_evaluations"],
+                       on_start=lambda k: ctx.progress.note(f"fit: start {k + 1}"))
+    best = np.array([[e.value for e in result.parameters]])
+    fitted = evaluator.responses(best, targets)[0]
+    predicted = evaluator.responses(best, holdout)[0] if holdout else []
+    write_fit(scenario, ctx, params, result, targets, fitted, holdout, predicted,
+              evaluator.runs)
+
+
+def _comparison(p: Protocol, r: Response) -> dict:
+    if p.t is None:
+        return {"net_work_reference": p.work, "net_work_predicted": r.work, "pearson_r": None}
+    length = np.interp(p.t, r.t, r.length)
+    cycles = cycle_works(r.omega, p.t, length, p.force, r.cycles)
+    if not cycles:
+        raise HybridloopError(f"target {p.name!r}: its samples cover no whole compared cycle, "
+                              "so its net work is undefined")
+    return {"net_work_reference": float(np.mean(cycles)), "net_work_predicted": r.work,
+            "pearson_r": pearson_r(p.force, r.at(p.t))}
+
+
+def _num(x) -> str:
+    return "" if x is None else repr(float(x))
+
+
+def write_fit(scenario: Scenario, ctx: RunContext, params: list[Parameter], result: FitResult,
+              targets: list[Protocol], fitted: list[Response], holdout: list[Protocol],
+              predicted: list[Response], runs: int) -> None:
+    from ..figures.fit import correlation_figure, fit_figure
+
+    ctx.write_table("tables/fit_parameters.csv",
+                    ["key", "start", "min", "max", "value", "stderr", "ci95_lo", "ci95_hi",
+                     "at_bound", "determined"],
+                    [[p.key, _num(p.start), _num(p.lo), _num(p.hi), _num(e.value),
+                      _num(e.stderr), _num(e.ci95[0] if e.ci95 else None),
+                      _num(e.ci95[1] if e.ci95 else None), str(e.at_bound).lower(),
+                      str(e.determined).lower()]
+                     for p, e in zip(params, result.parameters, strict=True)])
+    ctx.write_table("tables/fit_history.csv",
+                    ["evaluation", "start", "kind", "cost", *(p.key for p in params)],
+                    [[h.index, h.start, "jacobian" if h.jacobian else "iterate", _num(h.cost),
+                      *map(_num, h.values)] for h in result.history])
+    rows = []
+    for group, items, responses in (("target", targets, fitted),
+                                    ("holdout", holdout, predicted)):
+        for p, r in zip(items, responses, strict=True):
+            if p.t is not None:
+                rows += [[group, p.name, _num(t), _num(f), _num(m), _num(m - f)]
+                         for t, f, m in zip(p.t, p.force, r.at(p.t), strict=True)]
+            cmp = _comparison(p, r)
+            ctx.compare(p.name, cmp["pearson_r"], cmp["net_work_reference"],
+                        cmp["net_work_predicted"], role=group)
+    ctx.write_table("tables/fit_curves.csv",
+                    ["role", "protocol", "t", "force_target", "force_model", "residual"], rows)
+    ctx.metrics["fit"] = {
+        "parameters": {e.key: {"value": e.value, "stderr": e.stderr,
+                               "ci95": list(e.ci95) if e.ci95 else None,
+                               "at_bound": e.at_bound} for e in result.parameters},
+        "cost": result.cost,
+        "evaluations": result.evaluations,
+        "model_runs": runs,
+        "converged": result.converged,
+        "correlation": (None if result.correlation is None
+                        else [[_finite(v) for v in row] for row in result.correlation]),
+        "singular_values": [float(s) for s in result.singular_values],
+        "undetermined": [{"relative_singular_value": d.relative_singular_value,
+                          "direction": d.components} for d in result.undetermined],
+        "residual_variance": result.s2,
+        "residuals": int(result.residuals.size),
+        "start_costs": result.start_costs,
+        "message": result.message,
+    }
+    curves = [(p.name, p.t, p.force, r.at(p.t), role)
+              for role, items, responses in (("target", targets, fitted),
+                                             ("holdout", holdout, predicted))
+              for p, r in zip(items, responses, strict=True) if p.t is not None]
+    if curves:
+        ctx.save_figure("fit", fit_figure(scenario.name, curves, _units(scenario)))
+    ctx.save_figure("fit_correlation", correlation_figure(scenario.name, result))
+
+
+def _finite(v: float) -> float | None:
+    return float(v) if math.isfinite(v) else None
+
+
+def _units(scenario: Scenario) -> dict[str, str]:
+    from .characterize import units_of
+
+    return units_of(scenario["model"]["type"])
+
+
+def model_targets(scenario: Scenario, values: dict[str, float], *, group: str = "targets",
+                  noise: float = 0.0, seed: int = 0, samples: int | None = None
+                  ) -> list[tuple[str, np.ndarray, np.ndarray]]:
+    """Targets made by the model itself: (file, t, force) of every CSV protocol of
+    ``group`` run with the hidden ``values``, sampled ``samples`` times per cycle (default
+    ``run.samples_per_cycle``) over the compared cycles, plus Gaussian noise of s.d.
+    ``noise`` (seeded). What the checks and the shipped example recover parameters from."""
+    spec = scenario["analysis"]
+    n = samples or scenario["run"]["samples_per_cycle"]
+    rng = np.random.default_rng(seed)
+    out = []
+    for item in spec[group]:
+        if "file" not in item:
+            continue
+        sc = scenario.replace(**{**values, **item["set"]})
+        period = sc.length_protocol().period
+        t = period * np.arange(spec["cycles"] * n) / n
+        force = run_protocol(sc).at(t)
+        out.append((item["file"], t, force + noise * rng.standard_normal(t.size)))
+    return out
+
+
+def write_targets(folder: Path, targets: list[tuple[str, np.ndarray, np.ndarray]]) -> None:
+    """Write ``model_targets`` as CSV files ``t,force`` (repr precision) under ``folder``."""
+    for name, t, force in targets:
+        lines = ["t,force", *(f"{a!r},{b!r}" for a, b in zip(t.tolist(), force.tolist(),
+                                                              strict=True))]
+        (folder / name).write_text("\n".join(lines) + "\n")
