@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..fitting.calibrate import RCOND
-from .axes import SMALL, subplots
+from .axes import SMALL, figure_legend, subplots
 
 FONT = 9  # points
 
@@ -29,7 +29,6 @@ def fit_figure(title: str, curves: list[tuple[str, np.ndarray, np.ndarray, np.nd
         top.set_title(f"{name} ({'fitted' if role == 'target' else 'held out'})",
                       fontsize=FONT)
         top.set_ylabel(f"force ({units['force']})", fontsize=FONT)
-        top.legend(fontsize=SMALL, loc="best")
         bottom.plot(t, model - target, "-", lw=0.8, color="C3")
         bottom.axhline(0.0, color="0.6", lw=0.6)
         bottom.set_xlabel(f"t from the compared cycles' start ({units['time']})",
@@ -40,6 +39,7 @@ def fit_figure(title: str, curves: list[tuple[str, np.ndarray, np.ndarray, np.nd
     for k in range(n, rows * cols):
         axes[2 * (k // cols), k % cols].set_visible(False)
         axes[2 * (k // cols) + 1, k % cols].set_visible(False)
+    figure_legend(fig, axes, note=None)
     fig.suptitle(title, fontsize=FONT + 1)
     return fig
 

@@ -27,6 +27,10 @@ def data_files(data: dict) -> list[tuple[str, str]]:
             names = [value] if isinstance(value, str) else list(value)
             out += [(f"analysis.{key}" + (f"[{i}]" if isinstance(value, list) else ""), n)
                     for i, n in enumerate(names) if n]
+    if analysis.get("type") == "fit":
+        out += [(f"analysis.{group}[{i}].file", item["file"])
+                for group in ("targets", "holdout")
+                for i, item in enumerate(analysis.get(group) or []) if item.get("file")]
     length = data.get("length") or {}
     if length.get("type") == "sampled" and length.get("file"):
         out.append(("length.file", length["file"]))

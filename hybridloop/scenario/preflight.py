@@ -28,6 +28,15 @@ def check_data_files(scenario) -> int:
         if not path.exists():
             raise ScenarioError(f"{path}: no such file (paths are relative to the scenario "
                                 "file)", key=key, file=where)
+        if key.startswith(("analysis.targets", "analysis.holdout")):  # a fit's target
+            from ..fitting.targets import read_target
+
+            try:
+                read_target(path)
+            except DataFileError as exc:
+                raise ScenarioError(f"cannot use the target: {exc}", key=key,
+                                    file=where) from None
+            continue
         if key == "length.file":
             try:
                 read_samples(path, key)
