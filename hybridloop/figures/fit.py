@@ -33,7 +33,8 @@ def fit_figure(title: str, curves: list[tuple[str, np.ndarray, np.ndarray, np.nd
         bottom.axhline(0.0, color="0.6", lw=0.6)
         bottom.set_xlabel(f"t from the compared cycles' start ({units['time']})",
                           fontsize=FONT)
-        bottom.set_ylabel("model − target", fontsize=FONT)
+        bottom.set_ylabel(f"model − target ({units['force']})", fontsize=FONT)
+        top.set_xlabel(f"t ({units['time']})", fontsize=FONT)
         for ax in (top, bottom):
             ax.tick_params(labelsize=SMALL)
     for k in range(n, rows * cols):
@@ -60,7 +61,9 @@ def correlation_figure(title: str, result):
         ax.set_xticks(range(len(keys)), keys, rotation=30, ha="right", fontsize=SMALL)
         ax.set_yticks(range(len(keys)), keys, fontsize=SMALL)
         bar = fig.colorbar(image, ax=ax, shrink=0.8)
-        bar.set_label("correlation of the estimates", fontsize=FONT)
+        bar.set_label("correlation of the estimates (dimensionless)", fontsize=FONT)
+        ax.set_xlabel("parameter (scenario key)", fontsize=FONT)
+        ax.set_ylabel("parameter (scenario key)", fontsize=FONT)
         bar.ax.tick_params(labelsize=SMALL)
         ax.set_title(f"{title}: parameter correlation", fontsize=FONT)
     else:
@@ -71,8 +74,8 @@ def correlation_figure(title: str, result):
                     label="σ_i / σ_max")
         ax.axhline(RCOND, color="C3", ls=":", label="near zero (undetermined)")
         ax.set_xticks(range(1, sv.size + 1))
-        ax.set_xlabel("singular value index", fontsize=FONT)
-        ax.set_ylabel("relative singular value", fontsize=FONT)
+        ax.set_xlabel("singular value (index, 1 = largest)", fontsize=FONT)
+        ax.set_ylabel("relative singular value (σ_i / σ_max)", fontsize=FONT)
         ax.legend(fontsize=SMALL, loc="best")
         names = "; ".join(" ".join(f"{v:+.2f}·{k}" for k, v in d.components.items()
                                    if abs(v) > 1e-3) for d in result.undetermined)

@@ -1,0 +1,355 @@
+"""The `fit` analysis (``fitting/calibrate.py``, ``workflows/fit.py``): hidden parameters
+recovered from closed forms and from a model's own loops, errors that cover the truth,
+undetermined directions named, bad input refused in one line.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+from helpers.figure_checks import assert_checklist
+
+from hybridloop.cli.main import cli
+from hybridloop.fitting.calibrate import Parameter, calibrate
+from hybridloop.scenario.load import load_scenario
+from hybridloop.workflows.fit import (
+    model_targets,
+    run_batch_protocols,
+    run_protocol,
+    write_targets,
+)
+from hybridloop.workflows.runner import run_scenario
+
+ROOT = Path(__file__).resolve().parents[1]
+
+# A Maxwell body held in state A (constant stimulus 1) under L = sin t: its periodic force is
+# F = F0 + E′ sin t + E″ cos t (module docstring of models/viscoelastic.py). 3 cycles, the
+# last compared: the transient decays as exp(−(k/c)·t), below 1e-15 after two cycles here.
+# dt = 2π/640, so the targets' samples (every 5 steps) are steps of the run: the model's force
+# is interpolated linearly onto the target's times, an O(dt²) error between steps.
+MAXWELL = """
+name = "fit_maxwell"
+[model]
+type = "maxwell"
+A = {{ force = 1.0, stiffness = 1.0, viscosity = 0.5 }}
+[length]
+type = "sine"
+amplitude = 1.0
+omega = 1.0
+[stimulus]
+type = "constant"
+value = 1.0
+[run]
+dt = 0.009817477042468103
+cycles = 3
+[analysis]
+type = "fit"
+cycles = 1
+[analysis.parameters]
+{parameters}
+[[analysis.targets]]
+file = "loop.csv"
+"""
+K_C = '''"model.A.stiffness" = { start = 1.0, min = 0.1, max = 10.0 }
+"model.A.viscosity" = { start = 0.5, min = 0.05, max = 5.0 }'''
+
+
+def _write(folder: Path, text: str) -> Path:
+    path = folder / "fit.toml"
+    path.write_text(text)
+    return path
+
+
+def _summary(out: Path) -> dict:
+    return json.loads((out / "summary.json").read_text())
+
+
+# ------------------------------------------------------------------ the optimiser alone
+
+
+def test_linear_least_squares_errors_are_the_closed_form():
+    """r = Aθ − y: the optimum is the normal equations' solution and the errors are
+    s²(AᵀA)⁻¹ with s² = ‖r‖²/(n − p), exactly (one unbounded-sign parameter, one log)."""
+    rng = np.random.default_rng(3)
+    A = np.column_stack([np.ones(40), np.linspace(0.0, 2.0, 40)])
+    y = A @ np.array([-0.4, 1.7]) + 0.05 * rng.standard_normal(40)
+
+    def residuals(X):
+        return X @ A.T - y[None, :]
+
+    params = [Parameter("a", 0.0, -2.0, 2.0), Parameter("b", 1.0, 0.1, 10.0)]
+    result = calibrate(residuals, params)
+    theta, *_ = np.linalg.lstsq(A, y, rcond=None)
+    r = A @ theta - y
+    cov = (r @ r) / (40 - 2) * np.linalg.inv(A.T @ A)
+    assert np.allclose([e.value for e in result.parameters], theta, rtol=1e-7, atol=1e-9)
+    assert np.allclose([e.stderr for e in result.parameters], np.sqrt(np.diag(cov)),
+                       rtol=1e-4)
+    assert result.parameters[1].ci95[0] < theta[1] < result.parameters[1].ci95[1]
+    assert result.correlation[0, 1] == pytest.approx(cov[0, 1] / math.sqrt(cov[0, 0]
+                                                                           * cov[1, 1]),
+                                                     rel=1e-4)
+    assert result.undetermined == [] and result.converged
+    assert not any(e.at_bound for e in result.parameters)
+
+
+def test_an_exact_trade_off_is_named_and_gets_no_interval():
+    """r depends on a + b only: one singular value is zero, its direction mixes a and b
+    equally, neither gets an interval; c, which the data determine, keeps its own."""
+    t = np.linspace(0.0, 1.0, 30)
+
+    def residuals(X):
+        return np.array([(x[0] + x[1]) * t + x[2] * t**2 - (1.0 * t + 0.5 * t**2)
+                         for x in X])
+
+    params = [Parameter("a", 0.2, -3.0, 3.0), Parameter("b", 0.1, -3.0, 3.0),
+              Parameter("c", 0.0, -3.0, 3.0)]
+    result = calibrate(residuals, params)
+    assert len(result.undetermined) == 1
+    d = result.undetermined[0].components
+    assert abs(abs(d["a"]) - math.sqrt(0.5)) < 1e-4 and d["a"] * d["b"] < 0
+    assert abs(d["c"]) < 1e-4
+    a, b, c = result.parameters
+    assert not a.determined and not b.determined and a.stderr is None and a.ci95 is None
+    assert c.determined and c.value == pytest.approx(0.5, abs=1e-8)
+    assert result.correlation is None
+
+
+def test_a_value_on_its_bound_is_marked():
+    def residuals(X):
+        return X - 5.0  # the optimum 5 lies beyond the bound 2
+
+    result = calibrate(residuals, [Parameter("a", 1.0, 0.5, 2.0)])
+    assert result.parameters[0].value == pytest.approx(2.0)
+    assert result.parameters[0].at_bound
+
+
+def test_multi_start_finds_the_deeper_minimum():
+    """Two minima (θ = 1 shallow, θ = 4 exact); from θ = 0.9 one start stays in the shallow
+    one, a Latin hypercube of 6 starts over [0.5, 6] finds the exact one."""
+    def residuals(X):
+        x = X[:, :1]
+        return np.hstack([(x - 1.0) * (x - 4.0), 0.3 * (x - 4.0) * np.ones_like(x)])
+
+    params = [Parameter("x", 0.9, 0.5, 6.0)]
+    one = calibrate(residuals, params)
+    many = calibrate(residuals, params, starts=6, seed=1)
+    assert one.parameters[0].value == pytest.approx(1.0, abs=0.2)
+    assert many.parameters[0].value == pytest.approx(4.0, abs=1e-6)
+    assert len(many.start_costs) == 6 and many.cost == min(many.start_costs)
+
+
+# ------------------------------------------------------------------ models
+
+
+def test_maxwell_stiffness_and_viscosity_from_the_closed_form(tmp_path, figures):
+    k, c, f0 = 2.3, 0.8, 1.0
+    tau = c / k
+    storage, loss = k * tau**2 / (1 + tau**2), k * tau / (1 + tau**2)
+    t = 2 * np.pi * np.arange(128) / 128
+    force = f0 + storage * np.sin(t) + loss * np.cos(t)
+    write_targets(tmp_path, [("loop.csv", t, force)])
+    scenario = load_scenario(_write(tmp_path, MAXWELL.format(parameters=K_C)))
+    out = run_scenario(scenario, tmp_path / "run")
+    fit = _summary(out)["metrics"]["fit"]
+    values = {key: p["value"] for key, p in fit["parameters"].items()}
+    assert values["model.A.stiffness"] == pytest.approx(k, rel=1e-6)
+    assert values["model.A.viscosity"] == pytest.approx(c, rel=1e-6)
+    assert fit["converged"] and fit["undetermined"] == []
+    assert set(fit) >= {"parameters", "cost", "evaluations", "converged", "correlation",
+                        "singular_values"}
+    rows = (out / "tables" / "fit_parameters.csv").read_text().splitlines()
+    assert rows[0].startswith("key,start,min,max,value,stderr,ci95_lo,ci95_hi,at_bound")
+    history = (out / "tables" / "fit_history.csv").read_text().splitlines()
+    assert len(history) == 1 + fit["evaluations"]
+    for name in ("fit", "fit_correlation"):
+        assert_checklist(figures[name])
+
+
+def test_the_batch_runs_each_protocol_as_simulate_does(tmp_path):
+    """Maxwell under a pulse train: the batched rows equal one simulate per protocol."""
+    text = MAXWELL.format(parameters=K_C).replace(
+        'type = "constant"\nvalue = 1.0', 'type = "pulse-train"\non = 30.0\noff = 225.0')
+    scenario = load_scenario(_write(tmp_path, text))
+    sets = [scenario.replace(**{"model.A.stiffness": k, "stimulus.on": on})
+            for k, on in ((1.0, 30.0), (1.7, 30.0), (1.0, 90.0))]
+    batched = run_batch_protocols(sets)
+    for sc, b in zip(sets, batched, strict=True):
+        one = run_protocol(sc)
+        assert np.array_equal(one.t, b.t)
+        assert np.max(np.abs(one.force - b.force)) <= 1e-12
+
+
+HILL = """
+name = "fit_hill"
+[model]
+type = "hill"
+dynamics = "first-order"
+jump = "identity"
+A = {{ activation = 1.0, tau = 0.02 }}
+B = {{ activation = 0.5, tau = 0.02 }}
+[length]
+type = "sine"
+amplitude = 0.15
+omega = 4.71238898038469
+offset = 1.0
+[stimulus]
+type = "pulse-train"
+on = 30.0
+off = 200.0
+[run]
+dt = 0.002
+cycles = 2
+[analysis]
+type = "fit"
+cycles = 1
+[analysis.parameters]
+"model.A.tau" = {{ start = 0.02, min = 0.002, max = 0.2 }}
+"model.B.tau" = {{ start = 0.02, min = 0.002, max = 0.2 }}
+[[analysis.targets]]
+file = "on30.csv"
+[[analysis.targets]]
+file = "on120.csv"
+set = {{ "stimulus.on" = 120.0, "stimulus.off" = 300.0 }}
+"""
+
+
+def test_hill_activation_time_constants_from_its_own_loops(tmp_path):
+    scenario = load_scenario(_write(tmp_path, HILL.format()))
+    hidden = {"model.A.tau": 0.035, "model.B.tau": 0.012}
+    write_targets(tmp_path, model_targets(scenario, hidden, samples=64))
+    fit = _summary(run_scenario(scenario, tmp_path / "run"))["metrics"]["fit"]
+    for key, value in hidden.items():
+        assert fit["parameters"][key]["value"] == pytest.approx(value, rel=1e-5)
+
+
+SLS_TRADE_OFF = """
+name = "fit_sls"
+[model]
+type = "sls"
+A = {{ force = 1.0, stiffness = 0.5, arm_stiffness = [1.0], arm_viscosity = [1.0] }}
+[length]
+type = "sine"
+[stimulus]
+type = "constant"
+value = 1.0
+[run]
+dt = 0.01
+cycles = 3
+[analysis]
+type = "fit"
+cycles = 1
+max_evaluations = 12  # the search along the undetermined direction ends nowhere
+[analysis.parameters]
+"model.A.force" = {{ start = 1.0, min = 0.2, max = 5.0 }}
+"model.A.neutral_length" = {{ start = 0.0, min = -1.0, max = 1.0 }}
+[[analysis.targets]]
+file = "loop.csv"
+"""
+
+
+def test_a_trade_off_of_one_loop_is_detected(tmp_path):
+    """F = F0 + k∞(L − L0) + arm: F0 and L0 enter only as F0 − k∞·L0, so one loop cannot
+    tell them apart; the fit says so (direction, no intervals) instead of inventing errors."""
+    scenario = load_scenario(_write(tmp_path, SLS_TRADE_OFF.format()))
+    write_targets(tmp_path, model_targets(scenario, {"model.A.force": 1.4,
+                                                     "model.A.neutral_length": 0.2},
+                                          samples=64))
+    out = run_scenario(scenario, tmp_path / "run")
+    fit = _summary(out)["metrics"]["fit"]
+    assert len(fit["undetermined"]) == 1
+    direction = fit["undetermined"][0]["direction"]
+    assert abs(direction["model.A.force"]) > 0.1 and abs(direction["model.A.neutral_length"]) > 0.1
+    assert all(p["stderr"] is None and p["ci95"] is None for p in fit["parameters"].values())
+    assert fit["correlation"] is None
+    v = {k: p["value"] for k, p in fit["parameters"].items()}
+    assert v["model.A.force"] - 0.5 * v["model.A.neutral_length"] == pytest.approx(1.3,
+                                                                                 rel=1e-6)
+    assert "false" in (out / "tables" / "fit_parameters.csv").read_text().split()[1]
+
+
+# ------------------------------------------------------------------ the mean field
+
+MEANFIELD = (ROOT / "scenarios" / "examples" / "fit_meanfield.toml").read_text()
+
+
+def _meanfield(tmp_path: Path, *, cycles: int, holdout: bool) -> Path:
+    """The shipped example in tmp_path, shortened to ``cycles`` run cycles (1 compared)."""
+    text = MEANFIELD.replace("cycles = 3", f"cycles = {cycles}").replace(
+        "type = \"fit\"\ncycles = 2", "type = \"fit\"\ncycles = 1")
+    text = text.replace("fit_meanfield/", "")
+    if not holdout:
+        text = text[:text.index("[[analysis.holdout]]")]
+    return _write(tmp_path, text)
+
+
+@pytest.mark.slow
+def test_meanfield_E_K_from_two_timings_noise_free(tmp_path):
+    """Two stimulus timings, no noise: E and K within 1 % (here far closer)."""
+    scenario = load_scenario(_meanfield(tmp_path, cycles=2, holdout=True))
+    hidden = {"model.E": 1.2, "model.K": 0.3}
+    for group in ("targets", "holdout"):
+        write_targets(tmp_path, model_targets(scenario, hidden, group=group, samples=32))
+    out = run_scenario(scenario, tmp_path / "run")
+    summary = _summary(out)
+    fit = summary["metrics"]["fit"]
+    for key, value in hidden.items():
+        assert fit["parameters"][key]["value"] == pytest.approx(value, rel=1e-2)
+        assert fit["parameters"][key]["value"] == pytest.approx(value, rel=1e-5)
+    held = [c for c in summary["comparisons"] if c["role"] == "holdout"]
+    assert len(held) == 1 and held[0]["pearson_r"] > 1 - 1e-9
+    assert held[0]["net_work_predicted"] == pytest.approx(held[0]["net_work_reference"],
+                                                          rel=1e-6)
+
+
+@pytest.mark.slow
+def test_meanfield_intervals_cover_the_truth_at_about_the_nominal_rate(tmp_path):
+    """Noise of s.d. 0.005 k·d, 6 seeds × 2 parameters = 12 intervals: at a true 95 %
+    coverage the count inside is ≥ 10 with probability 0.98 (binomial(12, 0.95)); the
+    binomial s.e. of a coverage rate from 12 intervals is ±0.063. The fits start at the
+    truth (what is tested is the interval, not the search)."""
+    scenario = load_scenario(_meanfield(tmp_path, cycles=2, holdout=False))
+    hidden = {"model.E": 1.2, "model.K": 0.3}
+    scenario = scenario.replace(**{"analysis.parameters": {
+        "model.E": {"start": 1.2, "min": 0.3, "max": 4.0},
+        "model.K": {"start": 0.3, "min": 0.05, "max": 1.0}}})
+    clean = model_targets(scenario, hidden, samples=32)
+    inside = 0
+    for seed in range(6):
+        rng = np.random.default_rng(100 + seed)
+        write_targets(tmp_path, [(n, t, f + 0.005 * rng.standard_normal(f.size))
+                                 for n, t, f in clean])
+        fit = _summary(run_scenario(scenario, tmp_path / f"run{seed}"))["metrics"]["fit"]
+        for key, value in hidden.items():
+            lo, hi = fit["parameters"][key]["ci95"]
+            inside += lo <= value <= hi
+    assert inside >= 10
+
+
+# ------------------------------------------------------------------ bad input
+
+
+def test_a_target_without_force_is_one_line_from_run(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    path = _write(tmp_path, MAXWELL.format(parameters=K_C))
+    (tmp_path / "loop.csv").write_text("t,tension\n0,1\n0.1,2\n0.2,3\n")
+    before = sorted(p.name for p in tmp_path.rglob("*"))
+    status = cli(["run", str(path), "--out", str(tmp_path / "run")])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert status == 2 and len(err) == 1
+    assert "loop.csv:1: expected a column 'force'" in err[0]
+    assert sorted(p.name for p in tmp_path.rglob("*")) == before
+
+
+def test_target_times_beyond_the_compared_cycles_are_refused(tmp_path):
+    from hybridloop.core.errors import DataFileError
+
+    path = _write(tmp_path, MAXWELL.format(parameters=K_C))
+    (tmp_path / "loop.csv").write_text("t,force\n0,1\n5,2\n10,3\n")
+    with pytest.raises(DataFileError, match=r"outside the compared cycles \[0, 6\.28"):
+        run_scenario(load_scenario(path), tmp_path / "run")
+    assert not (tmp_path / "run").exists()
