@@ -26,7 +26,8 @@ BENCHMARKS = {"crossbridge": "hybridloop.cli.bench.crossbridge",
               "analyze": "hybridloop.cli.bench.analyze",
               "continuation": "hybridloop.cli.bench.continuation",
               "sweep": "hybridloop.cli.bench.sweep",
-              "meanfield": "hybridloop.cli.bench.meanfield"}
+              "meanfield": "hybridloop.cli.bench.meanfield",
+              "fit": "hybridloop.cli.bench.fit"}
 
 
 def build_parser() -> argparse.ArgumentParser:
