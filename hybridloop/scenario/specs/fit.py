@@ -113,7 +113,7 @@ FIELDS = {
     "targets": _Targets("table", doc="the fitted protocols: [[analysis.targets]] with file (CSV "
                         "t, force; t from the start of the compared cycles) or work (net work "
                         "per cycle), set (overrides of this protocol) and weight (default 1)"),
-    "holdout": _Targets("table", doc="protocols predicted by the calibrated model, not fitted "
+    "holdout": _Targets("table", [], doc="protocols predicted by the calibrated model, not fitted "
                         "(the same form as targets)"),
     "starts": Field("int", 1, "optimiser starts: the given start, then a Latin hypercube over "
                     "the bounds", lo=1, hi=100),
