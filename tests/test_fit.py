@@ -184,6 +184,27 @@ def test_the_batch_runs_each_protocol_as_simulate_does(tmp_path):
         assert np.max(np.abs(one.force - b.force)) <= 1e-12
 
 
+def test_holdout_beside_the_splice_of_the_calibrated_model(tmp_path):
+    """Maxwell with projection jumps: its periodic orbit is the instantaneous splice of its
+    basis loops (examples/workmap_maxwell), so the held-out pulse's model prediction and
+    the splice's agree with the target, and with each other, to the fit's accuracy."""
+    text = MAXWELL.format(parameters=K_C).replace(
+        'type = "constant"\nvalue = 1.0', 'type = "pulse-train"\non = 30.0\noff = 225.0'
+    ).replace('type = "maxwell"', 'type = "maxwell"\njump = "projection"') + (
+        '[[analysis.holdout]]\nfile = "held.csv"\n'
+        'set = { "stimulus.on" = 90.0, "stimulus.off" = 300.0 }\n')
+    scenario = load_scenario(_write(tmp_path, text))
+    hidden = {"model.A.stiffness": 2.0, "model.A.viscosity": 0.7}
+    for group in ("targets", "holdout"):
+        write_targets(tmp_path, model_targets(scenario, hidden, group=group, samples=128))
+    summary = _summary(run_scenario(scenario, tmp_path / "run"))
+    held = next(c for c in summary["comparisons"] if c["role"] == "holdout")
+    assert held["pearson_r"] > 1 - 1e-9
+    assert held["net_work_predicted"] == pytest.approx(held["net_work_reference"], rel=1e-6)
+    assert held["splice_pearson_r"] > 0.999
+    assert held["splice_net_work"] == pytest.approx(held["net_work_reference"], rel=1e-3)
+
+
 HILL = """
 name = "fit_hill"
 [model]

@@ -214,8 +214,33 @@ def fit(scenario: Scenario, ctx: RunContext) -> None:
     best = np.array([[e.value for e in result.parameters]])
     fitted = evaluator.responses(best, targets)[0]
     predicted = evaluator.responses(best, holdout)[0] if holdout else []
+    splices = [splice_prediction(scenario.replace(**{**result.values, **p.overrides}), p)
+               for p in holdout]
     write_fit(scenario, ctx, params, result, targets, fitted, holdout, predicted,
-              evaluator.runs)
+              evaluator.runs, splices)
+
+
+def splice_prediction(scenario: Scenario, p: Protocol) -> dict | None:
+    """The instantaneous splice (``loops.splice``) of the calibrated model's two basis loops
+    at this protocol's pulse, compared with its target (Pearson r and net work per cycle,
+    both on the target's samples); None where the model is not switched or the stimulus not a pulse
+    train. The basis-loop prediction beside the model's own."""
+    from ..core.protocol import PulseTrain
+    from ..loops.splice import splice
+    from ..models.base import SwitchedModel
+
+    model, stim, length = scenario.model(), scenario.stimulus_protocol(), \
+        scenario.length_protocol()
+    if p.t is None or not isinstance(model, SwitchedModel) or not isinstance(stim, PulseTrain):
+        return None
+    a, b = model.level_bases(length, stim.high, stim.low)
+    loop = splice(a, b, stim.phi_on, stim.phi_off, n=512, offset=length.offset)
+    force = np.interp(np.mod(length.omega * p.t, 2 * np.pi), loop.phase, loop.force,
+                      period=2 * np.pi)
+    works = cycle_works(length.omega, p.t, length(p.t), force,
+                        scenario["analysis"]["cycles"])
+    return {"splice_pearson_r": pearson_r(p.force, force),
+            "splice_net_work": float(np.mean(works))}
 
 
 def _comparison(p: Protocol, r: Response) -> dict:
@@ -223,11 +248,12 @@ def _comparison(p: Protocol, r: Response) -> dict:
         return {"net_work_reference": p.work, "net_work_predicted": r.work, "pearson_r": None}
     length = np.interp(p.t, r.t, r.length)
     cycles = cycle_works(r.omega, p.t, length, p.force, r.cycles)
+    model = cycle_works(r.omega, p.t, length, r.at(p.t), r.cycles)  # on the same samples
     if not cycles:
         raise HybridloopError(f"target {p.name!r}: its samples cover no whole compared cycle, "
                               "so its net work is undefined")
-    return {"net_work_reference": float(np.mean(cycles)), "net_work_predicted": r.work,
-            "pearson_r": pearson_r(p.force, r.at(p.t))}
+    return {"net_work_reference": float(np.mean(cycles)), "net_work_predicted":
+            float(np.mean(model)), "pearson_r": pearson_r(p.force, r.at(p.t))}
 
 
 def _num(x) -> str:
@@ -236,7 +262,8 @@ def _num(x) -> str:
 
 def write_fit(scenario: Scenario, ctx: RunContext, params: list[Parameter], result: FitResult,
               targets: list[Protocol], fitted: list[Response], holdout: list[Protocol],
-              predicted: list[Response], runs: int) -> None:
+              predicted: list[Response], runs: int,
+              splices: list[dict | None] | None = None) -> None:
     from ..figures.fit import correlation_figure, fit_figure
 
     ctx.write_table("tables/fit_parameters.csv",
@@ -254,13 +281,14 @@ def write_fit(scenario: Scenario, ctx: RunContext, params: list[Parameter], resu
     rows = []
     for group, items, responses in (("target", targets, fitted),
                                     ("holdout", holdout, predicted)):
-        for p, r in zip(items, responses, strict=True):
+        extras = (splices or [None] * len(items)) if group == "holdout" else [None] * len(items)
+        for p, r, extra in zip(items, responses, extras, strict=True):
             if p.t is not None:
                 rows += [[group, p.name, _num(t), _num(f), _num(m), _num(m - f)]
                          for t, f, m in zip(p.t, p.force, r.at(p.t), strict=True)]
             cmp = _comparison(p, r)
             ctx.compare(p.name, cmp["pearson_r"], cmp["net_work_reference"],
-                        cmp["net_work_predicted"], role=group)
+                        cmp["net_work_predicted"], role=group, **(extra or {}))
     ctx.write_table("tables/fit_curves.csv",
                     ["role", "protocol", "t", "force_target", "force_model", "residual"], rows)
     ctx.metrics["fit"] = {
