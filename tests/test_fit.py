@@ -146,6 +146,7 @@ def test_multi_start_finds_the_deeper_minimum():
 # ------------------------------------------------------------------ models
 
 
+@pytest.mark.slow  # 8-27 s on 2 loaded cores (Taichi compilation included)
 def test_maxwell_stiffness_and_viscosity_from_the_closed_form(tmp_path, figures):
     k, c, f0 = 2.3, 0.8, 1.0
     tau = c / k
@@ -170,6 +171,7 @@ def test_maxwell_stiffness_and_viscosity_from_the_closed_form(tmp_path, figures)
         assert_checklist(figures[name])
 
 
+@pytest.mark.slow  # 8-27 s on 2 loaded cores (Taichi compilation included)
 def test_the_batch_runs_each_protocol_as_simulate_does(tmp_path):
     """Maxwell under a pulse train: the batched rows equal one simulate per protocol."""
     text = MAXWELL.format(parameters=K_C).replace(
@@ -184,6 +186,7 @@ def test_the_batch_runs_each_protocol_as_simulate_does(tmp_path):
         assert np.max(np.abs(one.force - b.force)) <= 1e-12
 
 
+@pytest.mark.slow  # 8-27 s on 2 loaded cores (Taichi compilation included)
 def test_holdout_beside_the_splice_of_the_calibrated_model(tmp_path):
     """Maxwell with projection jumps: its periodic orbit is the instantaneous splice of its
     basis loops (examples/workmap_maxwell), so the held-out pulse's model prediction and
@@ -239,6 +242,7 @@ set = {{ "stimulus.on" = 120.0, "stimulus.off" = 300.0 }}
 """
 
 
+@pytest.mark.slow  # 8-27 s on 2 loaded cores (Taichi compilation included)
 def test_hill_activation_time_constants_from_its_own_loops(tmp_path):
     scenario = load_scenario(_write(tmp_path, HILL.format()))
     hidden = {"model.A.tau": 0.035, "model.B.tau": 0.012}

@@ -117,10 +117,12 @@ def run_protocol(scenario: Scenario) -> Response:
     run, cycles = scenario["run"], scenario["analysis"]["cycles"]
     trace = scenario.model().simulate(length, stimulus, t_stop=run["cycles"] * length.period,
                                       dt=run["dt"], seed=scenario.seed)
-    return _compared(trace.t, trace.length, trace.force, length, run["cycles"], cycles)
+    return compared_cycles(trace.t, trace.length, trace.force, length, run["cycles"], cycles)
 
 
-def _compared(t, L, F, length, total: int, cycles: int) -> Response:
+def compared_cycles(t, L, F, length, total: int, cycles: int) -> Response:
+    """The last ``cycles`` of a run of ``total`` cycles (samples t, L, F), t from their start
+    (one sample before it kept, for the interpolation)."""
     t0 = (total - cycles) * length.period
     keep = t >= t0 - 1e-9 * length.period
     first = max(int(np.flatnonzero(keep)[0]) - 1, 0)  # one sample before, for interpolation
@@ -151,7 +153,7 @@ def run_batch_protocols(scenarios: list[Scenario]) -> list[Response]:
         for j, k in enumerate(rows):
             sc, length = scenarios[k], items[k][2]
             t = res.t[j]
-            out[k] = _compared(t, length(t), res.force[j], length, sc["run"]["cycles"],
+            out[k] = compared_cycles(t, length(t), res.force[j], length, sc["run"]["cycles"],
                                sc["analysis"]["cycles"])
     return out  # type: ignore[return-value]
 
