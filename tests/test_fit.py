@@ -378,3 +378,49 @@ def test_target_times_beyond_the_compared_cycles_are_refused(tmp_path):
     with pytest.raises(DataFileError, match=r"outside the compared cycles \[0, 6\.28"):
         run_scenario(load_scenario(path), tmp_path / "run")
     assert not (tmp_path / "run").exists()
+
+
+MONTE_CARLO = """
+name = "fit_mc"
+seed = 3
+[model]
+type = "crossbridge"
+n = 2000
+[length]
+type = "sine"
+omega = 0.15707963267948966
+[stimulus]
+type = "pulse-train"
+high = 0.15
+low = 0.006737946999085467
+on = 45.0
+off = 180.0
+[run]
+cycles = 2
+[analysis]
+type = "fit"
+cycles = 1
+max_evaluations = 6
+[analysis.parameters]
+"model.K" = { start = 0.2, min = 0.05, max = 1.0 }
+[[analysis.targets]]
+file = "loop.csv"
+"""
+
+
+@pytest.mark.slow
+def test_monte_carlo_fit_with_common_random_numbers(tmp_path):
+    """The Monte Carlo (N = 2,000, the smallest that keeps K's error a few per cent) fitted
+    to its own loop of another seed: every parameter vector runs with the scenario's seed,
+    so the Jacobian's differences are K's effect, and K comes within 10 % of the hidden value
+    (measured: 0.3068 ± 0.0017). Its interval is not tested: the Monte Carlo's force noise is
+    correlated in time over many samples, so s²(JᵀJ)⁻¹, which assumes independent residuals,
+    is too narrow (docs/fit.md)."""
+    scenario = load_scenario(_write(tmp_path, MONTE_CARLO))
+    write_targets(tmp_path, model_targets(scenario, {"model.K": 0.3, "seed": 11},
+                                          samples=64))
+    a, b = (run_protocol(scenario.replace(**{"model.K": 0.25})) for _ in range(2))
+    assert np.array_equal(a.force, b.force)  # one seed: the same draws every time
+    fit = _summary(run_scenario(scenario, tmp_path / "run"))["metrics"]["fit"]
+    k = fit["parameters"]["model.K"]
+    assert abs(k["value"] - 0.3) < 0.03 and k["stderr"] > 0

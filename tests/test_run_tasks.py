@@ -135,7 +135,8 @@ def test_workers_need_a_flowchart_and_exclude_a_scheduler(tmp_path: Path, capsys
     out = tmp_path / "out"
     assert cli(["run", str(loops), "--workers", "2", "--out", str(out)]) == 2
     err = capsys.readouterr().err
-    assert "--workers: only analysis.type = 'flowchart' or 'characterize' runs as tasks" in err
+    assert ("--workers: only analysis.type = 'flowchart', 'characterize' or 'fit' runs as "
+            "tasks") in err
     (tmp_path / "tiny.toml").write_text(TINY)
     assert cli(["run", str(tmp_path / "tiny.toml"), "--workers", "2", "--scheduler",
                 "tcp://127.0.0.1:8786", "--out", str(out)]) == 2

@@ -159,9 +159,9 @@ def _executor(args: argparse.Namespace, scenario):
     check_cluster_options(args, "tasks")
     option = "--scheduler" if args.scheduler else "--workers"
     kind = scenario["analysis"]["type"]
-    if kind not in ("flowchart", "characterize"):
-        raise HybridloopError(f"{option}: only analysis.type = 'flowchart' or 'characterize' "
-                              "runs as tasks, "
+    if kind not in ("flowchart", "characterize", "fit"):
+        raise HybridloopError(f"{option}: only analysis.type = 'flowchart', 'characterize' or "
+                              "'fit' runs as tasks, "
                               f"this scenario's is {kind!r} (run it without {option}, or "
                               "sweep it with `hybridloop sweep`)")
     from ..sweep.cluster import open_executor

@@ -124,8 +124,9 @@ BatchResiduals = Callable[[np.ndarray], np.ndarray]
 class _Counter:
     """The residual function seen by scipy, with every evaluation recorded."""
 
-    def __init__(self, residuals: BatchResiduals, params: Sequence[Parameter]):
-        self.residuals, self.params = residuals, list(params)
+    def __init__(self, residuals: BatchResiduals, params: Sequence[Parameter],
+                 step: float = FD_STEP):
+        self.residuals, self.params, self.step = residuals, list(params), step
         self.history: list[Evaluation] = []
         self.start = 0
         self._last: tuple[np.ndarray, np.ndarray] | None = None
@@ -154,7 +155,7 @@ class _Counter:
 
     def jac(self, u: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
         r0 = self.fun(u)
-        steps = FD_STEP * np.maximum(1.0, np.abs(u))
+        steps = self.step * np.maximum(1.0, np.abs(u))
         steps = np.where(u + steps > hi, -steps, steps)  # step inside the box
         U = u[None, :] + np.diag(steps)
         R = self.run(U, jacobian=True)
@@ -173,12 +174,14 @@ def latin_hypercube(n: int, lo: np.ndarray, hi: np.ndarray, seed: int) -> np.nda
 
 def calibrate(residuals: BatchResiduals, parameters: Sequence[Parameter], *,
               starts: int = 1, seed: int = 0, max_evaluations: int | None = None,
-              rcond: float = RCOND, on_start: Callable[[int], None] | None = None
-              ) -> FitResult:
+              rcond: float = RCOND, step: float = FD_STEP,
+              on_start: Callable[[int], None] | None = None) -> FitResult:
     """Fit ``parameters`` to ``residuals`` (a batch function: (m, p) values → (m, n) rows).
 
     ``starts``: the given start, then ``starts − 1`` Latin-hypercube starts (seeded by
-    ``seed``). ``max_evaluations`` bounds scipy's function evaluations per start.
+    ``seed``). ``max_evaluations`` bounds scipy's function evaluations per start. ``step``
+    is the forward-difference step relative to max(1, |u|) in the scaled variable: larger
+    for a Monte Carlo with common random numbers, whose differences are discrete.
     """
     from scipy.optimize import least_squares
 
@@ -191,7 +194,9 @@ def calibrate(residuals: BatchResiduals, parameters: Sequence[Parameter], *,
     hi = np.array([p.scaled(p.hi) for p in params])
     first = np.array([p.scaled(p.start) for p in params])
     points = np.vstack([first[None, :], latin_hypercube(starts - 1, lo, hi, seed)])
-    counter = _Counter(residuals, params)
+    if not (math.isfinite(step) and 0 < step < 1):
+        raise ValueError(f"step: expected a number in (0, 1), got {step!r}")
+    counter = _Counter(residuals, params, step)
     best, costs = None, []
     for k, u0 in enumerate(points):
         counter.start = k

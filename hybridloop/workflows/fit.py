@@ -11,7 +11,12 @@ Where the parameter vectors run: the switched models of the Taichi batch (Maxwel
 Hill) run every protocol of every vector of one call in one batch (``switched.batch``:
 the finite-difference Jacobian is one launch); the mean field's Taichi kernel holds one
 lattice's tables (its E, K) per launch, so its vectors run one task each on the run's
-executor (``hybridloop run --workers`` spreads them over Dask).
+executor (``hybridloop run --workers`` spreads them over Dask), as do the Monte Carlo's.
+
+Common random numbers: every run of every parameter vector uses the scenario's seed, so
+the Monte Carlo's counter-based draws (``core.random``) are the same across vectors and a
+difference of two runs is the parameters' effect, not noise; its Jacobian step is larger
+(``scenario.specs.fit.STEPS``) so that a difference spans many motors' decisions.
 """
 
 from __future__ import annotations
@@ -210,8 +215,11 @@ def fit(scenario: Scenario, ctx: RunContext) -> None:
     n_res = sum(p.t.size if p.t is not None else 1 for p in targets)
     ctx.progress.note(f"fit: {len(params)} parameters to {n_res} residuals, "
                       f"{spec['starts']} start(s)")
+    from ..scenario.specs.fit import DEFAULT_STEP, STEPS
+
+    step = spec["step"] or STEPS.get(scenario["model"]["type"], DEFAULT_STEP)
     result = calibrate(evaluator, params, starts=spec["starts"], seed=spec["seed"],
-                       max_evaluations=spec["max_evaluations"],
+                       max_evaluations=spec["max_evaluations"], step=step,
                        on_start=lambda k: ctx.progress.note(f"fit: start {k + 1}"))
     best = np.array([[e.value for e in result.parameters]])
     fitted = evaluator.responses(best, targets)[0]

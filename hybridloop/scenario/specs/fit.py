@@ -16,9 +16,13 @@ from typing import Any
 from ...core.errors import ScenarioError
 from ..schema import Field, Variant
 
-# the models whose runs are deterministic: the Monte Carlo's finite differences would be
-# noise without common random numbers across parameter sets (not built)
-MODELS = ("crossbridge-meanfield", "hill", "maxwell", "sls")
+MODELS = ("crossbridge", "crossbridge-meanfield", "hill", "maxwell", "sls")
+# the forward-difference step (relative, in the scaled variable) unless analysis.step says:
+# round-off sized for the deterministic models; for the Monte Carlo, whose runs share one
+# seed across parameter vectors (common random numbers), a step whose force change spans
+# many motors' decisions, not the one or two a tiny step flips
+STEPS = {"crossbridge": 0.02}
+DEFAULT_STEP = 1e-6
 _BOUNDS = ("start", "min", "max")
 _TARGET_KEYS = ("file", "work", "set", "weight")
 
@@ -118,6 +122,9 @@ FIELDS = {
     "starts": Field("int", 1, "optimiser starts: the given start, then a Latin hypercube over "
                     "the bounds", lo=1, hi=100),
     "seed": Field("int", 0, "seed of the Latin hypercube of starts", lo=0),
+    "step": Field("float", None, "forward-difference step of the Jacobian, relative to "
+                  "max(1, |u|) in the searched variable u (ln θ or θ); default 1e-6, 0.02 "
+                  "for the Monte Carlo", lo=0.0, hi=0.5, lo_open=True),
     "max_evaluations": Field("int", 100, "most residual evaluations of one start (scipy's "
                              "max_nfev)", lo=1, hi=100_000),
 }
@@ -145,14 +152,12 @@ def key_field(scenario: dict, key: str) -> Field | None:
 
 
 def check(analysis: dict, scenario: dict) -> None:
-    """Deterministic model; every fitted key a float key of the scenario, bounds it allows;
+    """A model it runs on; every fitted key a float key of the scenario, bounds it allows;
     at least one target; every ``set`` key in the scenario."""
     model = scenario["model"]["type"]
     if model not in MODELS:
-        raise ScenarioError(f"the fit runs on the deterministic models {', '.join(MODELS)}, "
-                            f"not on {model!r} (the Monte Carlo's finite differences need "
-                            "common random numbers across parameter sets, not built)",
-                            key="model.type")
+        raise ScenarioError(f"the fit runs on the models {', '.join(MODELS)}, not on "
+                            f"{model!r}", key="model.type")
     if not analysis["parameters"]:
         raise ScenarioError("expected at least one fitted key", key="analysis.parameters")
     for name, bounds in analysis["parameters"].items():
