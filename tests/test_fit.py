@@ -172,6 +172,21 @@ def test_maxwell_stiffness_and_viscosity_from_the_closed_form(tmp_path, figures)
 
 
 @pytest.mark.slow  # 8-27 s on 2 loaded cores (Taichi compilation included)
+def test_a_net_work_target_alone_gives_the_viscosity(tmp_path):
+    """W = −∮F dL = −π·E″ for L = sin t; with k = 1, E″ = τ/(1 + τ²), τ = c, one-to-one on
+    c ≤ 1. One residual for one parameter: no s², so no interval."""
+    c = 0.8
+    work = -math.pi * c / (1 + c**2)
+    text = MAXWELL.format(parameters='"model.A.viscosity" = { start = 0.3, min = 0.05, '
+                          'max = 1.0 }').replace('file = "loop.csv"', f"work = {work!r}")
+    out = run_scenario(load_scenario(_write(tmp_path, text)), tmp_path / "run")
+    fit = _summary(out)["metrics"]["fit"]
+    assert fit["parameters"]["model.A.viscosity"]["value"] == pytest.approx(c, rel=1e-3)
+    assert fit["parameters"]["model.A.viscosity"]["stderr"] is None
+    assert fit["residual_variance"] is None
+
+
+@pytest.mark.slow  # 8-27 s on 2 loaded cores (Taichi compilation included)
 def test_the_batch_runs_each_protocol_as_simulate_does(tmp_path):
     """Maxwell under a pulse train: the batched rows equal one simulate per protocol."""
     text = MAXWELL.format(parameters=K_C).replace(

@@ -189,7 +189,15 @@ class Evaluator:
         return [flat[i * n:(i + 1) * n] for i in range(len(X))]
 
     def __call__(self, X: np.ndarray) -> np.ndarray:
-        return np.array([residual(self.targets, rs) for rs in self.responses(X, self.targets)])
+        R = np.array([residual(self.targets, rs) for rs in self.responses(X, self.targets)])
+        bad = ~np.all(np.isfinite(R), axis=1)
+        if bad.any():
+            x = X[int(np.flatnonzero(bad)[0])]
+            raise HybridloopError("the model's force is not finite at "
+                                  + ", ".join(f"{k} = {v:g}" for k, v in zip(self.keys, x,
+                                                                             strict=True))
+                                  + ": narrow the bounds in [analysis.parameters]")
+        return R
 
 
 def residual(targets: list[Protocol], responses: list[Response]) -> np.ndarray:
