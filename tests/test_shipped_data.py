@@ -51,7 +51,8 @@ def test_the_examples_that_read_recordings_name_their_files():
              for p, f in WITH_DATA.items() if f}
     assert names == {"examples/workloopR_duration": 5, "examples/recorded_flowchart": 6,
                      "examples/own_recordings/flowchart": 4,
-                     "examples/own_recordings/leave_one_out": 6}
+                     "examples/own_recordings/leave_one_out": 6,
+                     "examples/fit_meanfield": 3}
 
 
 @pytest.mark.parametrize("path", [p for p, f in WITH_DATA.items() if f],
