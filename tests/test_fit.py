@@ -439,3 +439,31 @@ def test_monte_carlo_fit_with_common_random_numbers(tmp_path):
     fit = _summary(run_scenario(scenario, tmp_path / "run"))["metrics"]["fit"]
     k = fit["parameters"]["model.K"]
     assert abs(k["value"] - 0.3) < 0.03 and k["stderr"] > 0
+
+
+@pytest.mark.slow  # 12 s on 2 loaded cores: the checklist lays each figure out
+def test_the_figures_meet_the_checklist_with_and_without_a_null_direction():
+    from hybridloop.figures.fit import correlation_figure, fit_figure
+
+    t = np.linspace(0.0, 1.0, 30)
+
+    def trade_off(X):
+        return np.array([(x[0] + x[1]) * t - t for x in X])
+
+    def fine(X):
+        return np.array([x[0] * t + x[1] * t**2 - t for x in X])
+
+    params = [Parameter("model.A.force", 0.5, 0.1, 3.0), Parameter("model.B.force", 0.2,
+                                                                    0.1, 3.0)]
+    for residuals, undetermined in ((trade_off, True), (fine, False)):
+        result = calibrate(residuals, params)
+        assert bool(result.undetermined) == undetermined
+        assert_checklist(correlation_figure("x", result))
+    phase = np.linspace(0.0, 2 * np.pi, 64, endpoint=False)
+    curves = [(f"loop{k}", phase, np.sin(phase + k), np.sin(phase + k) + 0.01,
+               "target" if k < 2 else "holdout") for k in range(3)]
+    units = {"force": "model force", "time": "model time"}
+    fig = fit_figure("x", curves, units)
+    assert_checklist(fig)
+    # per protocol: target and model above, the residual and its zero line below
+    assert sum(len(ax.lines) for ax in fig.axes) == 3 * 4
