@@ -32,6 +32,7 @@ from ..core.work import net_work, pearson_r
 from ..fitting.calibrate import FitResult, Parameter, calibrate
 from ..fitting.targets import read_target
 from ..scenario.load import Scenario, scenario_from_text
+from ..scenario.specs.fit import DEFAULT_STEP, STEPS
 from .runner import RunContext
 
 BATCHED = ("maxwell", "sls", "hill")  # models whose simulate is one row of switched.batch
@@ -88,10 +89,10 @@ def cycle_works(omega: float, t: np.ndarray, length: np.ndarray, force: np.ndarr
 def protocols(scenario: Scenario, group: str) -> list[Protocol]:
     """The targets (``group = "targets"``) or holdouts, their files read and checked."""
     spec = scenario["analysis"]
-    window = spec["cycles"] * scenario.length_protocol().period
     out = []
     for i, item in enumerate(spec[group]):
         if "file" in item:
+            window = spec["cycles"] * scenario.replace(**item["set"]).length_protocol().period
             path = scenario.base_dir / item["file"]
             t, force = read_target(path)
             if t[0] < -1e-9 * window or t[-1] > window * (1 + 1e-9):
@@ -223,8 +224,6 @@ def fit(scenario: Scenario, ctx: RunContext) -> None:
     n_res = sum(p.t.size if p.t is not None else 1 for p in targets)
     ctx.progress.note(f"fit: {len(params)} parameters to {n_res} residuals, "
                       f"{spec['starts']} start(s)")
-    from ..scenario.specs.fit import DEFAULT_STEP, STEPS
-
     step = spec["step"] or STEPS.get(scenario["model"]["type"], DEFAULT_STEP)
     result = calibrate(evaluator, params, starts=spec["starts"], seed=spec["seed"],
                        max_evaluations=spec["max_evaluations"], step=step,
@@ -241,8 +240,8 @@ def fit(scenario: Scenario, ctx: RunContext) -> None:
 def splice_prediction(scenario: Scenario, p: Protocol) -> dict | None:
     """The instantaneous splice (``loops.splice``) of the calibrated model's two basis loops
     at this protocol's pulse, compared with its target (Pearson r and net work per cycle,
-    both on the target's samples); None where the model is not switched or the stimulus not a pulse
-    train. The basis-loop prediction beside the model's own."""
+    both on the target's samples); None where the model is not switched or the stimulus
+    not a pulse train. The basis-loop prediction beside the model's own."""
     from ..core.protocol import PulseTrain
     from ..loops.splice import splice
     from ..models.base import SwitchedModel
