@@ -9,12 +9,14 @@ Each time step advances every motor from ``t_m`` to ``t_{m+1}``:
 
 1. the strain of an attached motor is taken at the end of the step, ``x = a + L_{m+1}``
    (the length change of the step is applied *before* the transitions);
-2. transitions are decided from the flags at the start of the step (double buffer:
-   read ``flags[parity]``, write ``flags[1 - parity]``), so no motor sees a neighbour's
-   update of the same step and the result does not depend on scheduling;
+2. transitions are decided from the flags at the start of the step, so no motor sees a
+   neighbour's update of the same step and the result does not depend on scheduling: a
+   domain sweeps its sites in order with the old flags of sites i-C..i+C in two bit
+   windows, loaded before the sweep overwrites them, so it updates its flags in place;
 3. a detached motor attaches with probability ``p_att[slot, k]``, tabulated by the host
    for the step (``k = max(0, min(i, C) + min(j, C) - C)``: β = ε^{k/C} is the Methods'
-   five cases in one formula); its strain is drawn from N(0, 1/D) by Box-Muller; an
+   five cases in one formula; the kernel gets the table as thresholds for the raw 32-bit
+   random number, ``threshold_tables``); its strain is drawn from N(0, 1/D) by Box-Muller; an
    attached motor detaches with probability ``1 - exp(-dt g(x))``,
    ``g(x) = exp(-E (x + 1)) / K``, i.e. ``h = rate_m · exp(-E a)`` with the per-step
    ``rate_m = (dt/K) exp(-E (1 + L_{m+1}))`` and ``exp(-E a)`` stored at attachment, so
@@ -59,6 +61,7 @@ DOMAIN_SITES = 8192  # target sites per domain, at most MAX_DOMAINS domains
 MAX_DOMAINS = 64
 CHUNK = 512  # Taichi's CPU scheduler hands out at least 512 loop items per task
 STREAM_DECIDE, STREAM_STRAIN = 0, 1
+TABLE = 64  # attachment thresholds per step, one per value of the two windows' clz sum
 
 
 @dataclass(frozen=True)
@@ -99,6 +102,19 @@ class KernelConfig:
         return -(-self.chain_length // self.domains_per_chain) + 2 * LAUNCH_STEPS * self.C
 
 
+def threshold_tables(config: KernelConfig, p_att, rate):
+    """The kernel's per-step tables from the host's: ``p_att[m, k]`` spread over the
+    windows' clz sum c (k = max(0, c + 2 - 2·shift - C), see ``_step``) and, like ``rate``,
+    scaled by 2^32, so the kernel compares the raw 32-bit half of a hash (u = 2^32 U,
+    exact) with no multiply and no index arithmetic. Scaling by a power of two is exact, so
+    every comparison decides as with the unscaled U (thresholds above 2^-1022)."""
+    import numpy as np
+
+    shift = 1 if config.gaps else 0
+    k = np.clip(np.arange(TABLE) + 2 - 2 * shift - config.C, 0, config.C)
+    return np.ascontiguousarray(p_att[:, k]) * 2.0**32, rate * 2.0**32
+
+
 @ti.func
 def mix64(z: ti.u64) -> ti.u64:
     z = (z ^ (z >> ti.u64(30))) * ti.u64(MIX1)
@@ -117,8 +133,8 @@ class CrossbridgeKernel:
     """State fields and the fused multi-step launch of one ensemble (Taichi initialised first).
 
     Global state (double-buffered by launch, index ``buf``): ``flags`` (u8), ``anchor``
-    ``a = x - L`` and ``boltz = exp(-E a)`` (f64) of every site. Scratch per domain:
-    ``s_flags`` (two step parities), ``s_anchor``, ``s_boltz``.
+    ``a = x - L`` and ``boltz = exp(-E a)`` (f64) of every site. Scratch per domain,
+    updated in place step by step: ``s_flags``, ``s_anchor``, ``s_boltz``.
     """
 
     def __init__(self, config: KernelConfig):
@@ -135,13 +151,14 @@ class CrossbridgeKernel:
         self.flags = ti.field(ti.u8, shape=(2, cfg.n))
         self.anchor = ti.field(ti.f64, shape=(2, cfg.n))
         self.boltz = ti.field(ti.f64, shape=(2, cfg.n))
-        self.s_flags = ti.field(ti.u8, shape=(d, 2, e + 1))  # +1: the window's last look-ahead
-        self.s_anchor = ti.field(ti.f64, shape=(d, e))
-        self.s_boltz = ti.field(ti.f64, shape=(d, e))
+        # one shape for the three: one index serves every access to a site's state
+        self.s_flags = ti.field(ti.u8, shape=(d, e + 1))  # +1: the window's last look-ahead
+        self.s_anchor = ti.field(ti.f64, shape=(d, e + 1))
+        self.s_boltz = ti.field(ti.f64, shape=(d, e + 1))
         self.partial = ti.field(ti.f64, shape=(LAUNCH_STEPS, d, 2))
-        self.p_att = ti.field(ti.f64, shape=(cfg.block, cfg.C + 1))
+        self.p_att = ti.field(ti.f64, shape=(cfg.block, TABLE))  # see threshold_tables
         self.length = ti.field(ti.f64, shape=cfg.block)  # L at the end of each step
-        self.rate = ti.field(ti.f64, shape=cfg.block)  # (dt/K) exp(-E (1 + L)) per step
+        self.rate = ti.field(ti.f64, shape=cfg.block)  # 2^32 (dt/K) exp(-E (1 + L)) per step
         # Σ s, Σ s·a of each group after each step
         self.obs = ti.field(ti.f64, shape=(cfg.block, cfg.groups, 2))
         self.key = ti.field(ti.u64, shape=())
@@ -187,7 +204,7 @@ class CrossbridgeKernel:
                 halo = steps * C
                 q = self._wrap(chain_lo, lo - halo)
                 for i in range(hi - lo + 2 * halo):  # copy in, ghost zones included
-                    self.s_flags[d, 0, i] = self.flags[buf, q]
+                    self.s_flags[d, i] = self.flags[buf, q]
                     self.s_anchor[d, i] = self.anchor[buf, q]
                     self.s_boltz[d, i] = self.boltz[buf, q]
                     q += 1
@@ -198,9 +215,8 @@ class CrossbridgeKernel:
                     self._step(d, s, slot0 + s, first_step + s, halo - margin,
                                halo + hi - lo + margin, halo, halo + hi - lo,
                                self._wrap(chain_lo, lo - margin), chain_lo)
-                final = steps % 2
                 for i in range(hi - lo):  # copy out the domain's own sites
-                    self.flags[1 - buf, lo + i] = self.s_flags[d, final, halo + i]
+                    self.flags[1 - buf, lo + i] = self.s_flags[d, halo + i]
                     self.anchor[1 - buf, lo + i] = self.s_anchor[d, halo + i]
                     self.boltz[1 - buf, lo + i] = self.s_boltz[d, halo + i]
         for _ in range(1):  # serial: a fixed summation order
@@ -218,8 +234,8 @@ class CrossbridgeKernel:
     @ti.func
     def _step(self, d: ti.i32, s: ti.i32, row: ti.i32, step: ti.i64, i0: ti.i32, i1: ti.i32,
               own0: ti.i32, own1: ti.i32, q0: ti.i32, chain_lo: ti.i32):
-        """Step scratch sites [i0, i1) of domain d (site of i0: q0) from parity s % 2 to the
-        other; sums over the domain's own sites [own0, own1) go to partial[s, d]."""
+        """Step scratch sites [i0, i1) of domain d (site of i0: q0) in place; sums over the
+        domain's own sites [own0, own1) go to partial[s, d]."""
         C = ti.static(self.config.C)
         m = ti.static(self.config.chain_length)
         shift = ti.static(1 if self.config.gaps else 0)
@@ -228,10 +244,8 @@ class CrossbridgeKernel:
         # capped distance min(i, C) of either convention without a compare (lattice: an
         # attached site C away and none within C both give C; gaps: none within C gives C).
         cap = ti.static(1 << (32 - self.config.C - shift))
-        k_off = ti.static(2 - 2 * shift - self.config.C)
         neg_E = ti.static(-self.config.E)
         sd = ti.static(1.0 / self.config.D**0.5)
-        par = s % 2
         key = self.key[None]
         length = self.length[row]
         rate = self.rate[row]
@@ -241,9 +255,9 @@ class CrossbridgeKernel:
         left = ti.u32(0)
         cur = ti.u32(0)
         for k in ti.static(range(C)):
-            left |= ti.cast(self.s_flags[d, par, i0 - 1 - k], ti.u32) << ti.u32(31 - k)
+            left |= ti.cast(self.s_flags[d, i0 - 1 - k], ti.u32) << ti.u32(31 - k)
         for k in ti.static(range(C + 1)):
-            cur |= ti.cast(self.s_flags[d, par, i0 + k], ti.u32) << ti.u32(31 - k)
+            cur |= ti.cast(self.s_flags[d, i0 + k], ti.u32) << ti.u32(31 - k)
         count = 0
         sa_sum = 0.0
         q = q0
@@ -262,21 +276,21 @@ class CrossbridgeKernel:
                 # k = max(0, min(i, C) + min(j, C) - C) of the attachment table
                 clz2 = (ti.math.clz(left | ti.u32(cap))
                         + ti.math.clz((cur << ti.u32(1)) | ti.u32(cap)))
-                expo = ti.max(0, ti.cast(clz2, ti.i32) + k_off)
-                p_on = self.p_att[row, expo]
+                p_on = self.p_att[row, ti.cast(clz2, ti.i32)]  # scaled by 2^32
                 a = self.s_anchor[d, i]
-                h = rate * self.s_boltz[d, i]  # dt·g(x) with x = a + L at the step's end
+                h = rate * self.s_boltz[d, i]  # 2^32 dt·g(x) with x = a + L at the step's end
                 # one 64-bit hash serves the sites 2k (high half) and 2k+1 (low half)
                 if q >> 1 != pair:
                     pair = q >> 1
                     z = counter_hash(key, step, STREAM_DECIDE, pair)
                 half = z >> ti.u64(32) if q & 1 == 0 else z & ti.u64(0xFFFFFFFF)
-                # half < 2^32: the signed conversion is exact and one instruction
-                u = ti.cast(ti.cast(half, ti.i64), ti.f64) * TWO_M32
+                # half < 2^32: the signed conversion is exact and one instruction; u = 2^32 U
+                # with U the uniform of the NumPy twin, and the thresholds are scaled alike
+                u = ti.cast(ti.cast(half, ti.i64), ti.f64)
                 flip = u < (h if old == 1 else p_on)
                 # detach exactly with probability 1 - exp(-h), which lies in (h - h²/2, h)
-                if flip and old == 1 and u >= h - 0.5 * h * h:
-                    flip = u < 1.0 - ti.exp(-h)
+                if flip and old == 1 and u >= h - (0.5 * TWO_M32) * h * h:
+                    flip = u * TWO_M32 < 1.0 - ti.exp(-h * TWO_M32)
                 new = old ^ ti.cast(flip, ti.i32)
                 if flip and old == 0:  # attach with strain x ~ N(0, 1/D)
                     w = counter_hash(key, step, STREAM_STRAIN, q)
@@ -287,12 +301,12 @@ class CrossbridgeKernel:
                     a = x - length
                     self.s_anchor[d, i] = a
                     self.s_boltz[d, i] = ti.exp(neg_E * a)
-                self.s_flags[d, 1 - par, i] = ti.cast(new, ti.u8)
+                self.s_flags[d, i] = ti.cast(new, ti.u8)
                 if ti.static(part == 1):
                     count += new
                     sa_sum += a if new == 1 else 0.0
                 # slide the windows to site i + 1
-                far = ti.cast(self.s_flags[d, par, i + 1 + C], ti.u32)
+                far = ti.cast(self.s_flags[d, i + 1 + C], ti.u32)
                 cur = (cur << ti.u32(1)) | (far << ti.u32(31 - C))
                 left = ((left >> ti.u32(1)) | (ti.cast(old, ti.u32) << ti.u32(31))) \
                     & ti.u32(mask)

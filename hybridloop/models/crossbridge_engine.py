@@ -73,12 +73,13 @@ class TaichiEngine(CrossbridgeEngine):
 
     def run(self, first_step: int, p_att: np.ndarray, length: np.ndarray,
             rate: np.ndarray) -> np.ndarray:
-        from ..kernels.crossbridge import LAUNCH_STEPS
+        from ..kernels.crossbridge import LAUNCH_STEPS, threshold_tables
 
         k = length.size
         block = self.config.block
         kern = self.kernel
         kern.key[None] = self.key
+        p_att, rate = threshold_tables(self.config, p_att, rate)
         kern.p_att.from_numpy(padded(p_att, (block, *p_att.shape[1:])))
         kern.length.from_numpy(padded(length, (block,)))
         kern.rate.from_numpy(padded(rate, (block, *rate.shape[1:])))
