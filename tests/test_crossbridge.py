@@ -89,11 +89,14 @@ def test_isometric_steady_state_at_eps_one_matches_closed_form():
     assert abs(np.mean(attached) - p0) > 4 * np.std(attached, ddof=1) / math.sqrt(replicas)
 
 
-@pytest.mark.parametrize("distance, chain", [("lattice", 0), ("gaps", 100)])
-def test_kernel_equals_numpy_twin(distance, chain):
+@pytest.mark.parametrize("distance, chain, n, C", [
+    ("lattice", 0, 3000, 11), ("gaps", 100, 3000, 11),
+    # an odd ring (hash pairs straddle the wrap) and another C (another threshold table)
+    ("lattice", 0, 3001, 8)])
+def test_kernel_equals_numpy_twin(distance, chain, n, C):
     """Same rules and random streams: identical attached states, forces to rounding."""
-    params = CrossbridgeParams(n=3000, distance=distance, chain=chain, initial="equilibrated",
-                               equilibrate=3.0)
+    params = CrossbridgeParams(n=n, C=C, distance=distance, chain=chain,
+                               initial="equilibrated", equilibrate=3.0)
     length = SineLength(1.0, 2 * math.pi / 6.0)
     stim = PulseTrain(high=0.15, low=LOW, phi_on=math.radians(30), phi_off=math.radians(200),
                       omega=length.omega)
