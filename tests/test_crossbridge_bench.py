@@ -28,12 +28,14 @@ def test_scaling_report_divides_the_right_runs():
     from hybridloop.cli.bench.crossbridge import scaling
 
     one = {"taichi_motor_steps_per_s": 80e6, "probe_hashes_per_s": 400e6, "ratio": 10.0,
-           "threads": 1}
+           "threads": 1, "ratio_cpu": 11.0}
     two = {"taichi_motor_steps_per_s": 144e6, "probe_hashes_per_s": 720e6, "ratio": 16.0,
-           "threads": 2}
+           "threads": 2, "ratio_cpu": 9.0}
     r = scaling(one, two)
     assert r["scaling"] == pytest.approx(1.8)
     assert r["probe_scaling"] == pytest.approx(1.8)
     assert r["scaling_vs_probe"] == pytest.approx(1.0)
     assert r["ratio_per_thread"] == pytest.approx(8.0)
     assert r["ratio_1_thread"] == 10.0
+    # CPU-time ratios are per busy thread as measured: not divided again
+    assert (r["ratio_cpu_1_thread"], r["ratio_cpu_per_thread"]) == (11.0, 9.0)

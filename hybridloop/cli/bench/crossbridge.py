@@ -3,7 +3,9 @@
 Both engines advance the same ensemble (same state, same random streams) under a sinusoid
 at constant ε = 0.15 after a common warm-up, so they do the same work; the throughput is
 motor-steps per second of wall time (best of ``--repeat`` timed batches for Taichi, whose
-first call also compiles or loads the kernel from Taichi's offline cache).
+first call also compiles or loads the kernel from Taichi's offline cache), and per
+CPU-second of the process: on cores shared with other jobs the wall-time rates follow the
+load, the CPU-time rates (what each busy thread did) much less.
 
 After each timed batch it times a trivial Taichi kernel with the step's task layout (one
 task per domain, a chain of hashes in registers: ``kernels.crossbridge.ScalingProbe``), so
@@ -64,10 +66,15 @@ def _tables(params, dt: float, steps: int, first: int):
 
 
 def _timed(engine, params, dt: float, first: int, steps: int) -> float:
+    return _timed_cpu(engine, params, dt, first, steps)[0]
+
+
+def _timed_cpu(engine, params, dt: float, first: int, steps: int) -> tuple[float, float]:
+    """Wall seconds and CPU seconds of the process (all threads) for ``steps`` steps."""
     from ...core.runtime import taichi_config
 
     tables = _tables(params, dt, steps, first)
-    start = time.perf_counter()
+    start, cpu = time.perf_counter(), time.process_time()
     done = 0
     while done < steps:  # blocks of the engine's table size, as in a run
         k = min(256, steps - done)
@@ -77,7 +84,7 @@ def _timed(engine, params, dt: float, first: int, steps: int) -> float:
         import taichi as ti
 
         ti.sync()
-    return time.perf_counter() - start
+    return time.perf_counter() - start, time.process_time() - cpu
 
 
 def _probe(tasks: int):
@@ -116,14 +123,15 @@ def measure(n: int, steps: int, numpy_steps: int, repeat: int, threads: int | No
     first = 401
     # the probe runs right after each timed batch, so both see the same load of the machine
     probe = _probe(params.kernel_config().domains)
-    best, probe_best = float("inf"), float("inf")
+    best, cpu_best, probe_best = float("inf"), float("inf"), float("inf")
     for r in range(repeat):
-        best = min(best, _timed(taichi, params, dt, first + r * steps, steps))
+        wall, cpu = _timed_cpu(taichi, params, dt, first + r * steps, steps)
+        best, cpu_best = min(best, wall), min(cpu_best, cpu)
         probe_best = min(probe_best, _probe_seconds(probe, probe_rounds))
     numpy_engine = NumpyEngine(params.kernel_config())
     numpy_engine.key = taichi.key
     numpy_engine.load(*taichi.state())
-    numpy_s = _timed(numpy_engine, params, dt, first, numpy_steps)
+    numpy_s, numpy_cpu = _timed_cpu(numpy_engine, params, dt, first, numpy_steps)
     from ...core.runtime import taichi_config
 
     config = taichi_config()
@@ -134,6 +142,11 @@ def measure(n: int, steps: int, numpy_steps: int, repeat: int, threads: int | No
         "taichi_motor_steps_per_s": taichi_rate,
         "numpy_motor_steps_per_s": numpy_rate,
         "ratio": taichi_rate / numpy_rate,
+        # per CPU-second of the process (all its threads): what each busy thread achieved,
+        # less disturbed than wall time by other jobs on the cores (their time is not ours)
+        "taichi_motor_steps_per_cpu_s": n * steps / cpu_best,
+        "numpy_motor_steps_per_cpu_s": n * numpy_steps / numpy_cpu,
+        "ratio_cpu": (n * steps / cpu_best) / (n * numpy_steps / numpy_cpu),
         "probe_hashes_per_s": probe.tasks * probe_rounds / probe_best,
         "n": n,
         "steps": steps,
@@ -172,6 +185,9 @@ def main(args: argparse.Namespace) -> int:
           f"load average {result['load_average_1min']:.2f}")
     print(f"  probe  : {result['probe_hashes_per_s'] / 1e6:8.1f} M hashes/s (trivial kernel, "
           f"same task layout)")
+    print(f"  per CPU-second: taichi {result['taichi_motor_steps_per_cpu_s'] / 1e6:.1f} M, "
+          f"numpy {result['numpy_motor_steps_per_cpu_s'] / 1e6:.1f} M, ratio "
+          f"{result['ratio_cpu']:.1f}× (per busy thread; other jobs' time not counted)")
     return 0
 
 
@@ -209,6 +225,9 @@ def scaling(one: dict, many: dict) -> dict:
         "scaling_vs_probe": step / probe,
         "ratio_1_thread": one["ratio"],
         "ratio_per_thread": many["ratio"] / many["threads"],
+        # CPU-time rates are per busy thread already
+        "ratio_cpu_1_thread": one.get("ratio_cpu"),
+        "ratio_cpu_per_thread": many.get("ratio_cpu"),
         "one_thread": one,
         "many_threads": many,
     }
@@ -230,5 +249,6 @@ def _scaling_main(args: argparse.Namespace) -> int:
     print(f"  speed-up  : step {result['scaling']:.2f}×, trivial probe "
           f"{result['probe_scaling']:.2f}× (step / probe {result['scaling_vs_probe']:.2f})")
     print(f"  vs numpy  : {result['ratio_1_thread']:.1f}× on 1 thread, "
-          f"{result['ratio_per_thread']:.1f}× per thread on {threads}")
+          f"{result['ratio_per_thread']:.1f}× per thread on {threads}; per CPU-second "
+          f"{result['ratio_cpu_1_thread']:.1f}× and {result['ratio_cpu_per_thread']:.1f}×")
     return 0
