@@ -56,7 +56,7 @@ def correlation_figure(title: str, result):
         image = ax.imshow(c, vmin=-1.0, vmax=1.0, cmap="RdBu_r")
         for i in range(len(keys)):
             for j in range(len(keys)):
-                ax.text(j, i, f"{c[i, j]:+.2f}", ha="center", va="center", fontsize=SMALL,
+                ax.text(j, i, f"{c[i, j]:+.3f}", ha="center", va="center", fontsize=SMALL,
                         color="w" if abs(c[i, j]) > 0.6 else "k")
         ax.set_xticks(range(len(keys)), keys, rotation=30, ha="right", fontsize=SMALL)
         ax.set_yticks(range(len(keys)), keys, fontsize=SMALL)
