@@ -467,3 +467,112 @@ def test_the_figures_meet_the_checklist_with_and_without_a_null_direction():
     assert_checklist(fig)
     # per protocol: target and model above, the residual and its zero line below
     assert sum(len(ax.lines) for ax in fig.axes) == 3 * 4
+
+
+# ------------------------------------------------------------------ recordings, isometric, units
+
+
+def _recording(scenario, values: dict, per_cycle: int = 64) -> str:
+    """A recording of the model itself (hidden ``values``) under the scenario's sine and
+    pulse train, run.cycles cycles from t = 0: columns time (ms, i.e. the model's time
+    unit taken as 1 s), length, force and the 0/1 stimulus channel, repr precision."""
+    sc = scenario.replace(**values)
+    length, stim = sc.length_protocol(), sc.stimulus_protocol()
+    cycles = sc["run"]["cycles"]
+    trace = sc.model().simulate(length, stim, t_stop=cycles * length.period,
+                                dt=sc["run"]["dt"], seed=sc.seed)
+    t = length.period * np.arange(cycles * per_cycle + 1) / per_cycle
+    force = np.interp(t, trace.t, trace.force)
+    on = (stim(t) == stim.high).astype(int)
+    rows = [f"{1e3 * a!r},{b!r},{c!r},{d}" for a, b, c, d in
+            zip(t.tolist(), length(t).tolist(), force.tolist(), on.tolist(), strict=True)]
+    return "\n".join(["time,length,force,stimulus", *rows]) + "\n"
+
+
+@pytest.mark.slow  # ~60 s on 2 loaded cores: a mean-field fit, Taichi compilation included
+def test_a_recording_of_the_mean_field_gives_back_its_E_and_K(tmp_path):
+    """The experimenter's case: recordings (time in ms, length, force, stimulus) of the
+    model itself with hidden E = 1.2, K = 0.3 at two timings; the model runs each
+    recording's own sampled length and stimulus, compared over its kept cycles 2:3.
+    Noise free: both within 1 %. The recording's pulse edges fall between samples, so the
+    sampled drive differs from the pulse train by up to a sample: 64 per cycle keeps that
+    error below the 1 %."""
+    text = _meanfield(tmp_path, cycles=3, holdout=False).read_text()
+    scenario = load_scenario(_write(tmp_path, text))
+    hidden = {"model.E": 1.2, "model.K": 0.3}
+    for on, off, name in ((45.0, 180.0, "rec_45.csv"), (135.0, 270.0, "rec_135.csv")):
+        sc = scenario.replace(**{"stimulus.on": on, "stimulus.off": off})
+        (tmp_path / name).write_text(_recording(sc, hidden))
+    body = text[:text.index("[[analysis.targets]]")] + "".join(
+        f'[[analysis.targets]]\nfile = "{name}"\nkeep = "2:3"\nunits = {{ time = "ms" }}\n'
+        f'set = {{ "stimulus.on" = {on}, "stimulus.off" = {off} }}\n'
+        for on, off, name in ((45.0, 180.0, "rec_45.csv"), (135.0, 270.0, "rec_135.csv")))
+    out = run_scenario(load_scenario(_write(tmp_path, body)), tmp_path / "run")
+    summary = _summary(out)
+    fit = summary["metrics"]["fit"]
+    for key, value in hidden.items():
+        assert fit["parameters"][key]["value"] == pytest.approx(value, rel=1e-2)
+    assert all(c["pearson_r"] > 0.9999 for c in summary["comparisons"])
+
+
+@pytest.mark.slow  # 8-27 s on 2 loaded cores (Taichi compilation included)
+def test_an_isometric_target_gives_the_maxwell_force(tmp_path):
+    """A Maxwell body held at constant length relaxes to its state's force F0 (the
+    dashpot's force decays as exp(−(k/c)t)): an isometric target of 1.7 fits F0 = 1.7."""
+    text = MAXWELL.format(parameters='"model.A.force" = { start = 1.0, min = 0.1, '
+                          'max = 5.0 }').replace('file = "loop.csv"', "isometric = 1.7")
+    summary = _summary(run_scenario(load_scenario(_write(tmp_path, text)), tmp_path / "run"))
+    assert summary["metrics"]["fit"]["parameters"]["model.A.force"]["value"] == \
+        pytest.approx(1.7, rel=1e-6)
+    (comparison,) = summary["comparisons"]
+    assert comparison["isometric_predicted"] == pytest.approx(1.7, rel=1e-6)
+    assert comparison["isometric_reference"] == 1.7
+
+
+@pytest.mark.slow  # ~10 s: the mean field's isometric run, Taichi compilation included
+def test_the_mean_field_isometric_force_at_full_coupling(tmp_path):
+    """At ε = 1 the mean field's steady isometric force is 0.35686 k·d (docs/meanfield.md),
+    what an isometric target compares with."""
+    from hybridloop.workflows.fit import run_isometric
+
+    scenario = load_scenario(_meanfield(tmp_path, cycles=3, holdout=False))
+    response = run_isometric(scenario.replace(**{"stimulus.high": 1.0}))
+    assert response.force[0] == pytest.approx(0.35686, abs=2e-5)
+
+
+@pytest.mark.slow  # 8-27 s on 2 loaded cores (Taichi compilation included)
+def test_target_units_are_converted_to_the_model_units(tmp_path):
+    """The Maxwell closed-form loop written with t in ms and force in mN, the model's units
+    taken as 1 s and (scale) 1 mN: read back, the fit recovers k and c as from model
+    units; a force in N with scale 1 mN is 1000 times larger."""
+    k, c, f0 = 2.3, 0.8, 1.0
+    tau = c / k
+    storage, loss = k * tau**2 / (1 + tau**2), k * tau / (1 + tau**2)
+    t = 2 * np.pi * np.arange(128) / 128
+    force = f0 + storage * np.sin(t) + loss * np.cos(t)
+    write_targets(tmp_path, [("loop.csv", 1e3 * t, force)])
+    text = MAXWELL.format(parameters=K_C).replace(
+        'file = "loop.csv"', 'file = "loop.csv"\nunits = { time = "ms", force = "mN" }\n'
+        'scale = { force = 1e-3 }')
+    fit = _summary(run_scenario(load_scenario(_write(tmp_path, text)),
+                                tmp_path / "run"))["metrics"]["fit"]
+    assert fit["parameters"]["model.A.stiffness"]["value"] == pytest.approx(k, rel=1e-6)
+    assert fit["parameters"]["model.A.viscosity"]["value"] == pytest.approx(c, rel=1e-6)
+    from hybridloop.fitting.targets import load_target
+
+    item = {"units": {"time": "ms", "force": "N"}, "scale": {"force": 1e-3}}
+    t_read, f_read = load_target(tmp_path / "loop.csv", item)
+    np.testing.assert_allclose(t_read, t, rtol=1e-15)
+    np.testing.assert_allclose(f_read, 1e3 * force, rtol=1e-15)
+
+
+def test_a_recording_on_a_switched_model_is_refused(tmp_path):
+    """A recording's sampled stimulus cannot drive a switched system: one line naming the
+    model type, from the schema's check (a .ddf or a target with kept cycles)."""
+    from hybridloop.core.errors import ScenarioError
+
+    text = MAXWELL.format(parameters=K_C).replace('file = "loop.csv"',
+                                                  'file = "loop.csv"\nkeep = "2"')
+    with pytest.raises(ScenarioError, match="the model type 'maxwell' cannot run a "
+                       "recording's sampled length and stimulus"):
+        load_scenario(_write(tmp_path, text))

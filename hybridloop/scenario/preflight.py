@@ -29,13 +29,7 @@ def check_data_files(scenario) -> int:
             raise ScenarioError(f"{path}: no such file (paths are relative to the scenario "
                                 "file)", key=key, file=where)
         if key.startswith(("analysis.targets", "analysis.holdout")):  # a fit's target
-            from ..fitting.targets import read_target
-
-            try:
-                read_target(path)
-            except DataFileError as exc:
-                raise ScenarioError(f"cannot use the target: {exc}", key=key,
-                                    file=where) from None
+            _check_fit_target(scenario, key, path, where)
             continue
         if key == "length.file":
             try:
@@ -53,6 +47,25 @@ def check_data_files(scenario) -> int:
             raise ScenarioError(f"cannot use the recording: {exc}", key=key,
                                 file=where) from None
     return len(files)
+
+
+def _check_fit_target(scenario, key: str, path: Path, where: str | None) -> None:
+    """Read a fit target as the fit will (its units, kept cycles; a recording on a model
+    that can run it)."""
+    from ..fitting.targets import RecordedTarget, load_target
+    from .specs.fit import check_recording_model
+
+    group, _, index = key.removeprefix("analysis.").partition("[")
+    item = scenario.data["analysis"][group][int(index.partition("]")[0])]
+    try:
+        data = load_target(path, item)
+    except DataFileError as exc:
+        raise ScenarioError(f"cannot use the target: {exc}", key=key, file=where) from None
+    if isinstance(data, RecordedTarget):
+        try:
+            check_recording_model(scenario.data["model"]["type"], key)
+        except ScenarioError as exc:
+            raise exc.in_file(where) if where else exc from None
 
 
 def _csv_options(section: dict, path: Path, fmt: str) -> dict:

@@ -30,9 +30,9 @@ import numpy as np
 from ..core.errors import DataFileError, HybridloopError
 from ..core.work import net_work, pearson_r
 from ..fitting.calibrate import FitResult, Parameter, calibrate
-from ..fitting.targets import read_target
+from ..fitting.targets import RecordedTarget, load_target
 from ..scenario.load import Scenario, scenario_from_text
-from ..scenario.specs.fit import DEFAULT_STEP, STEPS
+from ..scenario.specs.fit import DEFAULT_STEP, STEPS, check_recording_model
 from .runner import RunContext
 
 BATCHED = ("maxwell", "sls", "hill")  # models whose simulate is one row of switched.batch
@@ -40,7 +40,8 @@ BATCHED = ("maxwell", "sls", "hill")  # models whose simulate is one row of swit
 
 @dataclass(frozen=True)
 class Protocol:
-    """One target or holdout: overrides, weight, and the CSV's samples or a net work."""
+    """One target or holdout: overrides, weight, and the CSV's samples (a recording's kept
+    samples, with the recording that drives the model), a net work or an isometric force."""
 
     name: str
     overrides: dict
@@ -48,6 +49,15 @@ class Protocol:
     t: np.ndarray | None = None
     force: np.ndarray | None = None
     work: float | None = None
+    isometric: float | None = None
+    recording: RecordedTarget | None = None
+
+    @property
+    def kind(self) -> str:
+        """"loop" (a CSV or a net work), "recording" or "isometric": how the model runs it."""
+        if self.recording is not None:
+            return "recording"
+        return "loop" if self.isometric is None else "isometric"
 
 
 @dataclass(frozen=True)
@@ -94,27 +104,90 @@ def protocols(scenario: Scenario, group: str) -> list[Protocol]:
         if "file" in item:
             window = spec["cycles"] * scenario.replace(**item["set"]).length_protocol().period
             path = scenario.base_dir / item["file"]
-            t, force = read_target(path)
+            data = load_target(path, item)
+            if isinstance(data, RecordedTarget):
+                check_recording_model(scenario["model"]["type"], f"analysis.{group}[{i}].file")
+                kept = data.kept
+                out.append(Protocol(Path(item["file"]).stem, item["set"], item["weight"],
+                                    data.time[kept], data.force[kept], recording=data))
+                continue
+            t, force = data
             if t[0] < -1e-9 * window or t[-1] > window * (1 + 1e-9):
                 raise DataFileError(f"t spans [{t[0]:g}, {t[-1]:g}], outside the compared "
                                     f"cycles [0, {window:g}] (analysis.cycles = "
                                     f"{spec['cycles']} of period "
                                     f"{window / spec['cycles']:g})", file=str(path))
             out.append(Protocol(Path(item["file"]).stem, item["set"], item["weight"], t, force))
-        else:
+        elif "work" in item:
             out.append(Protocol(f"{group}{i}_work", item["set"], item["weight"],
                                 work=item["work"]))
+        else:
+            out.append(Protocol(f"{group}{i}_isometric", item["set"], item["weight"],
+                                isometric=item["isometric"]))
     return out
 
 
 # ------------------------------------------------------------------ the model's runs
 
 
-def protocol_task(text: str, source: str | None, overrides: dict) -> Response:
-    """One protocol of one parameter vector, run as a task (any executor)."""
+def protocol_task(text: str, source: str | None, overrides: dict, kind: str = "loop",
+                  recording: RecordedTarget | None = None) -> Response:
+    """One protocol of one parameter vector, run as a task (any executor); ``kind`` as
+    ``Protocol.kind``."""
     scenario = scenario_from_text(text, source=Path(source) if source else None,
-                                  resources=False)
-    return run_protocol(scenario.replace(**overrides))
+                                  resources=False).replace(**overrides)
+    if kind == "recording":
+        return run_recording(scenario, recording)  # type: ignore[arg-type]
+    if kind == "isometric":
+        return run_isometric(scenario)
+    return run_protocol(scenario)
+
+
+def _levels(scenario: Scenario) -> tuple[float, float]:
+    """(high, low) stimulus levels of a pulse-train or constant [stimulus] (low 0)."""
+    from ..core.protocol import ConstantStimulus, PulseTrain
+
+    stim = scenario.stimulus_protocol()
+    if isinstance(stim, PulseTrain):
+        return stim.high, stim.low
+    if isinstance(stim, ConstantStimulus):
+        return stim.value, 0.0
+    raise HybridloopError(f"a {type(stim).__name__} has no high and low levels: recording "
+                          "and isometric targets need a pulse-train or constant [stimulus]")
+
+
+def run_recording(scenario: Scenario, rec: RecordedTarget) -> Response:
+    """The model driven by a recording's own samples from t = 0 to its last kept sample:
+    the length interpolated linearly, the stimulus channel (on where > 0.5) held between
+    samples at the [stimulus]'s high and low levels."""
+    from ..core.protocol import SampledLength, SampledStimulus
+
+    high, low = _levels(scenario)
+    level = np.where(rec.stimulus > 0.5, high, low)
+    edges = np.flatnonzero(np.diff(level)) + 1  # a step at each change: times repeated
+    times = np.insert(rec.time, edges, rec.time[edges])
+    values = np.insert(level, edges, level[edges - 1])
+    length = SampledLength(tuple(rec.time.tolist()), tuple(rec.length.tolist()))
+    stimulus = SampledStimulus(tuple(times.tolist()), tuple(values.tolist()))
+    t_stop = float(rec.time[rec.cycles[-1][1] - 1])
+    run = scenario["run"]
+    trace = scenario.model().simulate(length, stimulus, t_stop=t_stop, dt=run["dt"],
+                                      seed=scenario.seed)
+    return Response(np.asarray(trace.t), np.asarray(trace.length), np.asarray(trace.force),
+                    float(scenario.length_protocol().omega or 0.0), len(rec.cycles))
+
+
+def run_isometric(scenario: Scenario) -> Response:
+    """The steady isometric force at the [stimulus]'s high level and ``length.offset``: the
+    mean over one length period after ``run.cycles`` periods held (``fitting.characterize``)."""
+    from ..fitting.characterize import isometric_force
+
+    high, _ = _levels(scenario)
+    period = scenario.length_protocol().period
+    force = isometric_force(scenario.model(), high, scenario["length"]["offset"],
+                            settle=scenario["run"]["cycles"] * period, average=period,
+                            dt=scenario["run"]["dt"], seed=scenario.seed)
+    return Response(np.zeros(1), np.zeros(1), np.array([force]), 2 * np.pi / period, 0)
 
 
 def run_protocol(scenario: Scenario) -> Response:
@@ -177,15 +250,23 @@ class Evaluator:
 
     def responses(self, X: np.ndarray, group: list[Protocol]) -> list[list[Response]]:
         """The model's responses to every protocol of ``group`` for each row of ``X``."""
-        sets = [{**dict(zip(self.keys, map(float, x), strict=True)), **p.overrides}
-                for x in X for p in group]
-        self.runs += len(sets)
-        if self.batched:
-            flat = run_batch_protocols([self.scenario.replace(**s) for s in sets])
-        else:
-            ex = self.ctx.executor
-            flat = ex.gather([ex.submit(protocol_task, self.text, self.source, s)
-                              for s in sets])
+        pairs = [({**dict(zip(self.keys, map(float, x), strict=True)), **p.overrides}, p)
+                 for x in X for p in group]
+        self.runs += len(pairs)
+        ex = self.ctx.executor
+        batch = [k for k, (_, p) in enumerate(pairs) if self.batched and p.kind == "loop"]
+        tasks = [k for k in range(len(pairs)) if k not in set(batch)]
+        flat: list[Response | None] = [None] * len(pairs)
+        if batch:
+            for k, r in zip(batch, run_batch_protocols([self.scenario.replace(**pairs[k][0])
+                                                        for k in batch]), strict=True):
+                flat[k] = r
+        if tasks:
+            done = ex.gather([ex.submit(protocol_task, self.text, self.source, pairs[k][0],
+                                        pairs[k][1].kind, pairs[k][1].recording)
+                              for k in tasks])
+            for k, r in zip(tasks, done, strict=True):
+                flat[k] = r
         n = len(group)
         return [flat[i * n:(i + 1) * n] for i in range(len(X))]
 
@@ -202,11 +283,14 @@ class Evaluator:
 
 
 def residual(targets: list[Protocol], responses: list[Response]) -> np.ndarray:
-    """√weight·(model − target): every CSV target's samples, then every net-work target."""
+    """√weight·(model − target): every CSV target's samples, then every net-work and
+    isometric target."""
     forces, works = [], []
     for p, r in zip(targets, responses, strict=True):
         if p.t is not None:
             forces.append(math.sqrt(p.weight) * (r.at(p.t) - p.force))
+        elif p.isometric is not None:
+            works.append(math.sqrt(p.weight) * (r.force[0] - p.isometric))
         else:
             works.append(math.sqrt(p.weight) * (r.work - p.work))
     return np.concatenate([*forces, np.array(works)])
@@ -248,7 +332,8 @@ def splice_prediction(scenario: Scenario, p: Protocol) -> dict | None:
 
     model, stim, length = scenario.model(), scenario.stimulus_protocol(), \
         scenario.length_protocol()
-    if p.t is None or not isinstance(model, SwitchedModel) or not isinstance(stim, PulseTrain):
+    if (p.t is None or p.recording is not None or not isinstance(model, SwitchedModel)
+            or not isinstance(stim, PulseTrain)):
         return None
     a, b = model.level_bases(length, stim.high, stim.low)
     loop = splice(a, b, stim.phi_on, stim.phi_off, n=512, offset=length.offset)
@@ -261,6 +346,16 @@ def splice_prediction(scenario: Scenario, p: Protocol) -> dict | None:
 
 
 def _comparison(p: Protocol, r: Response) -> dict:
+    if p.isometric is not None:
+        return {"net_work_reference": None, "net_work_predicted": None, "pearson_r": None,
+                "isometric_reference": p.isometric, "isometric_predicted": float(r.force[0])}
+    if p.recording is not None:  # net work of each kept cycle, on the recording's samples
+        rec, model = p.recording, np.interp(p.recording.time, r.t, r.force)
+        return {"net_work_reference": float(np.mean([net_work(rec.length[a:b], rec.force[a:b])
+                                                     for a, b in rec.cycles])),
+                "net_work_predicted": float(np.mean([net_work(rec.length[a:b], model[a:b])
+                                                     for a, b in rec.cycles])),
+                "pearson_r": pearson_r(p.force, r.at(p.t))}
     if p.t is None:
         return {"net_work_reference": p.work, "net_work_predicted": r.work, "pearson_r": None}
     length = np.interp(p.t, r.t, r.length)
@@ -304,8 +399,9 @@ def write_fit(scenario: Scenario, ctx: RunContext, params: list[Parameter], resu
                 rows += [[group, p.name, _num(t), _num(f), _num(m), _num(m - f)]
                          for t, f, m in zip(p.t, p.force, r.at(p.t), strict=True)]
             cmp = _comparison(p, r)
+            more = {k: v for k, v in cmp.items() if k.startswith("isometric")}
             ctx.compare(p.name, cmp["pearson_r"], cmp["net_work_reference"],
-                        cmp["net_work_predicted"], role=group, **(extra or {}))
+                        cmp["net_work_predicted"], role=group, **more, **(extra or {}))
     ctx.write_table("tables/fit_curves.csv",
                     ["role", "protocol", "t", "force_target", "force_model", "residual"], rows)
     ctx.metrics["fit"] = {

@@ -4,8 +4,9 @@ errors, identifiability and held-out predictions.
 ``parameters`` maps any numeric (float) key of the scenario to ``{start, min, max}``;
 ``targets`` (fitted) and ``holdout`` (predicted only) are lists of protocols, each the
 scenario's ``[length]``/``[stimulus]`` with the overrides of its ``set``, compared with a
-CSV of columns ``t`` and ``force`` (``t`` from the start of the compared cycles) or with a
-net work per cycle (``work``). Only schema lives here.
+CSV of columns ``t`` and ``force`` (``t`` from the start of the compared cycles), with a
+recording (its own length and stimulus), with a net work per cycle (``work``) or with a
+steady isometric force (``isometric``). Only schema lives here.
 """
 
 from __future__ import annotations
@@ -14,6 +15,8 @@ import math
 from typing import Any
 
 from ...core.errors import ScenarioError
+from ...data.cycles import parse_keep
+from ...data.units import choices
 from ..schema import Field, Variant
 
 MODELS = ("crossbridge", "crossbridge-meanfield", "hill", "maxwell", "sls")
@@ -24,7 +27,9 @@ MODELS = ("crossbridge", "crossbridge-meanfield", "hill", "maxwell", "sls")
 STEPS = {"crossbridge": 0.02}
 DEFAULT_STEP = 1e-6
 _BOUNDS = ("start", "min", "max")
-_TARGET_KEYS = ("file", "work", "set", "weight")
+_TARGET_KEYS = ("file", "work", "isometric", "set", "weight", "units", "scale", "keep")
+_KINDS = ("file", "work", "isometric")
+_QUANTITIES = ("time", "length", "force")
 
 
 def _number(value: Any) -> bool:
@@ -81,16 +86,21 @@ class _Targets(Field):
             if unknown:
                 raise ScenarioError(f"unknown key (allowed here: {', '.join(_TARGET_KEYS)})",
                                     key=f"{where}.{unknown[0]}")
-            if ("file" in target) == ("work" in target):
-                raise ScenarioError("expected one of file (a CSV of t and force) or work (a "
-                                    "net work per cycle)", key=where)
+            given = [k for k in _KINDS if k in target]
+            if len(given) != 1:
+                raise ScenarioError("expected one of file (a CSV of t and force, or a "
+                                    "recording), work (a net work per cycle) or isometric (a "
+                                    "steady isometric force)"
+                                    + (f", got {' and '.join(given)}" if given else ""),
+                                    key=where)
             if "file" in target and (not isinstance(target["file"], str)
                                      or not target["file"].strip()):
                 raise ScenarioError(f"expected a file path (string), got {target['file']!r}",
                                     key=f"{where}.file")
-            if "work" in target and not _number(target["work"]):
-                raise ScenarioError(f"expected a finite number, got {target['work']!r}",
-                                    key=f"{where}.work")
+            for k in ("work", "isometric"):
+                if k in target and not _number(target[k]):
+                    raise ScenarioError(f"expected a finite number, got {target[k]!r}",
+                                        key=f"{where}.{k}")
             weight = target.get("weight", 1.0)
             if not _number(weight) or weight <= 0:
                 raise ScenarioError(f"expected a finite number > 0, got {weight!r}",
@@ -99,13 +109,57 @@ class _Targets(Field):
             if not isinstance(overrides, dict):
                 raise ScenarioError(f"expected a table of KEY = value, got {overrides!r}",
                                     key=f"{where}.set")
-            item = {"set": dict(overrides), "weight": float(weight)}
-            if "file" in target:
-                item["file"] = target["file"]
-            else:
-                item["work"] = float(target["work"])
+            item = {"set": dict(overrides), "weight": float(weight), given[0]: (
+                target[given[0]] if given[0] == "file" else float(target[given[0]]))}
+            for k in ("units", "scale", "keep"):
+                if k in target and "file" not in target:
+                    raise ScenarioError(f"{k} belongs to a file target, not to a "
+                                        f"{given[0]} target", key=f"{where}.{k}")
+            if "units" in target:
+                item["units"] = _units(target["units"], f"{where}.units")
+            if "scale" in target:
+                if "units" not in target:
+                    raise ScenarioError("scale converts the units a target names: give units "
+                                        "= { … } too", key=f"{where}.scale")
+                item["scale"] = _scale(target["scale"], f"{where}.scale")
+            if "keep" in target:
+                if not isinstance(target["keep"], str):
+                    raise ScenarioError(f"expected a string, got {target['keep']!r}",
+                                        key=f"{where}.keep")
+                parse_keep(target["keep"], f"{where}.keep")
+                item["keep"] = target["keep"]
             out.append(item)
         return out
+
+
+def _units(value: Any, key: str) -> dict[str, str]:
+    """``{time = "ms", length = "mm", force = "mN"}`` (any of them): the units of [data]'s
+    table (``data.units``)."""
+    if not isinstance(value, dict):
+        raise ScenarioError(f"expected a table {{ time = …, length = …, force = … }}, got "
+                            f"{value!r}", key=key)
+    for name, unit in value.items():
+        if name not in _QUANTITIES:
+            raise ScenarioError(f"unknown key (allowed here: {', '.join(_QUANTITIES)})",
+                                key=f"{key}.{name}")
+        if unit not in choices(name):
+            raise ScenarioError(f"expected one of {', '.join(choices(name))}, got {unit!r}",
+                                key=f"{key}.{name}")
+    return dict(value)
+
+
+def _scale(value: Any, key: str) -> dict[str, float]:
+    """``{time = …, length = …, force = …}``: one model unit in s, m, N."""
+    if not isinstance(value, dict):
+        raise ScenarioError(f"expected a table {{ time = …, length = …, force = … }}, got "
+                            f"{value!r}", key=key)
+    for name, v in value.items():
+        if name not in _QUANTITIES:
+            raise ScenarioError(f"unknown key (allowed here: {', '.join(_QUANTITIES)})",
+                                key=f"{key}.{name}")
+        if not _number(v) or v <= 0:
+            raise ScenarioError(f"expected a finite number > 0, got {v!r}", key=f"{key}.{name}")
+    return {k: float(v) for k, v in value.items()}
 
 
 FIELDS = {
@@ -115,8 +169,12 @@ FIELDS = {
                               "any numeric key of the scenario (a positive range is searched "
                               "in log)"),
     "targets": _Targets("table", doc="the fitted protocols: [[analysis.targets]] with file (CSV "
-                        "t, force; t from the start of the compared cycles) or work (net work "
-                        "per cycle), set (overrides of this protocol) and weight (default 1)"),
+                        "t, force; t from the start of the compared cycles; or a recording, "
+                        ".ddf or CSV with length and stimulus, its kept cycles `keep`), work "
+                        "(net work per cycle) or isometric (steady isometric force at the "
+                        "stimulus's high level), set (overrides of this protocol), weight "
+                        "(default 1), units (of a file: { time, length, force } from [data]'s "
+                        "units) and scale (one model unit in s, m, N)"),
     "holdout": _Targets("table", [], doc="protocols predicted by the calibrated model, not fitted "
                         "(the same form as targets)"),
     "starts": Field("int", 1, "optimiser starts: the given start, then a Latin hypercube over "
@@ -189,6 +247,7 @@ def check(analysis: dict, scenario: dict) -> None:
                 if name in analysis["parameters"]:
                     raise ScenarioError(f"{name!r} is fitted: a target cannot set it",
                                         key=f"analysis.{group}[{i}].set")
+    _check_kinds(analysis, scenario)
     if scenario["run"]["cycles"] < analysis["cycles"]:
         raise ScenarioError(f"the run has {scenario['run']['cycles']} cycles, fewer than the "
                             f"{analysis['cycles']} compared: expected run.cycles >= "
@@ -197,6 +256,45 @@ def check(analysis: dict, scenario: dict) -> None:
         raise ScenarioError("the fit compares the last cycles of a sinusoidal length: set "
                             f"[length] type = \"sine\" (got {scenario['length']['type']!r})",
                             key="length.type")
+
+
+# the models a recording's sampled length and stimulus can drive (the switched systems take
+# pulse trains and constant stimuli only: switched.system.system_for_stimulus)
+RECORDING_MODELS = ("crossbridge", "crossbridge-meanfield")
+
+
+def _check_kinds(analysis: dict, scenario: dict) -> None:
+    """Isometric targets need a model with an isometric state and a stimulus with a high
+    level; recordings a model that takes a sampled protocol."""
+    from pathlib import Path
+
+    model, stimulus = scenario["model"], scenario["stimulus"]["type"]
+    for group in ("targets", "holdout"):
+        for i, target in enumerate(analysis[group]):
+            where = f"analysis.{group}[{i}]"
+            if ("isometric" in target and model["type"] == "hill"
+                    and model.get("dynamics") == "twitch"):
+                raise ScenarioError("an isometric target needs a steady isometric state: "
+                                        "the Hill model with dynamics = \"twitch\" has none "
+                                        "(use \"instant\" or \"first-order\")",
+                                        key=f"{where}.isometric")
+            recorded = "file" in target and ("keep" in target or Path(
+                target["file"]).suffix.lower() == ".ddf")
+            if ("isometric" in target or recorded) and stimulus not in ("pulse-train",
+                                                                        "constant"):
+                raise ScenarioError(f"a {'recording' if recorded else 'isometric'} target "
+                                    "takes its stimulus levels from a pulse-train or constant "
+                                    f"[stimulus], not {stimulus!r}", key="stimulus.type")
+            if recorded:
+                check_recording_model(model["type"], f"{where}.file")
+
+
+def check_recording_model(model: str, key: str) -> None:
+    """Refuse a recording target on a model that cannot run a sampled protocol."""
+    if model not in RECORDING_MODELS:
+        raise ScenarioError(f"the model type {model!r} cannot run a recording's sampled "
+                            f"length and stimulus (recording targets run on "
+                            f"{', '.join(RECORDING_MODELS)})", key=key)
 
 
 def _lookup(scenario: dict, key: str) -> Any:
