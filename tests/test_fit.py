@@ -489,30 +489,30 @@ def _recording(scenario, values: dict, per_cycle: int = 64) -> str:
     return "\n".join(["time,length,force,stimulus", *rows]) + "\n"
 
 
-@pytest.mark.slow  # ~60 s on 2 loaded cores: a mean-field fit, Taichi compilation included
+@pytest.mark.slow  # ~1 min on 2 loaded cores: a recording runs the mean field's numpy engine
 def test_a_recording_of_the_mean_field_gives_back_its_E_and_K(tmp_path):
-    """The experimenter's case: recordings (time in ms, length, force, stimulus) of the
-    model itself with hidden E = 1.2, K = 0.3 at two timings; the model runs each
-    recording's own sampled length and stimulus, compared over its kept cycles 2:3.
-    Noise free: both within 1 %. The recording's pulse edges fall between samples, so the
-    sampled drive differs from the pulse train by up to a sample: 64 per cycle keeps that
-    error below the 1 %."""
-    text = _meanfield(tmp_path, cycles=3, holdout=False).read_text()
+    """The experimenter's case: a recording (time in ms, length, force, stimulus) of the
+    model itself with hidden E = 1.2, K = 0.3 under the pulse at (45°, 180°); the model runs
+    the recording's own sampled length and stimulus, compared over its kept cycle 2.
+    Noise free: both within 1 %. One loop determines both (docs/fit.md) and keeps the test
+    short: a sampled length runs the mean field's numpy engine, ~5 s a run. At 64 samples
+    a cycle the pulse's edges fall on samples, so the recorded stimulus is the pulse train
+    and only the length's linear interpolation differs from the sine (O(1e-5) in force)."""
+    text = _meanfield(tmp_path, cycles=2, holdout=False).read_text()
     scenario = load_scenario(_write(tmp_path, text))
     hidden = {"model.E": 1.2, "model.K": 0.3}
-    for on, off, name in ((45.0, 180.0, "rec_45.csv"), (135.0, 270.0, "rec_135.csv")):
-        sc = scenario.replace(**{"stimulus.on": on, "stimulus.off": off})
-        (tmp_path / name).write_text(_recording(sc, hidden))
-    body = text[:text.index("[[analysis.targets]]")] + "".join(
-        f'[[analysis.targets]]\nfile = "{name}"\nkeep = "2:3"\nunits = {{ time = "ms" }}\n'
-        f'set = {{ "stimulus.on" = {on}, "stimulus.off" = {off} }}\n'
-        for on, off, name in ((45.0, 180.0, "rec_45.csv"), (135.0, 270.0, "rec_135.csv")))
+    (tmp_path / "rec_45.csv").write_text(_recording(scenario, hidden))
+    body = text[:text.index("[[analysis.targets]]")] + (
+        '[[analysis.targets]]\nfile = "rec_45.csv"\nkeep = "2"\nunits = { time = "ms" }\n')
     out = run_scenario(load_scenario(_write(tmp_path, body)), tmp_path / "run")
     summary = _summary(out)
     fit = summary["metrics"]["fit"]
     for key, value in hidden.items():
         assert fit["parameters"][key]["value"] == pytest.approx(value, rel=1e-2)
-    assert all(c["pearson_r"] > 0.9999 for c in summary["comparisons"])
+    (comparison,) = summary["comparisons"]
+    assert comparison["pearson_r"] > 0.9999
+    assert comparison["net_work_predicted"] == pytest.approx(
+        comparison["net_work_reference"], rel=1e-2)
 
 
 @pytest.mark.slow  # 8-27 s on 2 loaded cores (Taichi compilation included)
@@ -529,7 +529,7 @@ def test_an_isometric_target_gives_the_maxwell_force(tmp_path):
     assert comparison["isometric_reference"] == 1.7
 
 
-@pytest.mark.slow  # ~10 s: the mean field's isometric run, Taichi compilation included
+@pytest.mark.slow  # 10-55 s: the mean field's isometric run, Taichi compilation included
 def test_the_mean_field_isometric_force_at_full_coupling(tmp_path):
     """At ε = 1 the mean field's steady isometric force is 0.35686 k·d (docs/meanfield.md),
     what an isometric target compares with."""
@@ -576,3 +576,18 @@ def test_a_recording_on_a_switched_model_is_refused(tmp_path):
     with pytest.raises(ScenarioError, match="the model type 'maxwell' cannot run a "
                        "recording's sampled length and stimulus"):
         load_scenario(_write(tmp_path, text))
+
+
+def test_a_csv_recording_on_a_switched_model_is_one_line_from_run(tmp_path, monkeypatch,
+                                                                  capsys):
+    """A CSV whose header names a length column is a recording: on a Maxwell body the run
+    refuses it in one line naming the model type, and writes nothing."""
+    monkeypatch.chdir(tmp_path)
+    path = _write(tmp_path, MAXWELL.format(parameters=K_C))
+    (tmp_path / "loop.csv").write_text("time,length,force\n0,0,1\n0.1,0.1,2\n0.2,0.2,3\n")
+    before = sorted(p.name for p in tmp_path.rglob("*"))
+    status = cli(["run", str(path), "--out", str(tmp_path / "run")])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert status == 2 and len(err) == 1
+    assert "the model type 'maxwell' cannot run a recording's sampled length" in err[0]
+    assert sorted(p.name for p in tmp_path.rglob("*")) == before

@@ -52,20 +52,19 @@ def check_data_files(scenario) -> int:
 def _check_fit_target(scenario, key: str, path: Path, where: str | None) -> None:
     """Read a fit target as the fit will (its units, kept cycles; a recording on a model
     that can run it)."""
-    from ..fitting.targets import RecordedTarget, load_target
+    from ..fitting.targets import is_recording, load_target
     from .specs.fit import check_recording_model
 
     group, _, index = key.removeprefix("analysis.").partition("[")
     item = scenario.data["analysis"][group][int(index.partition("]")[0])]
     try:
-        data = load_target(path, item)
+        if is_recording(path, item):
+            check_recording_model(scenario.data["model"]["type"], key)
+        load_target(path, item)
+    except ScenarioError as exc:
+        raise exc.in_file(where) if where else exc from None
     except DataFileError as exc:
         raise ScenarioError(f"cannot use the target: {exc}", key=key, file=where) from None
-    if isinstance(data, RecordedTarget):
-        try:
-            check_recording_model(scenario.data["model"]["type"], key)
-        except ScenarioError as exc:
-            raise exc.in_file(where) if where else exc from None
 
 
 def _csv_options(section: dict, path: Path, fmt: str) -> dict:

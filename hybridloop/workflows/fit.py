@@ -30,7 +30,7 @@ import numpy as np
 from ..core.errors import DataFileError, HybridloopError
 from ..core.work import net_work, pearson_r
 from ..fitting.calibrate import FitResult, Parameter, calibrate
-from ..fitting.targets import RecordedTarget, load_target
+from ..fitting.targets import RecordedTarget, is_recording, load_target
 from ..scenario.load import Scenario, scenario_from_text
 from ..scenario.specs.fit import DEFAULT_STEP, STEPS, check_recording_model
 from .runner import RunContext
@@ -104,9 +104,10 @@ def protocols(scenario: Scenario, group: str) -> list[Protocol]:
         if "file" in item:
             window = spec["cycles"] * scenario.replace(**item["set"]).length_protocol().period
             path = scenario.base_dir / item["file"]
+            if is_recording(path, item):
+                check_recording_model(scenario["model"]["type"], f"analysis.{group}[{i}].file")
             data = load_target(path, item)
             if isinstance(data, RecordedTarget):
-                check_recording_model(scenario["model"]["type"], f"analysis.{group}[{i}].file")
                 kept = data.kept
                 out.append(Protocol(Path(item["file"]).stem, item["set"], item["weight"],
                                     data.time[kept], data.force[kept], recording=data))
