@@ -5,7 +5,10 @@ Each protocol (a target or a holdout) is the scenario with the protocol's ``set`
 overrides; the model runs ``run.cycles`` length cycles from its documented initial state
 and the last ``analysis.cycles`` are compared: the target's ``t`` is measured from the start
 of those cycles, and the model's force is interpolated linearly onto it (``np.interp``). A
-residual row is every target's √weight·(model − target), forces first, then the net works.
+recording target instead drives the model with its own sampled length and stimulus
+(``run_recording``) and is compared over its kept cycles; an isometric target compares the
+steady isometric force (``run_isometric``). A residual row is every target's
+√weight·(model − target), forces first, then the net works and isometric forces.
 
 Where the parameter vectors run: the switched models of the Taichi batch (Maxwell, SLS,
 Hill) run every protocol of every vector of one call in one batch (``switched.batch``:
