@@ -591,3 +591,33 @@ def test_a_csv_recording_on_a_switched_model_is_one_line_from_run(tmp_path, monk
     assert status == 2 and len(err) == 1
     assert "the model type 'maxwell' cannot run a recording's sampled length" in err[0]
     assert sorted(p.name for p in tmp_path.rglob("*")) == before
+
+
+def test_a_recording_is_read_in_its_units_and_cut_into_its_kept_cycles(tmp_path):
+    """A CSV recording (time, length in mm, force in mN, stimulus) of 3 cycles of 64
+    samples: named units become SI (mm → 1e-3), a scale of 1 mm per model unit gives the
+    file's numbers back; keep = "2" keeps the second sine cycle only, 64 samples long, and
+    the stimulus channel is read as written."""
+    from hybridloop.fitting.targets import is_recording, load_target
+
+    period = 40.0
+    t = period * np.arange(3 * 64 + 1) / 64
+    length = 2.0 + np.sin(2 * np.pi * t / period)
+    force = 0.3 + 0.1 * np.cos(2 * np.pi * t / period)
+    on = ((t % period) < period / 4).astype(int)
+    path = tmp_path / "rec.csv"
+    path.write_text("time,length,force,stimulus\n" + "".join(
+        f"{a!r},{b!r},{c!r},{d}\n" for a, b, c, d in zip(
+            t.tolist(), length.tolist(), force.tolist(), on.tolist(), strict=True)))
+    assert is_recording(path)
+    si = load_target(path, {"units": {"length": "mm", "force": "mN"}, "keep": "2"})
+    np.testing.assert_allclose(si.length, 1e-3 * length, rtol=1e-15)
+    np.testing.assert_allclose(si.force, 1e-3 * force, rtol=1e-15)
+    assert len(si.cycles) == 1 and si.cycles[0][1] - si.cycles[0][0] == 64
+    assert period <= si.time[si.cycles[0][0]] <= period * (1 + 1 / 64)
+    scaled = load_target(path, {"units": {"time": "ms", "length": "mm"},
+                                "scale": {"time": 1e-3, "length": 1e-3}})
+    np.testing.assert_allclose(scaled.time, t, rtol=1e-14)
+    np.testing.assert_allclose(scaled.length, length, rtol=1e-15)
+    np.testing.assert_array_equal(scaled.stimulus, on)
+    assert len(scaled.cycles) == 3

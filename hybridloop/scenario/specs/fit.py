@@ -118,9 +118,9 @@ class _Targets(Field):
             if "units" in target:
                 item["units"] = _units(target["units"], f"{where}.units")
             if "scale" in target:
-                if "units" not in target:
-                    raise ScenarioError("scale converts the units a target names: give units "
-                                        "= { … } too", key=f"{where}.scale")
+                if "units" not in target and not target["file"].lower().endswith(".ddf"):
+                    raise ScenarioError("scale converts the units a target names (or a .ddf "
+                                        "names): give units = { … } too", key=f"{where}.scale")
                 item["scale"] = _scale(target["scale"], f"{where}.scale")
             if "keep" in target:
                 if not isinstance(target["keep"], str):
