@@ -5,8 +5,9 @@ out with dense tables: per power k of β = ε^{k/C} the fragmentation matrix
 ``F[k] = P_k − diag(loss_k)`` of the gaps and the event-rate rows ``R[k]`` (attachment
 flux, gaps of one site filled, clusters grown, clusters started); the merge tables of run
 pairs (a, b) → a + b + 1 spread on two pivots ``(lo, hi, w_lo, w_hi)``; the "+1" shift
-tables; the detachment tables of clusters; the anchor grid. ``n_clu == 0`` selects the
-"gaps" closure (consecutive gaps independent), otherwise the "runs" closure.
+tables; the detachment tables of clusters; the anchor grid. A capacity ``n_clu == 0``
+compiles the "gaps" closure (consecutive gaps independent), otherwise the "runs" closure:
+each kernel holds the code of one closure only.
 
 Trajectory b has the length ``L = offset_b + amp_b sin(omega_b t)`` and a plan of steps:
 step s runs from ``t[b, s]`` for ``h[b, s]`` at coupling ``eps[b, s]`` (the host puts step
@@ -31,6 +32,24 @@ N_RATES = 4  # attachment flux, fill, grow, new cluster
 # empty, gives every chunk at most one trajectory (measured on 2 threads: 1.96× for a trivial
 # kernel from 2 trajectories up, 1.6× for 64 mean-field trajectories).
 SPREAD = 512
+
+
+def _size(shape) -> int:
+    size = 1
+    for k in shape:
+        size *= k
+    return size
+
+
+@ti.func
+def _unflat(q, shape: ti.template()):
+    """The index of row-major position q in a field of ``shape``."""
+    idx = ti.Vector(ti.static([0] * len(shape)), dt=ti.i32)
+    rest = q
+    for d in ti.static(range(len(shape) - 1, -1, -1)):
+        idx[d] = rest % shape[d]
+        rest = rest // shape[d]
+    return idx
 
 
 @dataclass(frozen=True)
@@ -125,7 +144,7 @@ class MeanfieldBatch:
     def attached(self, b):
         ng, nc = self.sizes[0], self.sizes[1]
         rho = 0.0
-        if nc == 0:
+        if ti.static(self.cfg.n_clu == 0):
             for g in range(ng):
                 rho += self.z[b, g]
         else:
@@ -182,11 +201,13 @@ class MeanfieldBatch:
             wsum += w
         rho = self.attached(b)
         g_mean = release / (rho if rho > 0.0 else 1.0)
-        for j in range(N_RATES):
-            r = 0.0
-            for g in range(ng):
-                r += self.Rw[b, j, g] * self.z[b, g]
-            self.rate[b, j] = r
+        r = ti.Vector.zero(ti.f64, N_RATES)
+        for g in range(ng):  # the four rates in one pass: a loop per rate is four times the code
+            zg = self.z[b, g]
+            for j in ti.static(range(N_RATES)):
+                r[j] += self.Rw[b, j, g] * zg
+        for j in ti.static(range(N_RATES)):
+            self.rate[b, j] = r[j]
         for g in range(ng):
             acc = 0.0
             if self.use_f[b] != 0:
@@ -195,7 +216,7 @@ class MeanfieldBatch:
             self.k[b, s, g] = acc
         for m in range(nc):
             self.k[b, s, ng + m] = 0.0
-        if nc == 0:
+        if ti.static(self.cfg.n_clu == 0):
             self.merge(b, 0, ng, self.gm_lo, self.gm_hi, self.gm_wl, self.gm_wh,
                        g_mean / (rho if rho > 0.0 else 1.0), s)
             for g in range(ng):
@@ -277,13 +298,81 @@ class MeanfieldBatch:
         self.last_eps[b] = eps
         self.use_f[b] = 1
 
+    # ------------------------------------------------------------------ transfers
+    # Field.from_numpy and to_numpy compile one small kernel per field (about 50 here, each
+    # ~60 ms to load from the offline cache), so each group of fields that moves at one time
+    # moves as one flat host buffer through one kernel: ``put`` fills a group, ``get`` reads it.
+    GROUPS = {
+        "lattice": ("F", "R", "gm_lo", "gm_hi", "gm_wl", "gm_wh", "cm_lo", "cm_hi", "cm_wl",
+                    "cm_wh", "gu_lo", "gu_hi", "gu_wl", "gu_wh", "cu_lo", "cu_hi", "cu_wl",
+                    "cu_wh", "DP", "d_loss", "d_single", "d_edge", "d_inner", "att_w",
+                    "anchor", "g0", "sizes", "par"),
+        "start": ("amp", "omega", "offset", "x", "work", "last_eps"),
+        "block": ("t", "h", "eps"),
+        "records": ("rec_force", "rec_att", "rec_x"),
+        "end": ("x", "work"),
+    }
+
+    def layout(self, group: str) -> list[tuple[str, int, bool]]:
+        """(name, offset, is_int) of each field of ``group`` in its flat buffers (f64, i32)."""
+        out, off = [], {False: 0, True: 0}
+        for name in self.GROUPS[group]:
+            field = getattr(self, name)
+            is_int = field.dtype == ti.i32
+            out.append((name, off[is_int], is_int))
+            off[is_int] += _size(field.shape)
+        return out
+
+    def buffer_sizes(self, group: str) -> tuple[int, int]:
+        sizes = [0, 0]
+        for name in self.GROUPS[group]:
+            field = getattr(self, name)
+            sizes[field.dtype == ti.i32] += _size(field.shape)
+        return sizes[0], sizes[1]
+
+    @ti.kernel
+    def put(self, group: ti.template(), f: ti.types.ndarray(dtype=ti.f64, ndim=1),
+            n: ti.types.ndarray(dtype=ti.i32, ndim=1)):
+        # one loop over each buffer, each entry finding its field: a loop per field would be
+        # vectorised and unrolled, many times the code to load for a copy
+        for q in range(f.shape[0]):
+            for name, off, is_int in ti.static(self.layout(group)):
+                if ti.static(not is_int):
+                    field = ti.static(getattr(self, name))
+                    if off <= q < off + ti.static(_size(field.shape)):
+                        field[_unflat(q - off, field.shape)] = f[q]
+        for q in range(n.shape[0]):
+            for name, off, is_int in ti.static(self.layout(group)):
+                if ti.static(is_int):
+                    field = ti.static(getattr(self, name))
+                    if off <= q < off + ti.static(_size(field.shape)):
+                        field[_unflat(q - off, field.shape)] = n[q]
+
+    @ti.kernel
+    def get(self, group: ti.template(), f: ti.types.ndarray(dtype=ti.f64, ndim=1),
+            n: ti.types.ndarray(dtype=ti.i32, ndim=1)):
+        for q in range(f.shape[0]):
+            for name, off, is_int in ti.static(self.layout(group)):
+                if ti.static(not is_int):
+                    field = ti.static(getattr(self, name))
+                    if off <= q < off + ti.static(_size(field.shape)):
+                        f[q] = field[_unflat(q - off, field.shape)]
+        for q in range(n.shape[0]):
+            for name, off, is_int in ti.static(self.layout(group)):
+                if ti.static(is_int):
+                    field = ti.static(getattr(self, name))
+                    if off <= q < off + ti.static(_size(field.shape)):
+                        n[q] = field[_unflat(q - off, field.shape)]
+
     # ------------------------------------------------------------------ launch
     @ti.func
     def record(self, b, s, t_end, keep: ti.i32):
         """Tension and attached fraction after step s (and column 0's state if ``keep``)."""
-        for i in range(self.sizes[0] + self.sizes[1] + self.sizes[2]):
+        dim = self.sizes[0] + self.sizes[1] + self.sizes[2]
+        for i in range(dim):
             self.z[b, i] = self.x[b, i]
-            if keep != 0 and b == 0:
+        if keep != 0 and b == 0:
+            for i in range(dim):
                 self.rec_x[s, i] = self.x[b, i]
         self.rec_force[b, s] = self.tension(b, self.length(b, t_end))
         self.rec_att[b, s] = self.attached(b)

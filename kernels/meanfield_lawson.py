@@ -45,7 +45,6 @@ class LawsonBatch(MeanfieldBatch):
         self.V, self.Vinv = ti.field(f64, shape=(nc1, nc1)), ti.field(f64, shape=(nc1, nc1))
         self.lam_c = ti.field(f64, shape=nc1)
         self.INV = ti.field(f64, shape=(N_INV, cfg.dim))
-        self.n_inv = ti.field(i32, shape=())
         self.level = ti.field(i32, shape=(nb, S))
         self.entry = ti.field(i32, shape=(nb, S))
         self.lam = ti.field(f64, shape=(nb, S))
@@ -58,6 +57,13 @@ class LawsonBatch(MeanfieldBatch):
         self.defect = ti.field(f64, shape=nb)
         self.last_level = ti.field(i32, shape=nb)
         self.last_lam = ti.field(f64, shape=nb)
+
+    GROUPS = {**MeanfieldBatch.GROUPS,
+              "basis": ("V", "Vinv", "lam_c", "INV"),
+              "lawson": ("EG", "FE", "RE"),
+              "start": (*MeanfieldBatch.GROUPS["start"], "last_level", "defect"),
+              "block": (*MeanfieldBatch.GROUPS["block"], "level", "entry", "lam"),
+              "end": (*MeanfieldBatch.GROUPS["end"], "defect")}
 
     # ------------------------------------------------------------------ the factor
     @ti.func
@@ -92,7 +98,7 @@ class LawsonBatch(MeanfieldBatch):
             self.pe[b, i] = ti.exp(-half * g)
         rho = self.attached(b)
         g_ref = release / (rho if rho > 0.0 else 1.0)
-        self.gref[b] = g_ref if nc > 0 else 0.0
+        self.gref[b] = g_ref if ti.static(self.cfg.n_clu > 0) else 0.0
         for j in range(nc):
             self.cq[b, j] = ti.exp(half * g_ref * self.lam_c[j])
 
@@ -162,33 +168,28 @@ class LawsonBatch(MeanfieldBatch):
                     self.z[b, i] = self.z[b, i] + half * self.k[b, 1, i]
             if ph <= 3:
                 self.remainder(b, t if ph == 0 else (t + h if ph == 3 else t + half), ph)
-        for i in range(dim):
-            self.z[b, i] = self.z[b, i] + h / 6.0 * self.k[b, 3, i]
         self.work[b] = self.work[b] + h / 6.0 * (
             self.kw[b, 0] + 2.0 * self.kw[b, 1] + 2.0 * self.kw[b, 2] + self.kw[b, 3])
-        self.project(b)
+        self.project(b, h / 6.0)
 
     @ti.func
-    def project(self, b):
-        """x = z + D Wᵀ λ with D = |z| and (W D Wᵀ) λ = W x − W z; the defect is kept."""
+    def project(self, b, h6):
+        """z += h/6 N₄ (the step's last term), then x = z + D Wᵀ λ with D = |z| and
+        (W D Wᵀ) λ = W x − W z; the defect is kept."""
         dim = self.sizes[0] + self.sizes[1] + self.sizes[2]
-        n = self.n_inv[None]
+        n = ti.static(N_INV if self.cfg.n_clu else N_INV - 1)  # invariants of the closure
         A = ti.Matrix.zero(ti.f64, N_INV, N_INV)
         r = ti.Vector.zero(ti.f64, N_INV)
-        for p in ti.static(range(N_INV)):
-            if p < n:
-                acc = 0.0
-                for i in range(dim):
-                    acc += self.INV[p, i] * (self.x[b, i] - self.z[b, i])
-                r[p] = acc
-                for q in ti.static(range(N_INV)):
-                    if q < n:
-                        a = 0.0
-                        for i in range(dim):
-                            a += self.INV[p, i] * ti.abs(self.z[b, i]) * self.INV[q, i]
-                        A[p, q] = a
-            else:
-                A[p, p] = 1.0
+        for i in range(dim):  # one pass for every sum: a loop per sum is as much code again
+            self.z[b, i] = self.z[b, i] + h6 * self.k[b, 3, i]
+            zi, dx = ti.abs(self.z[b, i]), self.x[b, i] - self.z[b, i]
+            for p in ti.static(range(n)):
+                wp = self.INV[p, i]
+                r[p] += wp * dx
+                for q in ti.static(range(n)):
+                    A[p, q] += wp * zi * self.INV[q, i]
+        for p in ti.static(range(n, N_INV)):
+            A[p, p] = 1.0
         lam = A.inverse() @ r
         worst = 0.0
         for p in ti.static(range(N_INV)):

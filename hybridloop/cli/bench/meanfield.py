@@ -6,9 +6,14 @@ multipliers included; (2) a ``grid × grid`` (φ_A, φ_B) work map of periodic o
 batch. Beside them, the Monte Carlo (N = ``--mc-n``, dt 0.02) is timed over
 ``--mc-cycles`` cycles of the same work loop from its equilibrated state (the flow chart
 needs >= 5 cycles to call a loop steady); the ratio is Monte Carlo time / mean-field orbit
-time. Kernel compilation is timed separately (first call), the rest is the best of
-``--repeat`` runs. The orbit is also timed by return-map iteration alone (what a loop
-needs: no monodromy, no multipliers).
+time. The first call of this process is timed separately (it loads the kernels from Taichi's
+offline cache, or compiles them), the rest is the best of ``--repeat`` runs. The orbit is also
+timed by return-map iteration alone (what a loop needs: no monodromy, no multipliers).
+
+Kernel start-up is measured in two fresh processes sharing a new, empty offline cache: the
+first compiles the kernels (``cold_compile_seconds``: its first orbit minus its second), the
+second loads what the first wrote (``warm_load_seconds``), as every later command, Dask
+worker and test process does.
 """
 
 from __future__ import annotations
@@ -17,9 +22,13 @@ import argparse
 import contextlib
 import json
 import math
+import os
+import subprocess
 import sys
+import tempfile
 import time
 
+from ...core.errors import HybridloopError
 from ..args import at_least, positive_float, positive_int
 
 HELP = "mean-field sarcomere: periodic orbit and work map vs the Monte Carlo's work loop"
@@ -36,6 +45,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--repeat", type=positive_int, default=1, help="best of this many runs")
     parser.add_argument("--threads", type=positive_int, help="CPU threads for Taichi")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
+    parser.add_argument("--no-startup", action="store_true",
+                        help="skip the cold-compile and warm-load processes")
+    # the child process of the start-up measurement: two orbits, their times as JSON
+    parser.add_argument("--startup-child", action="store_true", help=argparse.SUPPRESS)
 
 
 def _orbit(model, period: float):
@@ -91,9 +104,58 @@ def _monte_carlo(n: int, period: float, cycles: int, threads):
     return time.perf_counter() - started
 
 
+def _startup_child(args) -> dict:
+    from ...core.runtime import init_taichi
+    from ...models.meanfield.model import MeanfieldModel
+    from ...models.meanfield.rhs import MeanfieldParams
+
+    started = time.perf_counter()
+    init_taichi(threads=args.threads, default_fp="f64")
+    init_s = time.perf_counter() - started
+    model = MeanfieldModel(MeanfieldParams(), reach=(-1.0, 1.0), threads=args.threads)
+    first = _orbit(model, args.period)[0]
+    second = _orbit(model, args.period)[0]
+    return {"init": init_s, "first": first, "second": second}
+
+
+def _startup(args) -> dict:
+    """Cold compile and warm load, each in a fresh process on one new offline cache."""
+    command = [sys.executable, "-m", "hybridloop", "bench", "meanfield", "--startup-child",
+               "--period", repr(args.period)]
+    if args.threads:
+        command += ["--threads", str(args.threads)]
+    runs = {}
+    with tempfile.TemporaryDirectory(prefix="hybridloop-ticache-") as cache:
+        env = {**os.environ, "TI_OFFLINE_CACHE_FILE_PATH": cache}
+        for name in ("cold", "warm"):
+            done = subprocess.run(command, env=env, capture_output=True, text=True, check=False)
+            if done.returncode != 0:
+                raise HybridloopError(f"bench meanfield: the {name} start-up process failed: "
+                                      f"{done.stderr.strip().splitlines()[-1:]}")
+            runs[name] = json.loads(done.stdout)
+    cold, warm = runs["cold"], runs["warm"]
+    return {"cold_compile_seconds": round(cold["first"] - cold["second"], 3),
+            "warm_load_seconds": round(warm["first"] - warm["second"], 3),
+            "cold_first_orbit_seconds": round(cold["first"], 3),
+            "warm_first_orbit_seconds": round(warm["first"], 3),
+            "warm_second_orbit_seconds": round(warm["second"], 3),
+            "taichi_init_seconds": round(warm["init"], 3)}
+
+
 def main(args: argparse.Namespace) -> int:
+    if args.startup_child:
+        with contextlib.redirect_stdout(sys.stderr):
+            out = _startup_child(args)
+        json.dump(out, sys.stdout)
+        print()
+        return 0
+    load_before = os.getloadavg()[0]  # the machine's load, since timings depend on it
     with contextlib.redirect_stdout(sys.stderr):
         out = _measure(args)
+        if not args.no_startup:
+            out.update(_startup(args))
+    out.update(load_average_before=round(load_before, 2),
+               load_average_after=round(os.getloadavg()[0], 2))
     if args.json:
         json.dump(out, sys.stdout, indent=2)
         print()

@@ -80,7 +80,8 @@ def _kernel(lat: Lattice, batch: int, arch, threads, lawson: LawsonTables | None
 
     # few capacities, so few compilations: 256 trajectories (a monodromy), then by 1024
     sizes = (256 if batch <= 256 else _round(batch, 1024), _round(lat.n_gap, 16),
-             _round(lat.n_clu, 16), _round(lat.anchors.size, 32), lat.params.C, BLOCK)
+             _round(lat.n_clu, 16) if lat.n_clu else 0,  # 0: the gaps closure's kernel
+             _round(lat.anchors.size, 32), lat.params.C, BLOCK)
     if lawson is None:
         cfg = MeanfieldConfig(*sizes)
         from ...kernels.meanfield import MeanfieldBatch as build
@@ -94,11 +95,8 @@ def _kernel(lat: Lattice, batch: int, arch, threads, lawson: LawsonTables | None
         cfg = LawsonConfig(*sizes, entries=entries)
     kern = _KERNELS.get(cfg, build)  # sizes are run-time values
     if getattr(kern, "loaded_lattice", None) is not lat:  # load this lattice's tables
-        for name, arr in tables(lat).items():
-            field = getattr(kern, name)
-            field.from_numpy(padded(arr, field.shape))
-        kern.sizes.from_numpy(np.array([lat.n_gap, lat.n_clu, lat.anchors.size],
-                                       dtype=np.int32))
+        _put(kern, "lattice", {**tables(lat), "sizes": np.array(
+            [lat.n_gap, lat.n_clu, lat.anchors.size], dtype=np.int32)})
         kern.loaded_lattice = lat
         kern.loaded_basis = None
     if lawson is not None:
@@ -106,17 +104,40 @@ def _kernel(lat: Lattice, batch: int, arch, threads, lawson: LawsonTables | None
     return kern
 
 
+def _put(kern, group: str, arrays: dict[str, np.ndarray]) -> None:
+    """The fields of ``group`` (``kernels/meanfield.py``'s ``GROUPS``) set to ``arrays``, each
+    in the leading corner of its field (a field without an array is zeroed), in one launch."""
+    nf, ni = kern.buffer_sizes(group)
+    f, n = np.zeros(max(nf, 1)), np.zeros(max(ni, 1), dtype=np.int32)
+    for name, off, is_int in kern.layout(group):
+        field = getattr(kern, name)
+        if name in arrays:
+            flat = padded(arrays[name], field.shape).ravel()
+            (n if is_int else f)[off:off + flat.size] = flat
+    kern.put(group, f, n)
+
+
+def _get(kern, group: str) -> dict[str, np.ndarray]:
+    """The fields of ``group``, read in one launch."""
+    nf, ni = kern.buffer_sizes(group)
+    f, n = np.zeros(max(nf, 1)), np.zeros(max(ni, 1), dtype=np.int32)
+    kern.get(group, f, n)
+    out = {}
+    for name, off, is_int in kern.layout(group):
+        shape = getattr(kern, name).shape
+        size = int(np.prod(shape))
+        out[name] = (n if is_int else f)[off:off + size].reshape(shape)
+    return out
+
+
 def _load_lawson(kern, lat: Lattice, tab: LawsonTables) -> None:
     if kern.loaded_basis is not lat:
-        for name, arr in (("V", tab.V), ("Vinv", tab.Vinv), ("lam_c", tab.lam_c),
-                          ("INV", lat.invariant_rows)):
-            field = getattr(kern, name)
-            field.from_numpy(padded(np.asarray(arr, dtype=float), field.shape))
-        kern.n_inv[None] = lat.invariant_rows.shape[0]
+        _put(kern, "basis", {"V": np.asarray(tab.V, dtype=float),
+                             "Vinv": np.asarray(tab.Vinv, dtype=float),
+                             "lam_c": np.asarray(tab.lam_c, dtype=float),
+                             "INV": np.asarray(lat.invariant_rows, dtype=float)})
         kern.loaded_basis = lat
-    for name, arr in (("EG", tab.gap_exps()), ("FE", tab.F), ("RE", tab.R)):
-        field = getattr(kern, name)
-        field.from_numpy(padded(arr, field.shape))
+    _put(kern, "lawson", {"EG": tab.gap_exps(), "FE": tab.F, "RE": tab.R})
 
 
 def _round(k: int, step: int) -> int:
@@ -132,33 +153,33 @@ def integrate_taichi(lat: Lattice, X: np.ndarray, plans: list[Plan], lengths: li
     kern = _kernel(lat, nb, arch, threads, tab)
     cap = kern.cfg.batch
     sine = np.array([_sine(L) for L in lengths])
-    for name, col in zip(("amp", "omega", "offset"), sine.T, strict=True):
-        getattr(kern, name).from_numpy(padded(np.asarray(col, dtype=float), (cap,)))
-    kern.x.from_numpy(padded(X.T, kern.x.shape))
-    kern.work.from_numpy(np.zeros(cap))
-    kern.last_eps.from_numpy(np.full(cap, -1.0))  # recombine the tables at the first step
+    start = {name: np.asarray(col, dtype=float)
+             for name, col in zip(("amp", "omega", "offset"), sine.T, strict=True)}
+    start.update(x=X.T, last_eps=np.full(cap, -1.0))  # recombine the tables at the first step
     if tab is not None:
-        kern.last_level.from_numpy(np.full(cap, -1, dtype=np.int32))
-        kern.defect.from_numpy(np.zeros(cap))
+        start["last_level"] = np.full(cap, -1, dtype=np.int32)
+    _put(kern, "start", start)  # work (and the Lawson defect) start at zero
     total = max(p.steps for p in plans)
     forces, atts, states = [[] for _ in range(nb)], [[] for _ in range(nb)], []
-    for start in range(0, total, BLOCK):
-        steps = min(BLOCK, total - start)
-        _load_block(kern, plans, tab, start, cap)
+    for start_step in range(0, total, BLOCK):
+        steps = min(BLOCK, total - start_step)
+        _load_block(kern, plans, tab, start_step, cap)
         if tab is None:
             kern.run(steps, nb, int(keep_states))
         else:
             kern.run_lawson(steps, nb, int(keep_states))
-        rf, ra = kern.rec_force.to_numpy(), kern.rec_att.to_numpy()
+        rec = _get(kern, "records")
+        rf, ra = rec["rec_force"], rec["rec_att"]
         for b, p in enumerate(plans):
-            sl = slice(start, min(start + steps, p.steps))
+            sl = slice(start_step, min(start_step + steps, p.steps))
             keep = p.sample[sl]
             forces[b].append(rf[b, :sl.stop - sl.start][keep])
             atts[b].append(ra[b, :sl.stop - sl.start][keep])
             if keep_states and b == 0:
-                states.append(kern.rec_x.to_numpy()[:sl.stop - sl.start][keep, :lat.dim])
-    defect = float(kern.defect.to_numpy()[:nb].max()) if tab is not None else 0.0
-    return BatchOut(kern.x.to_numpy()[:nb, :lat.dim].T.copy(), kern.work.to_numpy()[:nb].copy(),
+                states.append(rec["rec_x"][:sl.stop - sl.start][keep, :lat.dim])
+    end = _get(kern, "end")
+    defect = float(end["defect"][:nb].max()) if tab is not None else 0.0
+    return BatchOut(end["x"][:nb, :lat.dim].T.copy(), end["work"][:nb].copy(),
                     [np.concatenate(f) for f in forces], [np.concatenate(a) for a in atts],
                     np.concatenate(states) if keep_states else None, defect)
 
@@ -176,10 +197,7 @@ def _load_block(kern, plans, tab: LawsonTables | None, start: int, cap: int) -> 
             if tab is not None:
                 c = tab.choices[b]
                 level[b, :k], entry[b, :k], lam[b, :k] = c.level[sl], c.entry[sl], c.lam[sl]
-    kern.t.from_numpy(t)
-    kern.h.from_numpy(h)
-    kern.eps.from_numpy(eps)
+    arrays = {"t": t, "h": h, "eps": eps}
     if tab is not None:
-        kern.level.from_numpy(level)
-        kern.entry.from_numpy(entry)
-        kern.lam.from_numpy(lam)
+        arrays.update(level=level, entry=entry, lam=lam)
+    _put(kern, "block", arrays)
