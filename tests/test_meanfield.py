@@ -80,6 +80,31 @@ def test_conservation_through_switches_and_length_changes(closure):
     assert np.all(out.X > -1e-12)
 
 
+@pytest.mark.slow  # compiles one put and one get kernel per group of fields (~10 s)
+def test_kernel_transfers_are_exact_round_trips():
+    """Every field of every transfer group (``put``/``get``, one flat buffer per dtype) reads
+    back bit for bit what was written: the flat offsets and the row-major index decomposition
+    of 1-, 2- and 3-dimensional fields agree with NumPy's."""
+    from hybridloop.kernels.meanfield_lawson import LawsonBatch, LawsonConfig
+
+    from hybridloop.core.runtime import init_taichi
+    from hybridloop.models.meanfield.taichi_driver import _get, _put
+
+    init_taichi(default_fp="f64")
+    kern = LawsonBatch(LawsonConfig(4, 5, 3, 7, 2, 6, entries=2, levels=2))  # smallest sizes
+    rng = np.random.default_rng(7)
+    for group, names in kern.GROUPS.items():
+        arrays = {}
+        for name in names:
+            field = getattr(kern, name)
+            arrays[name] = (rng.integers(-99, 99, field.shape, dtype=np.int32)
+                            if "i32" in str(field.dtype) else rng.standard_normal(field.shape))
+        _put(kern, group, arrays)
+        back = _get(kern, group)
+        for name in names:
+            assert np.array_equal(back[name], arrays[name]), (group, name)
+
+
 @pytest.mark.parametrize("closure,method", [pytest.param("gaps", "lawson", marks=pytest.mark.slow),
                                             ("runs", "lawson"), ("runs", "rk4")])
 def test_kernel_matches_numpy_reference(closure, method):
