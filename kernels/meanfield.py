@@ -301,16 +301,16 @@ class MeanfieldBatch:
     # ------------------------------------------------------------------ transfers
     # Field.from_numpy and to_numpy compile one small kernel per field (about 50 here, each
     # ~60 ms to load from the offline cache), so each group of fields that moves at one time
-    # moves as one flat host buffer through one kernel: ``put`` fills a group, ``get`` reads it.
+    # moves as one flat host buffer through one kernel: ``put`` fills a group, ``get`` reads it
+    # (few groups: each kernel also costs ~40 kB of code to load, however few fields it moves).
     GROUPS = {
         "lattice": ("F", "R", "gm_lo", "gm_hi", "gm_wl", "gm_wh", "cm_lo", "cm_hi", "cm_wl",
                     "cm_wh", "gu_lo", "gu_hi", "gu_wl", "gu_wh", "cu_lo", "cu_hi", "cu_wl",
                     "cu_wh", "DP", "d_loss", "d_single", "d_edge", "d_inner", "att_w",
-                    "anchor", "g0", "sizes", "par"),
-        "start": ("amp", "omega", "offset", "x", "work", "last_eps"),
-        "block": ("t", "h", "eps"),
-        "records": ("rec_force", "rec_att", "rec_x"),
-        "end": ("x", "work"),
+                    "anchor", "g0", "sizes", "par"),  # once per lattice
+        "start": ("amp", "omega", "offset", "x", "work", "last_eps"),  # once per batch
+        "block": ("t", "h", "eps"),  # once per launch
+        "records": ("rec_force", "rec_att", "rec_x", "x", "work"),  # read after each launch
     }
 
     def layout(self, group: str) -> list[tuple[str, int, bool]]:

@@ -58,12 +58,11 @@ class LawsonBatch(MeanfieldBatch):
         self.last_level = ti.field(i32, shape=nb)
         self.last_lam = ti.field(f64, shape=nb)
 
-    GROUPS = {**MeanfieldBatch.GROUPS,
-              "basis": ("V", "Vinv", "lam_c", "INV"),
-              "lawson": ("EG", "FE", "RE"),
-              "start": (*MeanfieldBatch.GROUPS["start"], "last_level", "defect"),
+    GROUPS = {"lattice": (*MeanfieldBatch.GROUPS["lattice"], "V", "Vinv", "lam_c", "INV"),
+              "start": (*MeanfieldBatch.GROUPS["start"], "EG", "FE", "RE", "last_level",
+                        "defect"),
               "block": (*MeanfieldBatch.GROUPS["block"], "level", "entry", "lam"),
-              "end": (*MeanfieldBatch.GROUPS["end"], "defect")}
+              "records": (*MeanfieldBatch.GROUPS["records"], "defect")}
 
     # ------------------------------------------------------------------ the factor
     @ti.func

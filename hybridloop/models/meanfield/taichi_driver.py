@@ -2,10 +2,11 @@
 out.
 
 ``integrate_taichi`` is ``batch.integrate`` on ``kernels/meanfield.py`` (RK4) or
-``kernels/meanfield_lawson.py`` (Lawson): the lattice's tables are loaded once per compiled
-kernel (capacities are rounded, so one compilation serves many lattices), the Lawson tables of
-the batch (ε levels, gap exponentials, the cluster eigenbasis, the invariant rows) on every
-call, and the plans go in blocks of ``BLOCK`` steps per launch.
+``kernels/meanfield_lawson.py`` (Lawson): the lattice's tables (with the cluster eigenbasis and
+the invariant rows) are loaded once per compiled kernel (capacities are rounded, so one
+compilation serves many lattices), the Lawson tables of the batch (ε levels, gap
+exponentials) on every call, and the plans go in blocks of ``BLOCK`` steps per launch. Each
+group of fields moves as one flat buffer through the kernel's ``put`` and ``get``.
 """
 
 from __future__ import annotations
@@ -95,12 +96,15 @@ def _kernel(lat: Lattice, batch: int, arch, threads, lawson: LawsonTables | None
         cfg = LawsonConfig(*sizes, entries=entries)
     kern = _KERNELS.get(cfg, build)  # sizes are run-time values
     if getattr(kern, "loaded_lattice", None) is not lat:  # load this lattice's tables
-        _put(kern, "lattice", {**tables(lat), "sizes": np.array(
-            [lat.n_gap, lat.n_clu, lat.anchors.size], dtype=np.int32)})
+        arrays = {**tables(lat), "sizes": np.array([lat.n_gap, lat.n_clu, lat.anchors.size],
+                                                   dtype=np.int32)}
+        if lawson is not None:  # the cluster eigenbasis and the invariants: the lattice's too
+            arrays.update(V=np.asarray(lawson.V, dtype=float),
+                          Vinv=np.asarray(lawson.Vinv, dtype=float),
+                          lam_c=np.asarray(lawson.lam_c, dtype=float),
+                          INV=np.asarray(lat.invariant_rows, dtype=float))
+        _put(kern, "lattice", arrays)
         kern.loaded_lattice = lat
-        kern.loaded_basis = None
-    if lawson is not None:
-        _load_lawson(kern, lat, lawson)
     return kern
 
 
@@ -130,16 +134,6 @@ def _get(kern, group: str) -> dict[str, np.ndarray]:
     return out
 
 
-def _load_lawson(kern, lat: Lattice, tab: LawsonTables) -> None:
-    if kern.loaded_basis is not lat:
-        _put(kern, "basis", {"V": np.asarray(tab.V, dtype=float),
-                             "Vinv": np.asarray(tab.Vinv, dtype=float),
-                             "lam_c": np.asarray(tab.lam_c, dtype=float),
-                             "INV": np.asarray(lat.invariant_rows, dtype=float)})
-        kern.loaded_basis = lat
-    _put(kern, "lawson", {"EG": tab.gap_exps(), "FE": tab.F, "RE": tab.R})
-
-
 def _round(k: int, step: int) -> int:
     return max(step, -(-int(k) // step) * step)
 
@@ -156,11 +150,13 @@ def integrate_taichi(lat: Lattice, X: np.ndarray, plans: list[Plan], lengths: li
     start = {name: np.asarray(col, dtype=float)
              for name, col in zip(("amp", "omega", "offset"), sine.T, strict=True)}
     start.update(x=X.T, last_eps=np.full(cap, -1.0))  # recombine the tables at the first step
-    if tab is not None:
-        start["last_level"] = np.full(cap, -1, dtype=np.int32)
+    if tab is not None:  # this batch's ε levels and gap exponentials
+        start.update(EG=tab.gap_exps(), FE=tab.F, RE=tab.R,
+                     last_level=np.full(cap, -1, dtype=np.int32))
     _put(kern, "start", start)  # work (and the Lawson defect) start at zero
     total = max(p.steps for p in plans)
     forces, atts, states = [[] for _ in range(nb)], [[] for _ in range(nb)], []
+    rec = _get(kern, "records") if total == 0 else {}
     for start_step in range(0, total, BLOCK):
         steps = min(BLOCK, total - start_step)
         _load_block(kern, plans, tab, start_step, cap)
@@ -177,9 +173,8 @@ def integrate_taichi(lat: Lattice, X: np.ndarray, plans: list[Plan], lengths: li
             atts[b].append(ra[b, :sl.stop - sl.start][keep])
             if keep_states and b == 0:
                 states.append(rec["rec_x"][:sl.stop - sl.start][keep, :lat.dim])
-    end = _get(kern, "end")
-    defect = float(end["defect"][:nb].max()) if tab is not None else 0.0
-    return BatchOut(end["x"][:nb, :lat.dim].T.copy(), end["work"][:nb].copy(),
+    defect = float(rec["defect"][:nb].max()) if tab is not None else 0.0
+    return BatchOut(rec["x"][:nb, :lat.dim].T.copy(), rec["work"][:nb].copy(),
                     [np.concatenate(f) for f in forces], [np.concatenate(a) for a in atts],
                     np.concatenate(states) if keep_states else None, defect)
 
