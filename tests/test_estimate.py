@@ -110,7 +110,8 @@ MEASURED = [
     (FIG6, ["model.n=50000"], 66.0),     # from its CPU time, 2026-12-21
     (ROOT / "scenarios" / "examples" / "crossbridge_basis.toml", [], 12.3),
     (ROOT / "scenarios" / "examples" / "flowchart_export.toml", [], 5.3),
-    (ROOT / "scenarios" / "paper" / "fig6_meanfield.toml", [], 20.6),
+    (ROOT / "scenarios" / "paper" / "fig6_meanfield.toml", [], 8.7),  # CPU-s, load 1.2
+    (ROOT / "scenarios" / "examples" / "meanfield_workmap.toml", [], 47.5),  # CPU-s, load 2-3
     (ROOT / "scenarios" / "examples" / "meanfield_workmap.toml", [], 41.0),
     (ROOT / "scenarios" / "examples" / "recorded_flowchart.toml", [], 3.1),
     # the characterisation, CPU seconds (docs/characterize.md, "Cost estimate")

@@ -31,9 +31,11 @@ F64 = 8
 # (docs/validation.md, "Estimates against measured runs").
 START_UP = 2.5
 TAICHI_LOAD = 1.5
-# A mean-field run also builds its lattice's tables and solves its isometric steady states
-# (Newton) before it integrates: measured on paper/fig6_meanfield (CPU time less the rest).
-MEANFIELD_SETUP = 11.0
+# A mean-field run also builds its lattice's tables, loads its kernels' transfer groups and
+# solves its isometric steady states (Newton) before it integrates: measured on
+# paper/fig6_meanfield at one period (T = 100: 5.7 CPU-s in all, 2026-12-21, load 2.5) less
+# START_UP and TAICHI_LOAD.
+MEANFIELD_SETUP = 2.0
 # Return-map iterations a mean-field work-map orbit takes to its tolerance (1e-9): chosen
 # so that the estimate of examples/meanfield_workmap matches its measured batch (35 s).
 MEANFIELD_MAP_CYCLES = 25
@@ -48,8 +50,8 @@ def fixed_seconds(data: dict) -> float:
 def process_seconds(data: dict) -> float:
     """The part of ``fixed_seconds`` a process pays once, whatever the runs it makes: Taichi's
     kernel load and the mean field's tables. A sweep's worker keeps them for all its points
-    (measured on paper/fig6_validity_map_meanfield: about 35 CPU-s per worker and 3.0 CPU-s
-    per point, docs/sweeps.md)."""
+    (measured on paper/fig6_validity_map_meanfield: about 5.5 CPU-s per worker and 1.0–1.6
+    CPU-s per point in one process, docs/sweeps.md)."""
     model = data.get("model") or {}
     seconds = TAICHI_LOAD if model.get("engine") == "taichi" else 0.0
     # the characterisation counts its mean-field lattices and steady states itself
