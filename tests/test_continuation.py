@@ -50,9 +50,10 @@ def _closed_forms(scenario, key, point):
     return exact_cycle_work(model, length, stim), model.multipliers(stim)[0]
 
 
-@pytest.mark.parametrize("key, start, stop", [("length.omega", 0.8, 1.6),
-                                              ("stimulus.on", 20.0, 120.0),
-                                              ("stimulus.off", 180.0, 300.0)])
+@pytest.mark.parametrize("key, start, stop", [
+    pytest.param("length.omega", 0.8, 1.6, marks=pytest.mark.slow),
+    pytest.param("stimulus.on", 20.0, 120.0, marks=pytest.mark.slow),
+    ("stimulus.off", 180.0, 300.0)])
 def test_maxwell_branch_matches_the_closed_forms(key, start, stop):
     # multiplier exp(−(Δt_A/τ_A + Δt_B/τ_B)) and the exact piecewise net work, to 1e-8
     scenario = _maxwell()
@@ -70,6 +71,7 @@ def test_maxwell_branch_matches_the_closed_forms(key, start, stop):
         assert point.stable
 
 
+@pytest.mark.slow
 def test_fixed_duty_moves_both_planes_and_the_section():
     scenario = _maxwell()
     family = scenario_family(scenario, "stimulus.on", fixed_duty=True)
@@ -83,6 +85,7 @@ def test_fixed_duty_moves_both_planes_and_the_section():
         assert point.work == pytest.approx(work, abs=1e-8)
 
 
+@pytest.mark.slow
 def test_hill_branch_equals_single_orbit_runs():
     # the branch points are the orbits find_orbit gives at the same ω (same RK4 steps)
     scenario = load_scenario(HILL)
@@ -113,6 +116,7 @@ def _rotation_family() -> Family:
     return Family(make, lambda p: 0.0, "p")
 
 
+@pytest.mark.slow
 def test_neimark_sacker_point_of_a_linear_rotation():
     st = Settings(-0.2, 0.15, 0.1, 1e-5, 0.1, 20, dt=0.02, transient=0)
     branch = continue_branch(_rotation_family(), [0.0, 0.0], st)

@@ -32,6 +32,9 @@ matplotlib.use("Agg")
 ROOT = Path(__file__).resolve().parents[1]
 SCENARIOS = ROOT / "scenarios"
 
+# The overrides are the smallest runs that still draw every panel and element of the figure
+# (the checks are on the drawn objects, not on the numbers): a work map of 8 x 4 cells at 64
+# steps a cycle, a branch of seven points with two loops drawn, an orbit at 64 samples.
 RUNS = [  # (shipped scenario, overrides, figures it saves)
     ("examples/crossbridge_basis", ["model.n=2000", "run.replicas=2", "run.cycles=2"],
      {"loops"}),
@@ -40,13 +43,13 @@ RUNS = [  # (shipped scenario, overrides, figures it saves)
                                           "analysis.max_cycles=4"],
                  {"flowchart", "flowchart_small_amplitude"}, marks=pytest.mark.slow),
     ("examples/recorded_flowchart", [], {"recorded_flowchart"}),
-    ("paper/figS1_hill_orbit", ["run.samples_per_cycle=128"], {"orbit"}),
-    ("examples/workmap_maxwell", ["analysis.grid=16", "analysis.frequencies=8"],
-     {"work_map"}),
-    ("examples/continuation_phase", ["analysis.step=30.0", "analysis.max_step=40.0"],
-     {"branch", "work_loops"}),
-    ("examples/workloopR_duration", [], {"loo_loops", "loo_scores", "activation",
-                                         "shape_space"}),
+    ("paper/figS1_hill_orbit", ["run.samples_per_cycle=64", "run.dt=0.008"], {"orbit"}),
+    ("examples/workmap_maxwell", ["analysis.grid=8", "analysis.frequencies=4",
+                                  "analysis.steps_per_cycle=64"], {"work_map"}),
+    ("examples/continuation_phase", ["analysis.step=60.0", "analysis.max_step=90.0",
+                                     "analysis.loops=2"], {"branch", "work_loops"}),
+    pytest.param("examples/workloopR_duration", [], {"loo_loops", "loo_scores", "activation",
+                                                     "shape_space"}, marks=pytest.mark.slow),
 ]
 
 
@@ -131,6 +134,7 @@ def test_sweep_maps_of_three_axes_and_one_axis_pass_the_checklist(monkeypatch, t
     assert_checklist(line)
 
 
+@pytest.mark.slow
 def test_the_continuation_figure_plots_log_multipliers_against_the_parameter(tmp_path,
                                                                             figures):
     scenario = load_scenario(SCENARIOS / "examples" / "continuation_hill_frequency.toml",

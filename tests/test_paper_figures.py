@@ -67,6 +67,7 @@ def test_generic_loops_workflow_reproduces_eq9_for_a_switched_material(run, tmp_
     assert s["metrics"]["cycles_used"] == 2
 
 
+@pytest.mark.slow
 def test_fig3c_traversal_lies_on_the_nyquist_semicircle_and_keeps_ideal_work(run, tmp_path):
     s = run("paper/fig3c_maxwell.toml", tmp_path)
     points = s["metrics"]["frequencies"]
