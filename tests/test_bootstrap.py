@@ -64,6 +64,7 @@ def _coverage_bounds(m: int, nominal: float) -> tuple[float, float]:
     return nominal - 4 * sd, nominal + 4 * sd
 
 
+@pytest.mark.slow
 def test_intervals_cover_the_net_work_of_synthetic_sculpin_loops():
     """300 experiments of 20 cycles, each cycle the generator's loop with its 2 % noise:
     the 95 % percentile interval of the cycle mean's net work covers the noiseless net
@@ -136,6 +137,7 @@ def _chart(recs, count: int, seed: int = 0):
     return compare(wl.length, wl.force, curves), spreads
 
 
+@pytest.mark.slow
 def test_recorded_flowchart_intervals_cover_the_noiseless_comparisons():
     """60 synthetic experiments (10 cycles per record, noise 0.03 per sample): the
     intervals of the candidates that are linear in the records' means cover the noiseless

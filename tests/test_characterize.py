@@ -84,6 +84,7 @@ def maxwell_closed_form(k, c, omega):
     return k * wt**2 / (1 + wt**2), k * wt / (1 + wt**2)
 
 
+@pytest.mark.slow
 def test_maxwell_frequency_response_equals_its_closed_form_moduli(tmp_path):
     out = run_scenario(_scenario(tmp_path, MAXWELL), tmp_path / "run")
     header, table = _table(out, "frequency_response.csv")
@@ -96,6 +97,7 @@ def test_maxwell_frequency_response_equals_its_closed_form_moduli(tmp_path):
     assert (out / "figures" / "frequency_response.png").is_file()
 
 
+@pytest.mark.slow
 def test_sls_frequency_response_equals_its_closed_form_moduli():
     k_inf, arms = 0.5, [(1.0, 1.0), (2.0, 0.5)]
     state = ViscoelasticState(0.3, k_inf, tuple(MaxwellArm(k, c) for k, c in arms))
@@ -109,6 +111,7 @@ def test_sls_frequency_response_equals_its_closed_form_moduli():
         assert r.f0 == pytest.approx(0.3, abs=1e-9)
 
 
+@pytest.mark.slow
 def test_meanfield_force_stimulus_rises_to_the_eps1_closed_form(tmp_path):
     out = run_scenario(_scenario(tmp_path, MEANFIELD), tmp_path / "run")
     header, table = _table(out, "force_stimulus.csv")
