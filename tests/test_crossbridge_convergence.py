@@ -71,6 +71,7 @@ def test_expected_scheme_is_first_order():
     np.testing.assert_allclose(order, 1.0, atol=0.06)
 
 
+@pytest.mark.slow
 def test_monte_carlo_matches_expected_scheme_at_three_steps():
     """The kernel follows its own scheme's expectation at each dt (within 4 SE), and the
     differences between step sizes are tens of standard errors: a first-order trend."""

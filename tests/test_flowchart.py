@@ -42,6 +42,7 @@ def _period(summary, period):
     return next(f for f in summary["metrics"]["frequencies"] if f["period"] == period)
 
 
+@pytest.mark.slow
 def test_run_folder_records_everything(summary):
     names = {c["name"] for c in summary["comparisons"]}
     assert "T60 predicted vs work loop" in names and "T10 spliced vs work loop" in names
@@ -53,6 +54,7 @@ def test_run_folder_records_everything(summary):
                                             "small_A", "small_B"}
 
 
+@pytest.mark.slow
 def test_predicted_loop_reconstructs_the_slow_work_loop(summary):
     """Claim (holds at T = 60): F = a F_A + (1 − a) F_B reproduces shape and net work."""
     p = _period(summary, 60.0)["predicted"]
@@ -61,6 +63,7 @@ def test_predicted_loop_reconstructs_the_slow_work_loop(summary):
     assert p["rms_relative"] < 0.08
 
 
+@pytest.mark.slow
 def test_spliced_loop_underlies_the_shape(summary):
     """Claim (holds at T = 60): the instantaneous splice already carries the shape (far
     above basis A alone); the isometric dynamics then smooth it (RMS error drops)."""
@@ -71,6 +74,7 @@ def test_spliced_loop_underlies_the_shape(summary):
     assert predicted["rms_relative"] < 0.5 * spliced["rms_relative"]
 
 
+@pytest.mark.slow
 def test_small_amplitude_basis_loops_predict_nearly_as_well(summary):
     """Claim (holds at T = 60): moduli from ΔL = 0.25 scaled to ΔL = 1 lose little."""
     f = _period(summary, 60.0)
@@ -80,6 +84,7 @@ def test_small_amplitude_basis_loops_predict_nearly_as_well(summary):
     assert abs(small["work_ratio"] - 1) < 4 * small["work_ratio_sem"]
 
 
+@pytest.mark.slow
 def test_fast_work_loop_is_not_reconstructed(summary):
     """The claim does not hold at T = 10 (faster than the activation decays): normalising
     the isometric response to 0..1 forces full swings between F_B and F_A that the work
@@ -90,6 +95,7 @@ def test_fast_work_loop_is_not_reconstructed(summary):
     assert p["rms_relative"] > 2 * _period(summary, 60.0)["predicted"]["rms_relative"]
 
 
+@pytest.mark.slow
 def test_activation_rises_at_phi_a_and_decays_after_phi_b(tmp_path):
     import numpy as np
 

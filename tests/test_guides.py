@@ -77,6 +77,7 @@ def test_the_example_recordings_are_what_their_generator_writes(tmp_path):
         assert (copy / rel).read_bytes() == (EXAMPLES / rel).read_bytes(), rel
 
 
+@pytest.mark.slow
 def test_own_recordings_walk_through(clone, capsys):
     outputs = {}
     for argv in commands(OWN):

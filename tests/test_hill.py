@@ -61,6 +61,7 @@ def test_unit_peak_twitch_and_the_papers_fitted_constants():
     assert (3.39e-4 * twitch(t, 1.0, 2.99, 13.2)).max() == pytest.approx(1.0, abs=0.015)
 
 
+@pytest.mark.slow
 def test_the_twitch_cascade_is_the_impulse_response_c_t_k_exp():
     for k in (0, 3):
         model = HillModel(HillState(1.0), HillState(0.0), dynamics="twitch", twitch_stages=k,
@@ -75,6 +76,7 @@ def test_the_twitch_cascade_is_the_impulse_response_c_t_k_exp():
             assert peak == pytest.approx(1.0, rel=1e-3)
 
 
+@pytest.mark.slow
 def test_instant_activation_gives_exactly_the_splice_of_the_basis_loops():
     model = HillModel(HillState(1.0), HillState(0.5))
     stim = PulseTrain(1.0, 0.0, PHI_A, PHI_B, FIG_S1.omega)
