@@ -36,6 +36,7 @@ def leftovers(runs: Path) -> list[str]:
         else []
 
 
+@pytest.mark.slow
 def test_parallel_runs_into_one_default_folder_keep_every_result(tmp_path):
     procs = [hybridloop("run", FAST, "--quiet", "--set", f"seed={k}", cwd=tmp_path)
              for k in range(4)]

@@ -127,6 +127,7 @@ def test_mutations_reach_both_outcomes(tmp_path):
     assert _load_text(tmp_path, dump_toml({**RAW[SHIPPED[0]], "seed": -3})) is None
 
 
+@pytest.mark.slow
 @settings(max_examples=8, deadline=None, suppress_health_check=[HealthCheck.too_slow,
                                                                  HealthCheck.function_scoped_fixture])
 @given(case=mutated(), data=corrupted())

@@ -8,6 +8,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
 from helpers.scenario_text import PROTOCOL
 
 TINY = """
@@ -49,6 +50,7 @@ def test_the_mapping_is_added_once_and_names_loaded_frozen_modules():
     assert frozen["<frozen importlib._bootstrap_external>"] == "importlib._bootstrap_external"
 
 
+@pytest.mark.slow
 def test_a_command_leaves_its_compiled_kernels_in_taichis_cache(tmp_path: Path):
     """The console script's quick exit (``system.shutdown``) must not skip the offline
     cache, which Taichi writes only when its program is destroyed."""

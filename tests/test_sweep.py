@@ -133,6 +133,7 @@ def test_variable_without_expression_and_plain_run_are_refused(tmp_path: Path, c
     assert "hybridloop sweep" in capsys.readouterr().err and not (tmp_path / "r").exists()
 
 
+@pytest.mark.slow
 def test_a_point_is_the_run_with_its_overrides_and_the_csv_holds_it(tmp_path: Path):
     plan = plan_sweep(load_scenario(write(tmp_path, BASE.format(n_on=2))))
     result = run_sweep(plan, tmp_path / "sw", workers=1, threads=1)
