@@ -103,6 +103,7 @@ def _first_order_fixed_point(phi_a, phi_b, omega, taus, levels):
         decay_a * decay_b
 
 
+@pytest.mark.slow
 def test_the_fig_s1_orbit_has_a_transient_and_its_closed_form_multiplier(tmp_path):
     scenario = load_scenario(FIG_S1, ["run.samples_per_cycle=256"])
     folder = run_scenario(scenario, tmp_path / "figS1")
@@ -138,6 +139,7 @@ def test_the_orbit_figure_shows_the_transient(tmp_path):
     assert len(loops.get_lines()) >= 3  # two basis orbits and the spliced orbit
 
 
+@pytest.mark.slow
 def test_small_work_map_with_projection_equals_the_splice(tmp_path):
     scenario = load_scenario(WORKMAP, ["analysis.grid=6", "analysis.frequencies=5",
                                        "model.jump=\"projection\"",
