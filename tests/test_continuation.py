@@ -116,7 +116,6 @@ def _rotation_family() -> Family:
     return Family(make, lambda p: 0.0, "p")
 
 
-@pytest.mark.slow
 def test_neimark_sacker_point_of_a_linear_rotation():
     st = Settings(-0.2, 0.15, 0.1, 1e-5, 0.1, 20, dt=0.02, transient=0)
     branch = continue_branch(_rotation_family(), [0.0, 0.0], st)
