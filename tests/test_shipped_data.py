@@ -67,7 +67,7 @@ def test_a_wheel_holds_the_data_and_the_scenario_runs_from_another_folder(tmp_pa
     skip = shutil.ignore_patterns("__pycache__", "*.pyc")
     for part in ("hybridloop", "kernels", "scenarios"):  # pip builds in the tree it is given
         shutil.copytree(ROOT / part, source / part, ignore=skip)
-    for part in ("pyproject.toml", "README.md"):
+    for part in ("pyproject.toml", "README.md", "LICENSE"):
         shutil.copy(ROOT / part, source / part)
     build = subprocess.run([sys.executable, "-m", "pip", "wheel", "--no-deps", "-q",
                             str(source), "-w", str(wheels)], capture_output=True, text=True,
@@ -78,6 +78,7 @@ def test_a_wheel_holds_the_data_and_the_scenario_runs_from_another_folder(tmp_pa
     (wheel,) = wheels.glob("hybridloop-*.whl")
     with zipfile.ZipFile(wheel) as archive:
         names = set(archive.namelist())
+        assert any(n.endswith(".dist-info/licenses/LICENSE") for n in names), "no LICENSE"
         for file in (f for files in WITH_DATA.values() for f in files):
             inside = "hybridloop/scenarios/" + file.relative_to(SCENARIOS.resolve()).as_posix()
             assert inside in names, inside
