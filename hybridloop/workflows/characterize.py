@@ -267,6 +267,18 @@ def _write_frequency_response(scenario: Scenario, ctx: RunContext, omegas: np.nd
         units_of(scenario["model"]["type"]), marks))
 
 
+def _hyperbola_metrics(power: np.ndarray, fit) -> dict:
+    """The force–velocity summary both modes report: the largest measured power and the
+    fitted Hill hyperbola's parameters (None where the fit failed)."""
+    return {
+        "power_max_measured": float(power.max()),
+        "hill_f0": fit.f0 if fit else None,
+        "hill_a_over_f0": fit.a / fit.f0 if fit and fit.f0 else None,
+        "hill_b": fit.b if fit else None,
+        "hill_v_max": fit.v_max if fit else None,
+    }
+
+
 def _write_force_velocity(scenario: Scenario, ctx: RunContext, velocities: np.ndarray,
                           forces: np.ndarray) -> None:
     force, sem = _mean_sem(forces)
@@ -275,13 +287,7 @@ def _write_force_velocity(scenario: Scenario, ctx: RunContext, velocities: np.nd
                    [("force", force, sem), ("power", power, None)])
     fit = fit_hill_hyperbola(velocities, force)
     ctx.metrics["force_velocity"] = {
-        "stimulus": scenario["stimulus"]["value"],
-        "power_max_measured": float(power.max()),
-        "hill_f0": fit.f0 if fit else None,
-        "hill_a_over_f0": fit.a / fit.f0 if fit and fit.f0 else None,
-        "hill_b": fit.b if fit else None,
-        "hill_v_max": fit.v_max if fit else None,
-    }
+        "stimulus": scenario["stimulus"]["value"], **_hyperbola_metrics(power, fit)}
     ctx.save_figure("force_velocity", force_velocity_figure(
         scenario.name, velocities, force, sem, fit, units_of(scenario["model"]["type"])))
 
@@ -296,15 +302,8 @@ def _write_isotonic(scenario: Scenario, ctx: RunContext, readings: np.ndarray) -
     fit = fit_hill_hyperbola(velocity, force)
     fv = scenario["analysis"]["force_velocity"]
     ctx.metrics["force_velocity"] = {
-        "stimulus": scenario["stimulus"]["value"],
-        "mode": "isotonic",
-        "loads": list(fv["loads"]),
-        "power_max_measured": float(power.max()),
-        "hill_f0": fit.f0 if fit else None,
-        "hill_a_over_f0": fit.a / fit.f0 if fit and fit.f0 else None,
-        "hill_b": fit.b if fit else None,
-        "hill_v_max": fit.v_max if fit else None,
-    }
+        "stimulus": scenario["stimulus"]["value"], "mode": "isotonic",
+        "loads": list(fv["loads"]), **_hyperbola_metrics(power, fit)}
     ctx.save_figure("force_velocity", force_velocity_figure(
         scenario.name, velocity, force, force_sem, fit, units_of(scenario["model"]["type"]),
         velocity_sem=velocity_sem, isotonic=True))
