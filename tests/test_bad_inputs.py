@@ -457,7 +457,7 @@ POINCARE = [
     (["poincare", HILL, "--set", "stimulus.on=400"], "key 'stimulus.on'"),
     (["poincare", HILL, "--set", 'model.dynamics="bogus"'], "key 'model.dynamics'"),
     (["poincare", HILL, "--set", "x"], "--set expects KEY=VALUE with a dotted key, got 'x'"),
-    (["poincare", HILL, "--png", "/proc/orbit.png"], "--png"),
+    (["poincare", HILL, "--png", "/proc/orbit.png"], "--png /proc: cannot write in the folder"),
     (["poincare", HILL, "--png", NOT_A_FILE], "--png"),
     (["poincare"], "the following arguments are required: file"),
     (["poincare", HILL, "--bogus"], "unrecognized arguments: --bogus"),

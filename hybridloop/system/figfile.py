@@ -5,6 +5,7 @@ signal leaves no half-written PNG, and an unwritable place is one line naming th
 
 from __future__ import annotations
 
+import tempfile
 from pathlib import Path
 
 from ..core.errors import HybridloopError
@@ -41,4 +42,11 @@ def prepare_folder(folder: Path, option: str) -> None:
         folder.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise HybridloopError(f"{option} {folder}: cannot create the folder "
+                              f"({exc.strerror or exc})") from None
+    # an existing folder may still refuse files (permissions, /proc, a read-only mount):
+    # find out now, before the work whose figure it would hold
+    try:
+        tempfile.TemporaryFile(dir=folder).close()
+    except OSError as exc:
+        raise HybridloopError(f"{option} {folder}: cannot write in the folder "
                               f"({exc.strerror or exc})") from None
