@@ -142,3 +142,36 @@ def test_closed_pipe_ends_quietly(tmp_path):
                                 "| head -c1 >/dev/null", shell=True, cwd=tmp_path,
                                 executable="/bin/bash").returncode
         assert status in (0, 141)  # 141 = 128 + SIGPIPE when the pipe closed mid-output
+
+
+def test_a_signal_hidden_behind_another_exception_still_exits_as_the_signal(capsys):
+    """Taichi's import turns the interrupt a SIGHUP raises into an ``ImportError``
+    ("initialization failed"); the CLI must still exit 128 + 1 with its one line, not a
+    traceback. Simulated in-process: the handler's ``Terminated`` is caught and replaced."""
+    from hybridloop.system import signals
+    from hybridloop.system.unix import guarded
+
+    def main_hiding_the_signal() -> int:
+        try:
+            os.kill(os.getpid(), signal.SIGHUP)
+            time.sleep(1.0)  # the handler runs at the next bytecode; never reached
+        except KeyboardInterrupt as exc:
+            raise ImportError("initialization failed") from exc
+        return 0
+
+    previous = {name: signal.getsignal(getattr(signal, name)) for name in signals.HANDLED}
+    signals.install()
+    try:
+        status = guarded(main_hiding_the_signal)
+    finally:
+        for name, handler in previous.items():
+            signal.signal(getattr(signal, name), handler)
+        signals._state["raised"] = None
+    assert status == 128 + signal.SIGHUP
+    assert "interrupted by SIGHUP" in capsys.readouterr().err
+
+    def main_failing() -> int:  # without a signal, another exception is not swallowed
+        raise ImportError("a real import error")
+
+    with pytest.raises(ImportError, match="a real import error"):
+        guarded(main_failing)

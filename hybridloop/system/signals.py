@@ -13,7 +13,7 @@ import signal
 from collections.abc import Iterator
 
 HANDLED = ("SIGINT", "SIGTERM", "SIGHUP")
-_state: dict[str, object] = {"depth": 0, "pending": None}
+_state: dict[str, object] = {"depth": 0, "pending": None, "raised": None}
 
 
 class Terminated(KeyboardInterrupt):
@@ -32,7 +32,16 @@ def _handler(signum: int, frame) -> None:
     if _state["depth"]:
         _state["pending"] = signum  # delivered when the deferred block ends
         return
+    _state["raised"] = signum
     raise Terminated(signum)
+
+
+def raised() -> Terminated | None:
+    """The interrupt a handled signal raised in this process, if one did. A library that
+    catches it mid-import (Taichi turns it into an ``ImportError``) hides the signal behind
+    another exception; the CLI asks here to still exit as the signal says."""
+    signum = _state["raised"]
+    return None if signum is None else Terminated(int(signum))  # type: ignore[call-overload]
 
 
 def install() -> None:

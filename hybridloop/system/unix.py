@@ -34,6 +34,14 @@ def guarded(main: Callable[[], int]) -> int:
         _say("hybridloop: out of memory (the run was forced past its estimate, or the "
              "machine is busy); no run folder was written")
         return 2
+    except Exception:
+        interrupt = _signals.raised()
+        if interrupt is None:
+            raise
+        # the signal's exception was caught and replaced on its way up (e.g. inside an import)
+        _say(f"hybridloop: interrupted by {_signals.describe(interrupt)}; no run folder was "
+             "written")
+        return _signals.exit_status(interrupt)
 
 
 def _say(line: str) -> None:
