@@ -74,6 +74,13 @@ def scores_figure(data: loo.LoopSet, folds: list[loo.Fold],
     standard errors as error bars."""
     x, xlabel, ticks = _positions(data)
     spreads = spreads or [None] * len(folds)
+    # lines join the loops in the order of their stimulus phase, not of their files (a
+    # first spike at 0° is drawn at 360° after the others)
+    order = np.argsort(x, kind="stable")
+    x = x[order]
+    folds = [folds[i] for i in order]
+    spreads = [spreads[i] for i in order]
+    ticks = None if ticks is None else [ticks[i] for i in order]
     boot = all(sp is not None for sp in spreads)
     fig, axes = figs.subplots(2, 1, size=3.6)
     fig.set_size_inches(8.6, 6.4)  # the legends beside the panels
