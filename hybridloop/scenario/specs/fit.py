@@ -132,16 +132,22 @@ class _Targets(Field):
         return out
 
 
-def _units(value: Any, key: str) -> dict[str, str]:
-    """``{time = "ms", length = "mm", force = "mN"}`` (any of them): the units of [data]'s
-    table (``data.units``)."""
+def _quantity_table(value: Any, key: str) -> dict:
+    """A target's ``units`` or ``scale``: a table keyed by time, length and force."""
     if not isinstance(value, dict):
         raise ScenarioError(f"expected a table {{ time = …, length = …, force = … }}, got "
                             f"{value!r}", key=key)
-    for name, unit in value.items():
+    for name in value:
         if name not in _QUANTITIES:
             raise ScenarioError(f"unknown key (allowed here: {', '.join(_QUANTITIES)})",
                                 key=f"{key}.{name}")
+    return value
+
+
+def _units(value: Any, key: str) -> dict[str, str]:
+    """``{time = "ms", length = "mm", force = "mN"}`` (any of them): the units of [data]'s
+    table (``data.units``)."""
+    for name, unit in _quantity_table(value, key).items():
         if unit not in choices(name):
             raise ScenarioError(f"expected one of {', '.join(choices(name))}, got {unit!r}",
                                 key=f"{key}.{name}")
@@ -150,13 +156,7 @@ def _units(value: Any, key: str) -> dict[str, str]:
 
 def _scale(value: Any, key: str) -> dict[str, float]:
     """``{time = …, length = …, force = …}``: one model unit in s, m, N."""
-    if not isinstance(value, dict):
-        raise ScenarioError(f"expected a table {{ time = …, length = …, force = … }}, got "
-                            f"{value!r}", key=key)
-    for name, v in value.items():
-        if name not in _QUANTITIES:
-            raise ScenarioError(f"unknown key (allowed here: {', '.join(_QUANTITIES)})",
-                                key=f"{key}.{name}")
+    for name, v in _quantity_table(value, key).items():
         if not _number(v) or v <= 0:
             raise ScenarioError(f"expected a finite number > 0, got {v!r}", key=f"{key}.{name}")
     return {k: float(v) for k, v in value.items()}
