@@ -93,9 +93,13 @@ def test_flowchart_protocols_are_costed_until_the_steady_state_stops_them():
 def test_expected_cycles_follow_the_detection_and_the_cap():
     from hybridloop.scenario.cost_models import expected_cycles
 
-    assert expected_cycles({"steady_cycles": 2, "max_cycles": 12}) == 4
-    assert expected_cycles({"steady_cycles": 1, "max_cycles": 12}) == 2
-    assert expected_cycles({"steady_cycles": 5, "max_cycles": 6}) == 6
+    off = {"recordings": False, "cycles": 9}
+    assert expected_cycles({"steady_cycles": 2, "max_cycles": 12, "export": off}) == 4
+    assert expected_cycles({"steady_cycles": 1, "max_cycles": 12, "export": off}) == 2
+    assert expected_cycles({"steady_cycles": 5, "max_cycles": 6, "export": off}) == 6
+    # an export of more cycles than steady_cycles is run and averaged too
+    on = {"recordings": True, "cycles": 3}
+    assert expected_cycles({"steady_cycles": 2, "max_cycles": 12, "export": on}) == 6
 
 
 CHAR = ROOT / "scenarios" / "examples" / "characterize_sarcomere.toml"

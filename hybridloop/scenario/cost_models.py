@@ -21,6 +21,7 @@ from __future__ import annotations
 import math
 
 from .catalog import model_variant
+from .specs.flowchart import averaged_cycles
 
 F64 = 8
 
@@ -66,8 +67,9 @@ def expected_cycles(spec: dict) -> int:
     ``2·steady_cycles`` section samples before it can call a state steady, and a protocol
     started from the equilibrated state stops at that first chance (measured: 17 of the 18
     protocols of fig6_sarcomere at N = 50,000 after 4 cycles, one after 5; all 18 of
-    fig6_meanfield after 4), at most ``max_cycles``."""
-    return min(spec["max_cycles"], 2 * spec["steady_cycles"])
+    fig6_meanfield after 4), at most ``max_cycles``; with an export of more cycles, twice
+    those (``averaged_cycles``)."""
+    return min(spec["max_cycles"], 2 * averaged_cycles(spec))
 
 
 def analysis_cost(data: dict, est) -> None:

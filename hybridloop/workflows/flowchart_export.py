@@ -12,7 +12,7 @@ the end so that the record holds exactly that many whole cycles. The closing sam
 the first: the record is then periodic, so whichever cycle a reader's boundaries give a
 boundary sample to, its whole cycles hold every written sample once and average to the
 flow chart's phase average. With the export on, every protocol runs and averages
-max(``steady_cycles``, ``cycles``) stationary cycles (``flowchart_tasks.averaged_cycles``),
+max(``steady_cycles``, ``cycles``) stationary cycles (``scenario.specs.flowchart.averaged_cycles``),
 so the recorded flow chart averages the same cycles as the simulated one, and its bootstrap
 over them sees the real cycle-to-cycle spread. The isometric levels (isometric_A,
 isometric_B) are one constant each, the mean of the equilibrated states. The stimulus

@@ -27,6 +27,7 @@ from ..core.random import replica_seed
 from ..core.trace import Trace
 from ..loops.steady import detect_steady
 from ..scenario.load import Scenario
+from ..scenario.specs.flowchart import averaged_cycles
 
 
 @dataclass(frozen=True)
@@ -72,13 +73,6 @@ class Measured:
     def sem(self) -> np.ndarray:
         r = self.force.shape[0]
         return self.force.std(axis=0, ddof=1) / math.sqrt(r) if r > 1 else 0 * self.mean
-
-
-def averaged_cycles(spec: dict) -> int:
-    """Stationary cycles each protocol runs and averages: ``steady_cycles``, or the
-    ``export.cycles`` written as recordings when more (they are the same cycles)."""
-    export = spec["export"]
-    return max(spec["steady_cycles"], export["cycles"] if export["recordings"] else 0)
 
 
 def protocols(setup: Setup, spec: dict, period: float) -> dict[str, tuple]:
@@ -201,15 +195,14 @@ def measure_task(text: str, source: str | None, period: float, label: str,
 def _until_steady(run, length, stimulus, spec: dict, progress: Progress, label: str):
     """Advance cycle by cycle until the steady state (force only: the attached fraction is
     not measurable in an experiment) and ``averaged_cycles`` stationary cycles are in."""
-    pieces = []
+    pieces, averaged = [], averaged_cycles(spec)
     with progress.task(label, total=spec["max_cycles"]) as adv:
         for cycle in range(1, spec["max_cycles"] + 1):
             pieces.append(run.advance(length, stimulus, cycle * length.period))
             adv(1)
             trace = _join(pieces)
-            steady = detect_steady(trace, length.omega, ("force",),
-                                   min_tail=averaged_cycles(spec))
-            if steady.reached and cycle >= steady.transient + averaged_cycles(spec):
+            steady = detect_steady(trace, length.omega, ("force",), min_tail=averaged)
+            if steady.reached and cycle >= steady.transient + averaged:
                 break
     return trace, steady, cycle
 

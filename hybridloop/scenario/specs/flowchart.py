@@ -57,6 +57,13 @@ FIELDS = {
 }
 
 
+def averaged_cycles(spec: dict) -> int:
+    """Stationary cycles each protocol runs and averages: ``steady_cycles``, or the
+    ``export.cycles`` written as recordings when more (they are the same cycles)."""
+    export = spec["export"]
+    return max(spec["steady_cycles"], export["cycles"] if export["recordings"] else 0)
+
+
 def check(analysis: dict, scenario: dict) -> None:
     """The flow chart needs the crossbridge model, a sinusoid and a pulse train."""
     need_capability(scenario, "flowchart", "the flowchart analysis")
@@ -87,6 +94,11 @@ def check(analysis: dict, scenario: dict) -> None:
     if shortest < 16 * dt:
         raise ScenarioError(f"period {shortest:g} is shorter than 16 time steps (dt = {dt:g}): "
                             "a cycle must be resolved", key="analysis.periods")
+    averaged = averaged_cycles(analysis)
+    if analysis["max_cycles"] < averaged:
+        raise ScenarioError(f"max_cycles = {analysis['max_cycles']} cannot hold the {averaged} "
+                            "stationary cycles each protocol averages (max(steady_cycles, "
+                            "export.cycles))", key="analysis.max_cycles")
     small = analysis["small_amplitude"]
     if small >= scenario["length"]["amplitude"]:
         raise ScenarioError(f"small_amplitude = {small:g} must lie below length.amplitude = "
