@@ -18,7 +18,7 @@ def save_figure(fig, path: Path, option: str) -> Path:
 
     path = Path(path)
     try:
-        prepare_folder(path.parent, option)
+        prepare_folder(path.parent, option, probe=False)  # the write itself is the test
         if path.is_dir():
             raise HybridloopError(f"{option} {path}: is a folder, expected a file name")
         with replaced(path) as tmp:
@@ -31,8 +31,9 @@ def save_figure(fig, path: Path, option: str) -> Path:
     return path
 
 
-def prepare_folder(folder: Path, option: str) -> None:
-    """Create ``folder`` (and parents) or raise one line naming ``option``."""
+def prepare_folder(folder: Path, option: str, probe: bool = True) -> None:
+    """Create ``folder`` (and parents) or raise one line naming ``option``; with ``probe``,
+    also check that it takes files, for a caller about to do work before it writes."""
     for parent in [folder, *folder.parents]:
         if parent.exists():
             if not parent.is_dir():
@@ -43,6 +44,8 @@ def prepare_folder(folder: Path, option: str) -> None:
     except OSError as exc:
         raise HybridloopError(f"{option} {folder}: cannot create the folder "
                               f"({exc.strerror or exc})") from None
+    if not probe:
+        return
     # an existing folder may still refuse files (permissions, /proc, a read-only mount):
     # find out now, before the work whose figure it would hold
     try:

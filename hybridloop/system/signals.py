@@ -32,7 +32,11 @@ def _handler(signum: int, frame) -> None:
     if _state["depth"]:
         _state["pending"] = signum  # delivered when the deferred block ends
         return
-    _state["raised"] = signum
+    _raise(signum)
+
+
+def _raise(signum: int) -> None:
+    _state["raised"] = signum  # remembered for ``raised()``
     raise Terminated(signum)
 
 
@@ -65,7 +69,7 @@ def deferred() -> Iterator[None]:
     pending = _state["pending"]
     if pending is not None and not _state["depth"]:
         _state["pending"] = None
-        raise Terminated(int(pending))  # type: ignore[call-overload]
+        _raise(int(pending))  # type: ignore[call-overload]
 
 
 def signum(exc: KeyboardInterrupt) -> int:

@@ -28,8 +28,7 @@ def guarded(main: Callable[[], int]) -> int:
         _silence_stdout()
         return SIGPIPE_STATUS
     except KeyboardInterrupt as exc:  # SIGINT, and SIGTERM/SIGHUP as _signals.Terminated
-        _say(f"hybridloop: interrupted by {_signals.describe(exc)}; no run folder was written")
-        return _signals.exit_status(exc)
+        return _interrupted(exc)
     except MemoryError:
         _say("hybridloop: out of memory (the run was forced past its estimate, or the "
              "machine is busy); no run folder was written")
@@ -39,9 +38,14 @@ def guarded(main: Callable[[], int]) -> int:
         if interrupt is None:
             raise
         # the signal's exception was caught and replaced on its way up (e.g. inside an import)
-        _say(f"hybridloop: interrupted by {_signals.describe(interrupt)}; no run folder was "
-             "written")
-        return _signals.exit_status(interrupt)
+        return _interrupted(interrupt)
+
+
+def _interrupted(exc: KeyboardInterrupt) -> int:
+    from . import signals as _signals
+
+    _say(f"hybridloop: interrupted by {_signals.describe(exc)}; no run folder was written")
+    return _signals.exit_status(exc)
 
 
 def _say(line: str) -> None:

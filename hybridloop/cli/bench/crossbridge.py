@@ -193,24 +193,17 @@ def main(args: argparse.Namespace) -> int:
 
 def _child(args: argparse.Namespace, threads: int) -> dict:
     """One bench in a fresh process: Taichi's thread count is fixed when it starts."""
-    import subprocess
-    import sys
+    from . import python_child
 
-    from ...core.errors import HybridloopError
-
-    command = [sys.executable, "-m", "hybridloop", "bench", "crossbridge", "--json",
+    command = ["-m", "hybridloop", "bench", "crossbridge", "--json",
                "--n", str(args.n), "--steps", str(args.steps),
                "--numpy-steps", str(args.numpy_steps), "--repeat", str(args.repeat),
                "--dt", repr(args.dt), "--probe-rounds", str(args.probe_rounds),
                "--threads", str(threads)]
     if args.arch:
         command += ["--arch", args.arch]
-    done = subprocess.run(command, capture_output=True, text=True)
-    if done.returncode:
-        tail = (done.stderr.strip().splitlines() or ["(no output)"])[-1]
-        raise HybridloopError(f"bench crossbridge --scaling: the {threads}-thread run failed: "
-                              f"{tail}")
-    return json.loads(done.stdout.strip().splitlines()[-1])
+    out = python_child(command, f"bench crossbridge --scaling: the {threads}-thread run")
+    return json.loads(out.strip().splitlines()[-1])
 
 
 def scaling(one: dict, many: dict) -> dict:

@@ -23,13 +23,12 @@ import contextlib
 import json
 import math
 import os
-import subprocess
 import sys
 import tempfile
 import time
 
-from ...core.errors import HybridloopError
 from ..args import at_least, positive_float, positive_int
+from . import python_child
 
 HELP = "mean-field sarcomere: periodic orbit and work map vs the Monte Carlo's work loop"
 
@@ -120,7 +119,7 @@ def _startup_child(args) -> dict:
 
 def _startup(args) -> dict:
     """Cold compile and warm load, each in a fresh process on one new offline cache."""
-    command = [sys.executable, "-m", "hybridloop", "bench", "meanfield", "--startup-child",
+    command = ["-m", "hybridloop", "bench", "meanfield", "--startup-child",
                "--period", repr(args.period)]
     if args.threads:
         command += ["--threads", str(args.threads)]
@@ -128,11 +127,8 @@ def _startup(args) -> dict:
     with tempfile.TemporaryDirectory(prefix="hybridloop-ticache-") as cache:
         env = {**os.environ, "TI_OFFLINE_CACHE_FILE_PATH": cache}
         for name in ("cold", "warm"):
-            done = subprocess.run(command, env=env, capture_output=True, text=True, check=False)
-            if done.returncode != 0:
-                raise HybridloopError(f"bench meanfield: the {name} start-up process failed: "
-                                      f"{done.stderr.strip().splitlines()[-1:]}")
-            runs[name] = json.loads(done.stdout)
+            runs[name] = json.loads(python_child(
+                command, f"bench meanfield: the {name} start-up process", env=env))
     cold, warm = runs["cold"], runs["warm"]
     return {"cold_compile_seconds": round(cold["first"] - cold["second"], 3),
             "warm_load_seconds": round(warm["first"] - warm["second"], 3),

@@ -29,11 +29,11 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import subprocess
-import sys
 import tempfile
 import time
 from pathlib import Path
+
+from . import python_child
 
 HELP = "a sweep on 1 and 2 local Dask workers vs a serial loop over run (speedup, overhead)"
 
@@ -169,7 +169,8 @@ print(json.dumps(time.perf_counter() - t0))
 def _serial_loop(path: Path, axis: str, out: Path) -> float:
     """Seconds of the serial loop over ``run_scenario`` in a fresh process, from its first
     point on: it starts as cold as a worker (Taichi, its kernels, matplotlib)."""
-    stdout = _python(["-c", SERIAL_LOOP, str(path), axis, str(out)], "the serial loop")
+    stdout = python_child(["-c", SERIAL_LOOP, str(path), axis, str(out)],
+                          "bench sweep: the serial loop")
     return round(float(stdout.strip().splitlines()[-1]), 3)
 
 
@@ -177,20 +178,10 @@ def _cli_loop(path: Path, onsets: list[str], out: Path) -> float:
     """Wall time of the shell loop: one ``hybridloop run`` process per point."""
     t0 = time.perf_counter()
     for k, onset in enumerate(onsets):
-        _python(["-m", "hybridloop", "run", str(path), "--set", f"stimulus.on={onset}",
-                 "--out", str(out / str(k)), "--threads", "1", "--quiet"], "hybridloop run")
+        python_child(["-m", "hybridloop", "run", str(path), "--set", f"stimulus.on={onset}",
+                      "--out", str(out / str(k)), "--threads", "1", "--quiet"],
+                     "bench sweep: hybridloop run")
     return time.perf_counter() - t0
-
-
-def _python(args: list[str], what: str) -> str:
-    """The standard output of ``python ARGS``; a failure is one line with its last error."""
-    done = subprocess.run([sys.executable, *args], capture_output=True, text=True)
-    if done.returncode:
-        from ...core.errors import HybridloopError
-
-        last = (done.stderr.strip().splitlines() or ["no message"])[-1]
-        raise HybridloopError(f"bench sweep: {what} failed ({last})")
-    return done.stdout
 
 
 def _work(folder: Path) -> float:
