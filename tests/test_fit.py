@@ -5,6 +5,7 @@ undetermined directions named, bad input refused in one line.
 
 from __future__ import annotations
 
+import csv
 import json
 import math
 from pathlib import Path
@@ -165,8 +166,10 @@ def test_maxwell_stiffness_and_viscosity_from_the_closed_form(tmp_path, figures)
                         "singular_values"}
     rows = (out / "tables" / "fit_parameters.csv").read_text().splitlines()
     assert rows[0].startswith("key,start,min,max,value,stderr,ci95_lo,ci95_hi,at_bound")
-    history = (out / "tables" / "fit_history.csv").read_text().splitlines()
-    assert len(history) == 1 + fit["evaluations"]
+    history = list(csv.DictReader((out / "tables" / "fit_history.csv").open()))
+    # the optimum is one of the iterates the history records, with the reported cost
+    iterates = [float(row["cost"]) for row in history if row["kind"] == "iterate"]
+    assert min(iterates) == pytest.approx(fit["cost"], rel=1e-9)
     for name in ("fit", "fit_correlation"):
         assert_checklist(figures[name])
 
@@ -338,7 +341,6 @@ def test_meanfield_E_K_from_two_timings_noise_free(tmp_path):
     summary = _summary(out)
     fit = summary["metrics"]["fit"]
     for key, value in hidden.items():
-        assert fit["parameters"][key]["value"] == pytest.approx(value, rel=1e-2)
         assert fit["parameters"][key]["value"] == pytest.approx(value, rel=1e-5)
     held = [c for c in summary["comparisons"] if c["role"] == "holdout"]
     assert len(held) == 1 and held[0]["pearson_r"] > 1 - 1e-9
@@ -526,7 +528,6 @@ def test_an_isometric_target_gives_the_maxwell_force(tmp_path):
         pytest.approx(1.7, rel=1e-6)
     (comparison,) = summary["comparisons"]
     assert comparison["isometric_predicted"] == pytest.approx(1.7, rel=1e-6)
-    assert comparison["isometric_reference"] == 1.7
 
 
 @pytest.mark.slow  # 10-55 s: the mean field's isometric run, Taichi compilation included

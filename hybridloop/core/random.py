@@ -43,3 +43,22 @@ def seed_key(seed: int, purpose: int = 0) -> int:
 def replica_seed(seed: int, replica: int) -> int:
     """Independent 32-bit seed for replica ``replica`` of a scenario with root ``seed``."""
     return int(np.random.SeedSequence([seed, replica]).generate_state(1)[0])
+
+
+def unit_design(mode: str, points: int, dims: int, seed: int) -> np.ndarray:
+    """``points`` × ``dims`` points in [0, 1)^dims: a Latin hypercube (each column has one
+    point in each of the ``points`` bins of width 1/points) or a scrambled Sobol' sequence
+    (``points`` a power of 2), from ``scipy.stats.qmc`` with a generator seeded by ``seed``."""
+    import inspect
+
+    from scipy.stats import qmc
+
+    if mode not in ("lhs", "sobol"):
+        raise ValueError(f"mode: expected 'lhs' or 'sobol', got {mode!r}")
+    engine = qmc.LatinHypercube if mode == "lhs" else qmc.Sobol
+    # a Generator (not an int) gives the same draws under scipy's old `seed` and new `rng`
+    name = "rng" if "rng" in inspect.signature(engine).parameters else "seed"
+    sampler = engine(dims, **{name: np.random.default_rng(seed)})
+    if mode == "sobol":
+        return sampler.random_base2(points.bit_length() - 1)
+    return sampler.random(points)

@@ -24,6 +24,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..core.random import unit_design
+
 Z95 = 1.959963984540054  # two-sided 95 % quantile of the normal distribution
 RCOND = 1e-5  # a singular value below RCOND·σ_max is "near zero": its direction is undetermined
 FD_STEP = 1e-6  # forward-difference step, relative in the scaled variable
@@ -164,12 +166,9 @@ class _Counter:
 
 def latin_hypercube(n: int, lo: np.ndarray, hi: np.ndarray, seed: int) -> np.ndarray:
     """n points in the box, one in each of n bins of every axis (scipy.stats.qmc)."""
-    from scipy.stats import qmc
-
     if n <= 0:
         return np.zeros((0, lo.size))
-    sample = qmc.LatinHypercube(d=lo.size, seed=np.random.default_rng(seed)).random(n)
-    return qmc.scale(sample, lo, hi)
+    return lo + (hi - lo) * unit_design("lhs", n, lo.size, seed)
 
 
 def calibrate(residuals: BatchResiduals, parameters: Sequence[Parameter], *,
@@ -197,7 +196,7 @@ def calibrate(residuals: BatchResiduals, parameters: Sequence[Parameter], *,
     if not (math.isfinite(step) and 0 < step < 1):
         raise ValueError(f"step: expected a number in (0, 1), got {step!r}")
     counter = _Counter(residuals, params, step)
-    best, costs = None, []
+    best, best_start, costs = None, 0, []
     for k, u0 in enumerate(points):
         counter.start = k
         if on_start is not None:
@@ -207,8 +206,9 @@ def calibrate(residuals: BatchResiduals, parameters: Sequence[Parameter], *,
                             method="trf", x_scale="jac", max_nfev=max_evaluations)
         costs.append(float(sol.cost))
         if best is None or sol.cost < best.cost:
-            best = sol
+            best, best_start = sol, k
     assert best is not None
+    counter.start = best_start  # the summary's runs belong to the start they describe
     return _summarise(counter, params, best, lo, hi, costs, rcond)
 
 

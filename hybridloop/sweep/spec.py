@@ -23,6 +23,7 @@ from typing import Any
 import numpy as np
 
 from ..core.errors import ScenarioError
+from ..core.random import unit_design
 from ..scenario.sweep_table import (
     BINARY,
     FUNCTIONS,
@@ -131,25 +132,6 @@ def _is_function(node: ast.AST, tree: ast.AST) -> bool:
 
 def without_sweep(data: dict[str, Any]) -> dict[str, Any]:
     return {k: copy.deepcopy(v) for k, v in data.items() if k != "sweep"}
-
-
-def unit_design(mode: str, points: int, dims: int, seed: int) -> np.ndarray:
-    """``points`` × ``dims`` points in [0, 1)^dims: a Latin hypercube (each column has one
-    point in each of the ``points`` bins of width 1/points) or a scrambled Sobol' sequence
-    (``points`` a power of 2), from ``scipy.stats.qmc`` with a generator seeded by ``seed``."""
-    import inspect
-
-    from scipy.stats import qmc
-
-    if mode not in SAMPLED:
-        raise ValueError(f"mode: expected one of {SAMPLED}, got {mode!r}")
-    engine = qmc.LatinHypercube if mode == "lhs" else qmc.Sobol
-    # a Generator (not an int) gives the same draws under scipy's old `seed` and new `rng`
-    name = "rng" if "rng" in inspect.signature(engine).parameters else "seed"
-    sampler = engine(dims, **{name: np.random.default_rng(seed)})
-    if mode == "sobol":
-        return sampler.random_base2(points.bit_length() - 1)
-    return sampler.random(points)
 
 
 def scaled(unit: np.ndarray, bounds: tuple[float, float], scale: str) -> tuple[float, ...]:
