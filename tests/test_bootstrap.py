@@ -132,8 +132,8 @@ def _chart(recs, count: int, seed: int = 0):
     curves, iso_cycles = rf._curves(wl, ba, bb, iso, omega, N_PHASE, levels,
                                     {"isometric_A": "a", "isometric_B": "b",
                                      "activation_range": "smoothed"})
-    spreads = rf.Bootstrap(count, seed).spreads(0, wl, (ba, bb), iso_cycles, curves, levels,
-                                                1.0)
+    spreads = rf.Bootstrap(count, seed, "smoothed").spreads(0, wl, (ba, bb), iso_cycles,
+                                                            curves, levels, 1.0)
     return compare(wl.length, wl.force, curves), spreads
 
 

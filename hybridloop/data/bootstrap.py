@@ -25,6 +25,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 LEVEL = 0.95
+BAND = 0.68  # the central fraction of the draws a figure shades about a curve
 
 
 def draws(cycles: ArrayLike, count: int, seed: int, stream: int) -> np.ndarray:
@@ -48,6 +49,13 @@ class Spread:
 
     def covers(self, value: float) -> bool:
         return self.low <= value <= self.high
+
+
+def band(draws_by_phase: ArrayLike, level: float = BAND) -> np.ndarray:
+    """The central ``level`` of a curve's draws, phase by phase: draws × phases → 2 × phases
+    (low, high), the figures' shaded band."""
+    tail = 0.5 * (1.0 - level)
+    return np.quantile(np.asarray(draws_by_phase, dtype=float), [tail, 1.0 - tail], axis=0)
 
 
 def spread(values: ArrayLike, level: float = LEVEL) -> Spread:

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..data.bootstrap import BAND
 from ..fitting import loo
 from . import axes as figs
 from .bands import band_label, loop_band
@@ -42,7 +43,7 @@ def loops_figure(data: loo.LoopSet, folds: list[loo.Fold], options: loo.FitOptio
         sp = spreads[k]
         if sp is not None:
             loop_band(ax, lp.length, *sp.band, color=PREDICTED,
-                      label=f"predicted: {band_label(loo.BAND)}")
+                      label=f"predicted: {band_label(BAND)}")
         ax.set_title(f"{lp.name}: r = {fold.r:.3f}{_pm(sp and sp.r.sem, '.3f')}\n"
                      f"W = {1e3 * fold.work_measured:.3g} mJ (predicted "
                      f"{1e3 * fold.work_predicted:.3g}{_pm(sp and 1e3 * sp.work_predicted.sem)}"

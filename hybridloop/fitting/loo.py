@@ -25,7 +25,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from ..core.work import net_work, pearson_r
-from ..data.bootstrap import Spread, draws, spread
+from ..data.bootstrap import Spread, band, draws, spread
 from .activation_sources import spectral
 from .twitch import Twitch, activations, saturate
 
@@ -251,7 +251,6 @@ def leave_one_out(data: LoopSet, options: FitOptions, progress=None) -> list[Fol
     return folds
 
 
-BAND = 0.68  # the central fraction of the draws shaded around a predicted loop
 
 
 @dataclass(frozen=True)
@@ -280,13 +279,13 @@ def bootstrap(data: LoopSet, folds: list[Fold], options: FitOptions, count: int,
     n = len(data.loops)
     values = [{"r": [], "work_measured": [], "work_predicted": [], "predicted": []}
               for _ in folds]
+    starts = [_started_at(options, fold.fit) for fold in folds]  # the same for every draw
     for d in range(count):
         sample = replace(data, loops=tuple(replace(lp, force=rows[d], cycles=None)
                                            for lp, rows in zip(data.loops, drawn,
                                                                strict=True)))
-        for fold, v in zip(folds, values, strict=True):
+        for fold, v, start in zip(folds, values, starts, strict=True):
             i = fold.held_out
-            start = _started_at(options, fold.fit)
             pred = predict(sample, i, fit(sample, [j for j in range(n) if j != i], start),
                            start)
             loop = sample.loops[i]
@@ -296,10 +295,8 @@ def bootstrap(data: LoopSet, folds: list[Fold], options: FitOptions, count: int,
             v["predicted"].append(pred)
         if progress:
             progress()
-    tail = 0.5 * (1.0 - BAND)
     return [FoldSpread(spread(v["r"]), spread(v["work_measured"]),
-                       spread(v["work_predicted"]),
-                       np.quantile(np.array(v["predicted"]), [tail, 1.0 - tail], axis=0))
+                       spread(v["work_predicted"]), band(v["predicted"]))
             for v in values]
 
 

@@ -19,6 +19,7 @@ import numpy as np
 from ..core.errors import DegenerateProtocolError
 from ..core.phase import TWO_PI
 from ..core.trace import Trace
+from ..data.bootstrap import BAND, LEVEL
 from ..figures.leave_one_out import (
     activation_figure,
     loops_figure,
@@ -91,7 +92,7 @@ def _bootstrap(scenario: Scenario, ctx: RunContext, data: loo.LoopSet, folds, op
     cycles (None per fold when skipped), and what the summary says of the bootstrap."""
     count = scenario["analysis"]["bootstrap"]
     cycles = {lp.name: int(lp.kept_cycles().shape[0]) for lp in data.loops}
-    about = {"draws": count, "seed": scenario.seed, "level": 0.95, "band": loo.BAND,
+    about = {"draws": count, "seed": scenario.seed, "level": LEVEL, "band": BAND,
              "resampled": "whole kept cycles of every loop", "cycles": cycles}
     if count and max(cycles.values()) < 2:
         count = 0

@@ -40,7 +40,7 @@ from ..core.errors import DataFileError
 from ..core.phase import TWO_PI, phase_grid
 from ..core.trace import Loop, Trace
 from ..core.work import net_work
-from ..data.bootstrap import Spread, draws, spread
+from ..data.bootstrap import BAND, LEVEL, Spread, band, draws, spread
 from ..data.cycles import phase_rows
 from ..data.recording import Recording
 from ..data.stimulus import trains_in
@@ -50,8 +50,6 @@ from ..fitting.activation_sources import isometric_cycles, kept_cycles
 from ..loops.prediction import CANDIDATES, compare, predict, row_values
 from ..scenario.load import Scenario
 from .runner import RunContext
-
-BAND = 0.68  # the central fraction of the draws shaded about a curve in the figure
 
 
 @dataclass(frozen=True)
@@ -108,7 +106,7 @@ def recorded_flowchart(scenario: Scenario, ctx: RunContext) -> None:
     levels = _levels(read, spec)
     mx, nf = basis_a.rec.si_factors()
     unit, joule = energy_unit(basis_a.rec.units["length"], basis_a.rec.units["force"])
-    boot = Bootstrap(spec["bootstrap"], scenario["seed"])
+    boot = Bootstrap(spec["bootstrap"], scenario["seed"], spec["activation_range"])
     results, rows, every, bands = {}, [], [], []
     for i, work in enumerate(works):
         curves, iso_cycles = _curves(work, basis_a, basis_b, iso[i if len(iso) > 1 else 0],
@@ -121,7 +119,7 @@ def recorded_flowchart(scenario: Scenario, ctx: RunContext) -> None:
         _write_trace(ctx, work, curves, omega, mx * nf)
     ctx.metrics.update({"frequency_hz": omega / TWO_PI, "work_unit": "J",
                         "bootstrap": {"draws": boot.count, "seed": boot.seed,
-                                      "level": 0.95, "band": BAND,
+                                      "level": LEVEL, "band": BAND,
                                       "resampled": "whole kept cycles"},
                         "work_recording_unit": unit, "joule_per_recording_unit": joule,
                         "loops": results,
@@ -222,10 +220,12 @@ def _curves(work: AveragedRecord, a_loop: AveragedRecord, b_loop: AveragedRecord
 
 
 class Bootstrap(NamedTuple):
-    """``count`` draws of every record's kept cycles (0: no error bars), seeded by ``seed``."""
+    """``count`` draws of every record's kept cycles (0: no error bars), seeded by ``seed``;
+    each draw's a(φ) normalised by ``range_estimate``, as the chart's own."""
 
     count: int
     seed: int
+    range_estimate: str = "min-max"
 
     def spreads(self, index: int, work: AveragedRecord,
                 basis: tuple[AveragedRecord, AveragedRecord], iso_cycles: np.ndarray,
@@ -251,10 +251,9 @@ class Bootstrap(NamedTuple):
         p = predict(a, b, iso, work.amplitude, (window[1], window[2]),
                     where=f"{work.rec.file}: a bootstrap draw of its isometric response",
                     levels=levels, levels_from="the isometric levels",
-                    range_estimate="smoothed" if "activation_order" in curves else "min-max")
+                    range_estimate=self.range_estimate)
         values = row_values(work.length, loop, p, scale=si)
-        tail = 0.5 * (1.0 - BAND)
-        bands = {k: np.quantile(v, [tail, 1.0 - tail], axis=0) for k, v in p.items()
+        bands = {k: band(v) for k, v in p.items()
                  if k in CANDIDATES or k.startswith("activation") and v.ndim == 2}
         return ({kind: {m: spread(v) for m, v in metrics.items()}
                  for kind, metrics in values.items()}, bands)
