@@ -140,8 +140,7 @@ def _figure(plan, axes: list[Axis], rows, column, sem, label, best):
                           for a, v in zip(slow, combo, strict=True))
         image = _heat(ax, axes[-2], axes[-1], cells, norm, cmap, best, labels)
         ax.set_title("\n".join(t for t in (title, ax.get_title()) if t), fontsize=figs.TITLE)
-    for k in range(len(combos), nrows * ncols):
-        grid[k // ncols, k % ncols].set_visible(False)
+    figs.hide_unused(grid, len(combos))
     fig.colorbar(image, ax=grid.ravel().tolist(), shrink=0.8, label=label)
     _fit_cell_labels(fig)
     return fig
