@@ -118,6 +118,9 @@ MEASURED = [
     (ROOT / "scenarios" / "examples" / "meanfield_workmap.toml", [], 47.5),  # CPU-s, load 2-3
     (ROOT / "scenarios" / "examples" / "meanfield_workmap.toml", [], 41.0),
     (ROOT / "scenarios" / "examples" / "recorded_flowchart.toml", [], 3.1),
+    # leave-one-out with its bootstrap of 200 draws, CPU-s (2026-12-21, load ~1)
+    (ROOT / "scenarios" / "examples" / "own_recordings" / "leave_one_out.toml", [], 8.6),
+    (ROOT / "scenarios" / "examples" / "workloopR_duration.toml", [], 6.0),
     # the characterisation, CPU seconds (docs/characterize.md, "Cost estimate")
     (CHAR, [], 41.1),
     (CHAR_MC, [], 27.5),

@@ -293,6 +293,10 @@ def _leave_one_out(data: dict, est) -> None:
     sets = data.get("data", {})
     loops = len(sets.get("files", [])) or sets.get("phases", 0)
     est.add("samples", 1e5 * max(loops, 1))  # recordings are read, not simulated
+    # one least-squares fit per fold, again on every bootstrap draw of recorded loops (a
+    # generated set has one cycle per loop and is not bootstrapped)
+    draws = data.get("analysis", {}).get("bootstrap", 0) if sets.get("files") else 0
+    est.add("fold fits", max(loops, 1) * (1 + draws))
 
 
 _COSTS = {"loops": _loops, "splice": _paper_panels, "elements": _paper_panels,

@@ -40,6 +40,9 @@ THROUGHPUT = {
     "integration steps": 2.0e6,  # switched models, per state copy
     "samples": 5.0e6,            # closed-form materials and phase grids (NumPy)
     "cycle loops": 115.0,        # one cycle cut out, resampled and reduced (Python, per cycle)
+    # one leave-one-out fold fit (least squares over the other loops): 156 and 217 per second
+    # on examples/own_recordings/leave_one_out and examples/workloopR_duration (2026-12-21)
+    "fold fits": 180.0,
     "mean-field column steps": 630.0,  # one mean-field column, NumPy Lawson step (one call)
     "steady states": 2.2,        # a mean-field lattice's tables and its isometric Newton
     # the isotonic clamp's host work per one-step call (fitting.isotonic), fitted to the
