@@ -6,6 +6,8 @@ counter built from the step, the stream (which decision it is) and the site, off
 which threads visit sites, so the same seed gives the same result for any thread count, and
 the Taichi kernel (``kernels/crossbridge.py``) and the NumPy twin draw identical numbers.
 Replicas get independent 32-bit seeds from ``replica_seed`` (NumPy's ``SeedSequence``).
+Seeded designs (``unit_design``: a Latin hypercube or a scrambled Sobol' sequence) place a
+sampled sweep's points and a fit's starting points.
 """
 
 from __future__ import annotations
